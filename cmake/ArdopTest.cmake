@@ -1,0 +1,28 @@
+# Helpers to declare tests uniformly: every test carries the CTest label of its
+# component (lcmtypes, services, controller, vision, sim, firmware, tools,
+# integration, replay) so `ctest -L <component>` runs one part.
+
+# ardop_gtest(<name> LABEL <label> SOURCES <files...> [LIBS <targets...>])
+function(ardop_gtest name)
+  cmake_parse_arguments(ARG "" "LABEL" "SOURCES;LIBS" ${ARGN})
+  add_executable(${name} ${ARG_SOURCES})
+  target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest_main)
+  target_compile_definitions(${name} PRIVATE
+    ARDOP_ROBOT_DESCRIPTION="${ARDOP_ROBOT_DESCRIPTION}"
+    ARDOP_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+  set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+  add_test(NAME ${name} COMMAND ${name})
+  set_tests_properties(${name} PROPERTIES LABELS ${ARG_LABEL} TIMEOUT 300)
+endfunction()
+
+# ardop_script_test(<name> LABEL <label> COMMAND <cmd...>): a multi-process test
+# driven by a shell script; it must create its own isolated bus (tools/netns-run).
+function(ardop_script_test name)
+  cmake_parse_arguments(ARG "" "LABEL;TIMEOUT" "COMMAND" ${ARGN})
+  if(NOT ARG_TIMEOUT)
+    set(ARG_TIMEOUT 300)
+  endif()
+  add_test(NAME ${name} COMMAND ${ARG_COMMAND})
+  set_tests_properties(${name} PROPERTIES LABELS ${ARG_LABEL} TIMEOUT ${ARG_TIMEOUT}
+    ENVIRONMENT "ARDOP_BUILD_DIR=${CMAKE_BINARY_DIR};ARDOP_SOURCE_DIR=${CMAKE_SOURCE_DIR}")
+endfunction()

@@ -1,0 +1,125 @@
+# ARDOP robot description: the single source of every dimension, limit and
+# calibration of the robot. Every process, the simulator and the firmware's
+# generated limits header read this file through services/description; no
+# other file repeats a number from it.
+#
+# Units: SI throughout (m, rad, s, kg, N·m) except where a key names its unit
+# (`_us` microseconds of servo pulse, `_kgcm` kilogram-centimetres as in the
+# paper). Source: ../shared/ardop-paper.md (Harithas & Mekali), section 2.
+#
+# Base frame of the whole stack: the neck base frame O_H0 of the paper, at the
+# pan servo on top of the 46 cm neck; x forward, y to the robot's left, z up.
+format_version: 1
+
+lengths:
+  # L0 (shoulder S0 axis to the S1 axis along the first DH z axis) is not given
+  # in the paper. We chose 5 cm from the proportions of the arm model (Fig. 6b):
+  # the S0 bracket is about the size of one servo body.
+  L0: 0.05
+  L1: 0.20          # upper arm, S1 to S2 (paper section 2.3, chosen optimum)
+  L2: 0.22          # forearm, S2 to wrist centre
+  l_eef: 0.08       # wrist centre to end-effector frame (gripper)
+  L_H0: 0.05        # head DH d of the pan joint (Table 1b)
+  L_H1: 0.034       # head DH r of the tilt joint (Table 1b)
+  neck: 0.46        # neck length; the shoulders sit at its foot (section 2.1)
+  shoulder_half_span: 0.38   # shoulder S0 axis from the sagittal plane (76/2 cm, section 2.4.1)
+
+# DH table of one arm (paper Table 1a) in the paper's convention
+# H = Rz(theta) Tz(d) Tx(r) Rx(alpha), theta = q + theta_offset.
+# Any number in this file may be written as an expression of numbers, `pi`
+# and the length names above with * and / (e.g. -pi/2, -L0, 2000/pi).
+arm_dh:
+  #  theta_offset  alpha    r     d
+  - [0,            -pi/2,   0,    -L0]
+  - [pi/2,         0,       L1,   0]
+  - [-pi/2,        -pi/2,   0,    0]
+  - [0,            pi/2,    0,    L2]
+  - [0,            -pi/2,   0,    0]
+  - [0,            0,       0,    l_eef]
+
+# DH table of the pan-tilt head (paper Table 1b); frame H2 is the camera body.
+head_dh:
+  - [0,            pi/2,    0,    L_H0]
+  - [0,            0,       L_H1, 0]
+
+# Arm base frames O_A0 in the base frame: pure translations (section 2.4.1),
+# left at +y, right at -y, both `neck` below the neck base.
+arms:
+  left:  {side: 1}
+  right: {side: -1}
+
+# Camera optical frame (z along the view, x right, y down) in DH frame H2.
+# At pan = tilt = 0, H2 has x forward, y up, z right (derived in
+# docs/architecture.md), so the optical axes are x_opt = z2, y_opt = -y2, z_opt = x2.
+camera_optical_in_h2:
+  - [0, 0, 1]
+  - [0, -1, 0]
+  - [1, 0, 0]
+
+# Joint limits. Position in rad (the theta of the DH tables, offsets excluded),
+# velocity in rad/s, acceleration in rad/s^2. The servos turn 180 degrees.
+# Grippers: servo angle, 0 = closed.
+joint_defaults:
+  position: [-pi/2, pi/2]
+  velocity: 2.0
+  acceleration: 8.0
+
+# Servo calibration defaults: pulse = zero_us + direction * us_per_rad * q,
+# clamped to [min_us, max_us]. 500–2500 us spans 180 degrees.
+servo_defaults:
+  us_per_rad: 2000/pi
+  zero_us: 1500
+  direction: 1
+  min_us: 500
+  max_us: 2500
+
+# The 16 servo channels of the Arduino Mega, in channel order. The two S1
+# motors of each arm (paper section 2.3) are mounted so that one signal drives
+# both through a Y lead: one channel per joint. Per-joint keys override the
+# defaults above.
+joints:
+  - {name: left_s0,   channel: 0}
+  - {name: left_s1,   channel: 1, stall_torque_motors: 2}
+  - {name: left_s2,   channel: 2}
+  - {name: left_s3,   channel: 3}
+  - {name: left_s4,   channel: 4}
+  - {name: left_s5,   channel: 5}
+  - {name: left_grip, channel: 6, position: [0.0, 1.2]}
+  - {name: right_s0,  channel: 7, direction: -1}
+  - {name: right_s1,  channel: 8, direction: -1, stall_torque_motors: 2}
+  - {name: right_s2,  channel: 9, direction: -1}
+  - {name: right_s3,  channel: 10, direction: -1}
+  - {name: right_s4,  channel: 11, direction: -1}
+  - {name: right_s5,  channel: 12, direction: -1}
+  - {name: right_grip, channel: 13, position: [0.0, 1.2]}
+  - {name: head_pan,  channel: 14}
+  - {name: head_tilt, channel: 15, position: [-pi/4, pi/4]}
+
+# Masses and torques (paper section 2.3).
+dynamics:
+  servo_mass: 0.064            # kg, every servo (m)
+  link_mass_per_length: 0.972  # kg/m, K of eq. 3 (9.72e-3 kg/cm)
+  payload_mass: 0.2            # kg, including the end-effector (m_p)
+  stall_torque_kgcm: 35        # per motor; S1 has two (stall_torque_motors)
+  efficiency: 0.7              # eta
+  worst_case_factor: 1.75      # torque margin of the worst-case analysis
+
+# Kinect v1 colour and depth (registered), 640x480. Intrinsics are the
+# well-known factory values; the real robot's calibration replaces them.
+camera:
+  width: 640
+  height: 480
+  fx: 525.0
+  fy: 525.0
+  cx: 319.5
+  cy: 239.5
+  distortion: [0, 0, 0, 0, 0]   # plumb_bob k1 k2 p1 p2 k3
+  depth_min: 0.5                # m
+  depth_max: 4.5                # m
+  rate: 30                      # Hz
+
+# Serial link to the Arduino Mega.
+serial:
+  baud: 1000000
+  link_watchdog: 0.1     # s without a valid frame before the board reacts
+  servo_period: 0.02     # s, 50 Hz servo frame

@@ -1,0 +1,1 @@
+# controller: see docs/architecture.md; its process is not built yet.

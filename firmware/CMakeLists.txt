@@ -1,0 +1,1 @@
+# firmware/: the ATmega2560 servo firmware, its protocol codec and simavr harness.

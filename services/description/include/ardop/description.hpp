@@ -1,0 +1,150 @@
+// The robot description: every dimension, limit and calibration of ARDOP, loaded
+// from config/ardop.yaml and validated once at start-up. Every process, the
+// simulator and the firmware's limits-header generator read the robot through
+// this one type, so nothing re-types a number from the file.
+//
+// Loading throws DescriptionError naming the file and the key on any missing or
+// invalid entry; a process must not start with a partial description.
+#pragma once
+
+#include <Eigen/Geometry>
+#include <array>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace ardop {
+
+class DescriptionError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+// One row of a DH table in the paper's convention:
+// H = Rz(theta) * Tz(d) * Tx(r) * Rx(alpha), with theta = q + theta_offset.
+struct DhRow {
+  double theta_offset;  // rad
+  double alpha;         // rad
+  double r;             // m (the common-normal length, often called a)
+  double d;             // m
+};
+
+struct Lengths {
+  double L0;                  // m
+  double L1;                  // m
+  double L2;                  // m
+  double l_eef;               // m
+  double L_H0;                // m
+  double L_H1;                // m
+  double neck;                // m
+  double shoulder_half_span;  // m
+};
+
+enum class ArmSide { kLeft = 0, kRight = 1 };
+constexpr int kArmCount = 2;
+constexpr int kArmJointCount = 6;   // s0..s5, the gripper is separate
+constexpr int kHeadJointCount = 2;  // pan, tilt
+
+struct ArmDescription {
+  std::string name;                           // "left" or "right"
+  int side;                                   // +1 left (+y), -1 right
+  Eigen::Isometry3d base_from_arm;            // O_A0 in the base frame O_H0
+  std::array<int, kArmJointCount> joint_ids;  // indices into RobotDescription::joints
+  int gripper_id;                             // index into RobotDescription::joints
+};
+
+struct JointLimits {
+  double min_position;      // rad
+  double max_position;      // rad
+  double max_velocity;      // rad/s
+  double max_acceleration;  // rad/s^2
+
+  bool contains(double position_rad) const {
+    return position_rad >= min_position && position_rad <= max_position;
+  }
+};
+
+// Servo calibration: pulse_us = zero_us + direction * us_per_rad * position_rad.
+struct ServoCalibration {
+  int channel;        // 0..15 on the Arduino Mega
+  double us_per_rad;  // us/rad
+  double zero_us;     // us at position 0
+  int direction;      // +1 or -1
+  double min_us;      // us, hard lower bound of the pulse
+  double max_us;      // us, hard upper bound of the pulse
+
+  double pulse_us(double position_rad) const {
+    return zero_us + direction * us_per_rad * position_rad;
+  }
+  double position_rad(double pulse) const { return (pulse - zero_us) / (direction * us_per_rad); }
+};
+
+struct JointDescription {
+  std::string name;  // e.g. "left_s1"
+  JointLimits limits;
+  ServoCalibration servo;
+  int stall_torque_motors;  // servos acting on this joint (2 at S1)
+};
+
+struct Dynamics {
+  double servo_mass;            // kg
+  double link_mass_per_length;  // kg/m (K of the paper's eq. 3)
+  double payload_mass;          // kg
+  double stall_torque_kgcm;     // kg·cm per motor
+  double efficiency;            // 1
+  double worst_case_factor;     // 1
+  double stall_torque_nm() const { return stall_torque_kgcm * 9.80665 / 100.0; }
+};
+
+struct CameraDescription {
+  int width;                         // px
+  int height;                        // px
+  double fx, fy, cx, cy;             // px
+  std::array<double, 5> distortion;  // plumb_bob k1 k2 p1 p2 k3
+  double depth_min;                  // m
+  double depth_max;                  // m
+  double rate;                       // Hz
+  Eigen::Matrix3d optical_in_h2;     // rotation of the optical frame in DH frame H2
+};
+
+struct SerialDescription {
+  int baud;              // bit/s
+  double link_watchdog;  // s
+  double servo_period;   // s
+};
+
+struct RobotDescription {
+  std::string source_path;  // file it was loaded from
+  std::string yaml_text;    // the file's exact text, republished on the bus
+  int format_version;
+
+  Lengths lengths;
+  std::array<DhRow, kArmJointCount> arm_dh;
+  std::array<DhRow, kHeadJointCount> head_dh;
+  std::array<ArmDescription, kArmCount> arms;  // indexed by ArmSide
+  std::array<int, kHeadJointCount> head_joint_ids;
+  std::vector<JointDescription> joints;  // in servo channel order
+  Dynamics dynamics;
+  CameraDescription camera;
+  SerialDescription serial;
+
+  const ArmDescription& arm(ArmSide side) const { return arms[static_cast<int>(side)]; }
+  // Index of the joint with this name, or -1.
+  int find_joint(const std::string& name) const;
+  // The joint with this name; throws DescriptionError if there is none.
+  const JointDescription& joint(const std::string& name) const;
+};
+
+// Loads and validates a description file. Throws DescriptionError("<path>: <key>: <problem>").
+RobotDescription load_robot_description(const std::string& path);
+// The same from text already in memory; `source_name` is used in error messages.
+RobotDescription parse_robot_description(const std::string& yaml_text,
+                                         const std::string& source_name);
+// $ARDOP_CONFIG if set, else the config/ardop.yaml of the source tree this was built from.
+std::string default_robot_description_path();
+
+// Evaluates a number written in the description: numbers, `pi` and length names
+// combined with unary minus, * and /. Throws DescriptionError on anything else.
+double evaluate_expression(const std::string& text, const Lengths* lengths);
+
+}  // namespace ardop

@@ -1,0 +1,1 @@
+# sim_ode: see docs/architecture.md; its process is not built yet.
