@@ -26,3 +26,17 @@ function(ardop_script_test name)
   set_tests_properties(${name} PROPERTIES LABELS ${ARG_LABEL} TIMEOUT ${ARG_TIMEOUT}
     ENVIRONMENT "ARDOP_BUILD_DIR=${CMAKE_BINARY_DIR};ARDOP_SOURCE_DIR=${CMAKE_SOURCE_DIR}")
 endfunction()
+
+# ardop_bench(<name> SOURCES <files...> [LIBS <targets...>]): a benchmark program
+# build/bench/bin/bench_<name>; `make bench` runs it as `bench_<name> --out
+# build/bench/<name>.json` and it must write its figures there as one flat JSON
+# object whose keys name the figure and its unit (e.g. ik_analytic_median_us).
+function(ardop_bench name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;LIBS" ${ARGN})
+  add_executable(bench_${name} ${ARG_SOURCES})
+  target_link_libraries(bench_${name} PRIVATE ${ARG_LIBS})
+  target_compile_definitions(bench_${name} PRIVATE
+    ARDOP_ROBOT_DESCRIPTION="${ARDOP_ROBOT_DESCRIPTION}"
+    ARDOP_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+  set_target_properties(bench_${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bench/bin)
+endfunction()
