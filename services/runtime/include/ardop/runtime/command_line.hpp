@@ -1,0 +1,61 @@
+// Command-line options shared by every ARDOP process: --help, --lcm-url and
+// --config are always there; a process adds its own before parsing.
+//
+//   CommandLine cli("ardop-motion", "Kinematics, IK and planning service.");
+//   double budget_s = 0.05;
+//   cli.add_option("--time-budget", &budget_s, "s, default planning time budget");
+//   if (auto exit_code = cli.parse(argc, argv)) return *exit_code;
+#pragma once
+
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace ardop::runtime {
+
+class CommandLine {
+ public:
+  CommandLine(std::string program, std::string summary);
+
+  void add_option(const std::string& name, std::string* value, const std::string& help);
+  void add_option(const std::string& name, double* value, const std::string& help);
+  void add_option(const std::string& name, int* value, const std::string& help);
+  void add_flag(const std::string& name, bool* value, const std::string& help);
+  // Describes positional arguments in the usage line, e.g. "[CHANNEL]".
+  void set_positional_usage(const std::string& usage, size_t min_count, size_t max_count);
+
+  // Parses argv. Returns an exit code when the process should stop now: 0 after
+  // --help (usage printed on stdout), 2 after a bad option (error on stderr).
+  std::optional<int> parse(int argc, char** argv);
+
+  const std::string& program() const { return program_; }
+  // The LCM URL: --lcm-url, else $LCM_DEFAULT_URL, else "" (LCM's own default).
+  const std::string& lcm_url() const { return lcm_url_; }
+  // The robot description path: --config, else $ARDOP_CONFIG, else the source tree's.
+  const std::string& config_path() const { return config_path_; }
+  const std::vector<std::string>& positional() const { return positional_; }
+  std::string usage() const;
+
+ private:
+  struct Option {
+    std::string name;
+    std::string help;
+    std::string default_text;
+    bool takes_value;
+    std::function<bool(const std::string&)> set;  // false: value not understood
+  };
+  void add(Option option);
+
+  std::string program_;
+  std::string summary_;
+  std::vector<Option> options_;
+  std::string lcm_url_;
+  std::string config_path_;
+  std::vector<std::string> positional_;
+  std::string positional_usage_;
+  size_t positional_min_ = 0;
+  size_t positional_max_ = 0;
+};
+
+}  // namespace ardop::runtime

@@ -1,0 +1,201 @@
+// The process runtime every ARDOP process is built on. A Node owns the LCM
+// instance, the loaded robot description and the event loop; it gives:
+//  - checked subscriptions: every decode must consume the whole buffer and
+//    match the type's fingerprint; a malformed message is counted, logged at
+//    most once per second per channel, dropped, and never fatal;
+//  - newest-wins mailboxes for control inputs, counting what they overwrite;
+//  - a 1 Hz heartbeat on ARDOP_HEALTH with per-channel received, decode-error
+//    and dropped counts, and the robot description on ARDOP_ROBOT_DESCRIPTION
+//    every 5 s, so every log carries the configuration it was made with;
+//  - timers with absolute deadlines, and a loop that sleeps in poll() on the
+//    LCM file descriptor until the next message or deadline (no busy-spinning);
+//  - clean shutdown on SIGINT/SIGTERM.
+//
+//   int main(int argc, char** argv) {
+//     CommandLine cli("ardop-foo", "What it does.");
+//     return run_process(cli, argc, argv, [](Node& node) {
+//       node.subscribe<ardop::joint_state_t>("ARDOP_JOINT_STATE", [&](const auto& msg) {...});
+//       node.every(0.1, [&] { ... });
+//       return node.spin();
+//     });
+//   }
+#pragma once
+
+#include <lcm/lcm-cpp.hpp>
+
+#include <chrono>
+#include <functional>
+#include <map>
+#include <memory>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "ardop/description.hpp"
+#include "ardop/heartbeat_t.hpp"
+#include "ardop/runtime/command_line.hpp"
+#include "ardop/runtime/log.hpp"
+
+namespace ardop::runtime {
+
+// The channel names of the message catalogue (docs/architecture.md).
+namespace channels {
+inline constexpr const char* kJointState = "ARDOP_JOINT_STATE";
+inline constexpr const char* kTrajectory = "ARDOP_TRAJECTORY";
+inline constexpr const char* kJointTarget = "ARDOP_JOINT_TARGET";
+inline constexpr const char* kControllerStatus = "ARDOP_CONTROLLER_STATUS";
+inline constexpr const char* kEstop = "ARDOP_ESTOP";
+inline constexpr const char* kArm = "ARDOP_ARM";
+inline constexpr const char* kIkRequest = "ARDOP_IK_REQUEST";
+inline constexpr const char* kIkResponse = "ARDOP_IK_RESPONSE";
+inline constexpr const char* kPlanRequest = "ARDOP_PLAN_REQUEST";
+inline constexpr const char* kPlanResponse = "ARDOP_PLAN_RESPONSE";
+inline constexpr const char* kKinectDepth = "KINECT_DEPTH";
+inline constexpr const char* kKinectRgb = "KINECT_RGB";
+inline constexpr const char* kKinectInfo = "KINECT_INFO";
+inline constexpr const char* kOctomap = "ARDOP_OCTOMAP";
+inline constexpr const char* kDetections = "ARDOP_DETECTIONS";
+inline constexpr const char* kHealth = "ARDOP_HEALTH";
+inline constexpr const char* kRobotDescription = "ARDOP_ROBOT_DESCRIPTION";
+inline constexpr const char* kSimGroundTruth = "SIM_GROUND_TRUTH";
+}  // namespace channels
+
+// A fatal start-up problem, reported as one line by run_process.
+class StartupError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+// Newest wins: a control input that is not consumed before the next one
+// arrives is replaced, and the replacement is counted as dropped.
+// Single-threaded: LCM handlers run inside Node::spin().
+template <class T>
+class Mailbox {
+ public:
+  void put(const T& value) {
+    if (full_) ++overwritten_;
+    value_ = value;
+    full_ = true;
+  }
+  // Moves the newest value out; false if nothing arrived since the last take.
+  bool take(T* out) {
+    if (!full_) return false;
+    *out = std::move(value_);
+    full_ = false;
+    return true;
+  }
+  bool empty() const { return !full_; }
+  int64_t overwritten() const { return overwritten_; }
+
+ private:
+  T value_{};
+  bool full_ = false;
+  int64_t overwritten_ = 0;
+};
+
+struct ChannelCounters {
+  int64_t received = 0;
+  int64_t decode_errors = 0;
+  std::function<int64_t()> dropped;  // from the channel's mailbox, if any
+};
+
+class Node {
+ public:
+  using Clock = std::chrono::steady_clock;
+
+  // Loads the robot description (--config) and starts LCM (--lcm-url); throws
+  // StartupError or DescriptionError with a one-line explanation and fix.
+  Node(const CommandLine& cli);
+  ~Node();
+  Node(const Node&) = delete;
+  Node& operator=(const Node&) = delete;
+
+  const std::string& name() const { return name_; }
+  const RobotDescription& robot() const { return robot_; }
+  lcm::LCM& lcm() { return *lcm_; }
+
+  // Calls handler(msg) for every well-formed message of type Msg on channel.
+  template <class Msg>
+  void subscribe(const std::string& channel, std::function<void(const Msg&)> handler);
+  // Puts every well-formed message into box (newest wins); box must outlive the node.
+  template <class Msg>
+  void subscribe(const std::string& channel, Mailbox<Msg>* box);
+
+  template <class Msg>
+  void publish(const std::string& channel, const Msg& msg) {
+    lcm_->publish(channel, &msg);
+  }
+
+  // Calls fn every period_s seconds on absolute deadlines (missed ones are skipped, not bunched).
+  void every(double period_s, std::function<void()> fn);
+
+  // What the heartbeat reports (heartbeat_t::STATE_*), with one line of status.
+  void set_state(int8_t state, const std::string& status_text);
+
+  // Runs the loop until stop() or SIGINT/SIGTERM; returns the exit code (0).
+  int spin();
+  // Handles what is ready and due now, waiting at most timeout_s; false once stopping.
+  bool spin_once(double timeout_s);
+  void stop() { stop_requested_ = true; }
+  bool stopping() const;
+
+  double uptime_s() const;
+  const std::map<std::string, ChannelCounters>& counters() const { return counters_; }
+
+ private:
+  struct Timer {
+    std::chrono::nanoseconds period;
+    Clock::time_point deadline;
+    std::function<void()> fn;
+  };
+  struct Subscriber {
+    Node* node;
+    std::string channel;
+    std::function<bool(const lcm::ReceiveBuffer*)> decode_and_handle;  // false: malformed
+    Clock::time_point last_error_log{};
+    int64_t errors_since_log = 0;
+  };
+  static void on_message(const lcm::ReceiveBuffer* buffer, const std::string& channel,
+                         Subscriber* subscriber);
+  void add_subscriber(const std::string& channel,
+                      std::function<bool(const lcm::ReceiveBuffer*)> decode_and_handle);
+  void publish_heartbeat();
+  void publish_description();
+  void run_due_timers();
+
+  std::string name_;
+  RobotDescription robot_;
+  std::unique_ptr<lcm::LCM> lcm_;
+  Clock::time_point start_;
+  std::vector<Timer> timers_;
+  std::vector<std::unique_ptr<Subscriber>> subscribers_;
+  std::map<std::string, ChannelCounters> counters_;
+  int8_t state_ = heartbeat_t::STATE_STARTING;
+  std::string status_text_;
+  bool stop_requested_ = false;
+};
+
+// Parses the command line, builds the Node and runs body(node). Start-up
+// errors (bad option, bad description, no LCM) become one line on stderr and
+// exit code 2 (usage) or 1; an exception escaping body is logged, exit code 1.
+int run_process(CommandLine& cli, int argc, char** argv, const std::function<int(Node&)>& body);
+
+template <class Msg>
+void Node::subscribe(const std::string& channel, std::function<void(const Msg&)> handler) {
+  add_subscriber(channel, [handler](const lcm::ReceiveBuffer* buffer) {
+    Msg msg;
+    if (msg.decode(buffer->data, 0, buffer->data_size) != static_cast<int>(buffer->data_size)) {
+      return false;
+    }
+    handler(msg);
+    return true;
+  });
+}
+
+template <class Msg>
+void Node::subscribe(const std::string& channel, Mailbox<Msg>* box) {
+  subscribe<Msg>(channel, [box](const Msg& msg) { box->put(msg); });
+  counters_[channel].dropped = [box] { return box->overwritten(); };
+}
+
+}  // namespace ardop::runtime

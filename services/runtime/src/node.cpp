@@ -1,0 +1,247 @@
+// The process runtime: LCM start-up with an explained failure, checked
+// decoding, heartbeat and description publishing, timers, and the poll loop.
+#include "ardop/runtime/node.hpp"
+
+#include <fcntl.h>
+#include <poll.h>
+#include <signal.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
+
+#include "ardop/robot_description_t.hpp"
+
+namespace ardop::runtime {
+namespace {
+
+constexpr double kHeartbeatPeriod_s = 1.0;
+constexpr double kDescriptionPeriod_s = 5.0;
+constexpr std::chrono::seconds kDecodeErrorLogInterval{1};
+constexpr int kMaxMessagesPerWake = 1000;  // bound the drain so timers still run under flood
+
+std::atomic<int> g_signal{0};
+int g_wake_pipe[2] = {-1, -1};
+
+extern "C" void on_signal(int signal_number) {
+  g_signal = signal_number;
+  const char byte = 1;
+  // A full pipe already guarantees a wake-up, so the result is not needed.
+  [[maybe_unused]] ssize_t written = write(g_wake_pipe[1], &byte, 1);
+}
+
+void install_signal_handlers() {
+  if (g_wake_pipe[0] < 0) {
+    if (pipe2(g_wake_pipe, O_NONBLOCK | O_CLOEXEC) != 0) {
+      throw StartupError(std::string("cannot create the signal pipe: ") + std::strerror(errno));
+    }
+  }
+  struct sigaction action {};
+  action.sa_handler = on_signal;
+  sigemptyset(&action.sa_mask);
+  sigaction(SIGINT, &action, nullptr);
+  sigaction(SIGTERM, &action, nullptr);
+  signal(SIGPIPE, SIG_IGN);
+}
+
+// Starts LCM with its stderr chatter captured, so a failure is explained in
+// one line with the fix instead of LCM's multi-line message.
+std::unique_ptr<lcm::LCM> start_lcm(const std::string& url) {
+  std::fflush(stderr);
+  const int saved_stderr = dup(STDERR_FILENO);
+  FILE* captured = std::tmpfile();
+  if (captured != nullptr) dup2(fileno(captured), STDERR_FILENO);
+  auto instance = std::make_unique<lcm::LCM>(url);
+  std::fflush(stderr);
+  dup2(saved_stderr, STDERR_FILENO);
+  close(saved_stderr);
+  std::string chatter;
+  if (captured != nullptr) {
+    std::rewind(captured);
+    char buffer[512];
+    size_t n;
+    while ((n = std::fread(buffer, 1, sizeof buffer, captured)) > 0) chatter.append(buffer, n);
+    std::fclose(captured);
+  }
+  if (instance->good()) return instance;
+  const std::string shown = url.empty() ? "the default URL (udpm://239.255.76.67:7667)" : url;
+  if (chatter.find("multicast route") != std::string::npos ||
+      chatter.find("No route") != std::string::npos ||
+      chatter.find("unreachable") != std::string::npos) {
+    throw StartupError("LCM cannot start on " + shown +
+                       ": no multicast route. Fix: `sudo ip link set lo multicast on && sudo ip "
+                       "route add 224.0.0.0/4 dev lo` (one host), or pass --lcm-url "
+                       "(e.g. memq:// inside one process), or run under tools/netns-run");
+  }
+  std::string first_line = chatter.substr(0, chatter.find('\n'));
+  throw StartupError("LCM cannot start on " + shown +
+                     (first_line.empty() ? "" : " (" + first_line + ")") +
+                     ". Check --lcm-url (e.g. udpm://239.255.76.67:7667?ttl=0) and the network");
+}
+
+std::string hostname() {
+  char name[256] = {0};
+  gethostname(name, sizeof name - 1);
+  return name;
+}
+
+}  // namespace
+
+Node::Node(const CommandLine& cli) : name_(cli.program()), start_(Clock::now()) {
+  set_log_name(name_);
+  robot_ = load_robot_description(cli.config_path());
+  install_signal_handlers();
+  lcm_ = start_lcm(cli.lcm_url());
+  every(kHeartbeatPeriod_s, [this] { publish_heartbeat(); });
+  every(kDescriptionPeriod_s, [this] { publish_description(); });
+  ARDOP_LOG_INFO("started: robot description %s, LCM %s", robot_.source_path.c_str(),
+                 cli.lcm_url().empty() ? "default URL" : cli.lcm_url().c_str());
+}
+
+Node::~Node() = default;
+
+void Node::on_message(const lcm::ReceiveBuffer* buffer, const std::string& channel,
+                      Subscriber* subscriber) {
+  Node& node = *subscriber->node;
+  ChannelCounters& counters = node.counters_[channel];
+  ++counters.received;
+  if (subscriber->decode_and_handle(buffer)) return;
+  ++counters.decode_errors;
+  ++subscriber->errors_since_log;
+  const Clock::time_point now = Clock::now();
+  if (now - subscriber->last_error_log >= kDecodeErrorLogInterval) {
+    ARDOP_LOG_WARN("%s: dropped %lld malformed or wrong-type message(s) (%u bytes last), %lld in all",
+                   channel.c_str(), static_cast<long long>(subscriber->errors_since_log),
+                   buffer->data_size, static_cast<long long>(counters.decode_errors));
+    subscriber->errors_since_log = 0;
+    subscriber->last_error_log = now;
+  }
+}
+
+void Node::add_subscriber(const std::string& channel,
+                          std::function<bool(const lcm::ReceiveBuffer*)> decode_and_handle) {
+  auto subscriber = std::make_unique<Subscriber>();
+  subscriber->node = this;
+  subscriber->channel = channel;
+  subscriber->decode_and_handle = std::move(decode_and_handle);
+  lcm_->subscribeFunction(channel, &Node::on_message, subscriber.get());
+  counters_[channel];
+  subscribers_.push_back(std::move(subscriber));
+}
+
+void Node::every(double period_s, std::function<void()> fn) {
+  const auto period = std::chrono::duration_cast<std::chrono::nanoseconds>(
+      std::chrono::duration<double>(period_s));
+  timers_.push_back(Timer{period, Clock::now(), std::move(fn)});
+}
+
+void Node::set_state(int8_t state, const std::string& status_text) {
+  if (state != state_ || status_text != status_text_) {
+    ARDOP_LOG_INFO("state %d: %s", state, status_text.c_str());
+  }
+  state_ = state;
+  status_text_ = status_text;
+}
+
+double Node::uptime_s() const {
+  return std::chrono::duration<double>(Clock::now() - start_).count();
+}
+
+bool Node::stopping() const { return stop_requested_ || g_signal != 0; }
+
+void Node::publish_heartbeat() {
+  heartbeat_t beat;
+  beat.utime = now_utime();
+  beat.process = name_;
+  beat.hostname = hostname();
+  beat.pid = getpid();
+  beat.state = state_;
+  beat.status_text = status_text_;
+  beat.uptime_s = uptime_s();
+  for (const auto& [channel, counters] : counters_) {
+    beat.channel.push_back(channel);
+    beat.received.push_back(counters.received);
+    beat.decode_errors.push_back(counters.decode_errors);
+    beat.dropped.push_back(counters.dropped ? counters.dropped() : 0);
+  }
+  beat.num_channels = static_cast<int32_t>(beat.channel.size());
+  publish(channels::kHealth, beat);
+}
+
+void Node::publish_description() {
+  robot_description_t msg;
+  msg.utime = now_utime();
+  msg.process = name_;
+  msg.source_path = robot_.source_path;
+  msg.yaml_text = robot_.yaml_text;
+  publish(channels::kRobotDescription, msg);
+}
+
+void Node::run_due_timers() {
+  const Clock::time_point now = Clock::now();
+  for (Timer& timer : timers_) {
+    if (now < timer.deadline) continue;
+    timer.fn();
+    // Next absolute deadline after now: a late tick does not cause a burst.
+    do {
+      timer.deadline += timer.period;
+    } while (timer.deadline <= now);
+  }
+}
+
+bool Node::spin_once(double timeout_s) {
+  if (stopping()) return false;
+  if (state_ == heartbeat_t::STATE_STARTING) state_ = heartbeat_t::STATE_RUNNING;
+  Clock::time_point wake = Clock::now() + std::chrono::duration_cast<Clock::duration>(
+                                              std::chrono::duration<double>(timeout_s));
+  for (const Timer& timer : timers_) wake = std::min(wake, timer.deadline);
+  const auto wait = std::chrono::duration_cast<std::chrono::milliseconds>(wake - Clock::now());
+  pollfd fds[2] = {{lcm_->getFileno(), POLLIN, 0}, {g_wake_pipe[0], POLLIN, 0}};
+  // Round up so we never wake just before a deadline and spin.
+  const int wait_ms = wait.count() < 0 ? 0 : static_cast<int>(wait.count()) + 1;
+  const int ready = poll(fds, 2, wait_ms);
+  if (ready > 0 && (fds[0].revents & POLLIN)) {
+    for (int i = 0; i < kMaxMessagesPerWake && lcm_->handleTimeout(0) > 0; ++i) {
+    }
+  }
+  if (ready > 0 && (fds[1].revents & POLLIN)) {
+    char drain[16];
+    while (read(g_wake_pipe[0], drain, sizeof drain) > 0) {
+    }
+  }
+  run_due_timers();
+  return !stopping();
+}
+
+int Node::spin() {
+  ARDOP_LOG_INFO("running");
+  while (spin_once(1.0)) {
+  }
+  state_ = heartbeat_t::STATE_STOPPING;
+  status_text_ = g_signal != 0 ? std::string("stopping on ") + strsignal(g_signal) : "stopping";
+  publish_heartbeat();
+  ARDOP_LOG_INFO("%s", status_text_.c_str());
+  return 0;
+}
+
+int run_process(CommandLine& cli, int argc, char** argv, const std::function<int(Node&)>& body) {
+  set_log_name(cli.program());
+  if (const auto exit_code = cli.parse(argc, argv)) return *exit_code;
+  std::unique_ptr<Node> node;
+  try {
+    node = std::make_unique<Node>(cli);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "%s: error: %s\n", cli.program().c_str(), e.what());
+    return 1;
+  }
+  try {
+    return body(*node);
+  } catch (const std::exception& e) {
+    ARDOP_LOG_ERROR("fatal: %s", e.what());
+    return 1;
+  }
+}
+
+}  // namespace ardop::runtime

@@ -1,0 +1,161 @@
+// The process runtime on LCM's memq:// bus (one process, no network): checked
+// decoding, newest-wins mailboxes, heartbeat counters, description publishing,
+// timers and stopping.
+#include <gtest/gtest.h>
+
+#include <vector>
+
+#include "ardop/arm_request_t.hpp"
+#include "ardop/joint_state_t.hpp"
+#include "ardop/robot_description_t.hpp"
+#include "ardop/runtime/node.hpp"
+
+namespace {
+
+using ardop::runtime::CommandLine;
+using ardop::runtime::Mailbox;
+using ardop::runtime::Node;
+
+std::unique_ptr<Node> make_node() {
+  static CommandLine cli("ardop-test", "A test.");
+  std::string url = "--lcm-url=memq://";
+  std::string config = std::string("--config=") + ARDOP_ROBOT_DESCRIPTION;
+  char* argv[] = {const_cast<char*>("ardop-test"), url.data(), config.data()};
+  EXPECT_EQ(cli.parse(3, argv), std::nullopt);
+  return std::make_unique<Node>(cli);
+}
+
+ardop::joint_state_t joint_state(double position) {
+  ardop::joint_state_t msg;
+  msg.utime = ardop::runtime::now_utime();
+  msg.num_joints = 1;
+  msg.name = {"left_s0"};
+  msg.position = {position};
+  msg.velocity = {0.0};
+  msg.effort = {0.0};
+  return msg;
+}
+
+void spin_for(Node& node, double seconds) {
+  const auto end = Node::Clock::now() + std::chrono::duration_cast<Node::Clock::duration>(
+                                            std::chrono::duration<double>(seconds));
+  while (Node::Clock::now() < end) node.spin_once(0.01);
+}
+
+TEST(Mailbox, NewestWinsAndOverwritesAreCounted) {
+  Mailbox<int> box;
+  int value = 0;
+  EXPECT_FALSE(box.take(&value));
+  box.put(1);
+  box.put(2);
+  box.put(3);
+  EXPECT_TRUE(box.take(&value));
+  EXPECT_EQ(value, 3);
+  EXPECT_FALSE(box.take(&value));
+  EXPECT_EQ(box.overwritten(), 2);
+}
+
+TEST(Node, DeliversWellFormedMessages) {
+  auto node = make_node();
+  std::vector<double> seen;
+  node->subscribe<ardop::joint_state_t>(
+      "ARDOP_JOINT_STATE", [&](const ardop::joint_state_t& m) { seen.push_back(m.position[0]); });
+  node->publish("ARDOP_JOINT_STATE", joint_state(0.5));
+  node->publish("ARDOP_JOINT_STATE", joint_state(-0.25));
+  spin_for(*node, 0.05);
+  ASSERT_EQ(seen.size(), 2u);
+  EXPECT_DOUBLE_EQ(seen[0], 0.5);
+  EXPECT_DOUBLE_EQ(seen[1], -0.25);
+  EXPECT_EQ(node->counters().at("ARDOP_JOINT_STATE").received, 2);
+  EXPECT_EQ(node->counters().at("ARDOP_JOINT_STATE").decode_errors, 0);
+}
+
+TEST(Node, CountsAndDropsGarbageTruncatedAndWrongTypeMessages) {
+  auto node = make_node();
+  int delivered = 0;
+  node->subscribe<ardop::joint_state_t>("ARDOP_JOINT_STATE",
+                                        [&](const ardop::joint_state_t&) { ++delivered; });
+  const std::string garbage = "definitely not a joint state";
+  node->lcm().publish("ARDOP_JOINT_STATE", garbage.data(), garbage.size());
+  // A valid message cut short, and one with trailing bytes.
+  const ardop::joint_state_t good = joint_state(1.0);
+  std::vector<uint8_t> bytes(good.getEncodedSize() + 3);
+  good.encode(bytes.data(), 0, good.getEncodedSize());
+  node->lcm().publish("ARDOP_JOINT_STATE", bytes.data(), good.getEncodedSize() - 5);
+  node->lcm().publish("ARDOP_JOINT_STATE", bytes.data(), bytes.size());
+  ardop::arm_request_t wrong_type;
+  wrong_type.utime = 1;
+  wrong_type.arm = true;
+  wrong_type.source = "test";
+  node->publish("ARDOP_JOINT_STATE", wrong_type);
+  node->publish("ARDOP_JOINT_STATE", good);
+  testing::internal::CaptureStderr();
+  spin_for(*node, 0.05);
+  const std::string log = testing::internal::GetCapturedStderr();
+  EXPECT_EQ(delivered, 1);
+  EXPECT_EQ(node->counters().at("ARDOP_JOINT_STATE").received, 5);
+  EXPECT_EQ(node->counters().at("ARDOP_JOINT_STATE").decode_errors, 4);
+  // Logged, but at most once per second per channel.
+  EXPECT_NE(log.find("ARDOP_JOINT_STATE: dropped"), std::string::npos) << log;
+  EXPECT_EQ(log.find("dropped"), log.rfind("dropped")) << log;
+}
+
+TEST(Node, HeartbeatReportsCountersIncludingMailboxDrops) {
+  auto node = make_node();
+  Mailbox<ardop::joint_state_t> box;
+  node->subscribe("ARDOP_JOINT_STATE", &box);
+  std::vector<ardop::heartbeat_t> beats;
+  node->subscribe<ardop::heartbeat_t>("ARDOP_HEALTH",
+                                      [&](const ardop::heartbeat_t& b) { beats.push_back(b); });
+  for (int i = 0; i < 4; ++i) node->publish("ARDOP_JOINT_STATE", joint_state(i));
+  const std::string junk = "xx";
+  node->lcm().publish("ARDOP_JOINT_STATE", junk.data(), junk.size());
+  testing::internal::CaptureStderr();
+  spin_for(*node, 1.2);  // the first beat at start, the second after 1 s
+  testing::internal::GetCapturedStderr();
+  ASSERT_GE(beats.size(), 2u);
+  const ardop::heartbeat_t& beat = beats.back();
+  EXPECT_EQ(beat.process, "ardop-test");
+  EXPECT_EQ(beat.state, int8_t{ardop::heartbeat_t::STATE_RUNNING});  // copy: LCM consts have no definition
+  bool found = false;
+  for (int i = 0; i < beat.num_channels; ++i) {
+    if (beat.channel[i] != "ARDOP_JOINT_STATE") continue;
+    found = true;
+    EXPECT_EQ(beat.received[i], 5);
+    EXPECT_EQ(beat.decode_errors[i], 1);
+    EXPECT_EQ(beat.dropped[i], 3);  // four arrived, none taken: three overwritten
+  }
+  EXPECT_TRUE(found);
+  ardop::joint_state_t newest;
+  ASSERT_TRUE(box.take(&newest));
+  EXPECT_DOUBLE_EQ(newest.position[0], 3.0);
+}
+
+TEST(Node, PublishesTheRobotDescriptionItLoaded) {
+  auto node = make_node();
+  std::vector<ardop::robot_description_t> seen;
+  node->subscribe<ardop::robot_description_t>(
+      "ARDOP_ROBOT_DESCRIPTION", [&](const ardop::robot_description_t& m) { seen.push_back(m); });
+  spin_for(*node, 0.05);
+  ASSERT_EQ(seen.size(), 1u);
+  EXPECT_EQ(seen[0].yaml_text, node->robot().yaml_text);
+  EXPECT_EQ(seen[0].source_path, ARDOP_ROBOT_DESCRIPTION);
+  EXPECT_EQ(ardop::parse_robot_description(seen[0].yaml_text, "bus").lengths.L2,
+            node->robot().lengths.L2);
+}
+
+TEST(Node, TimersKeepTheirPeriodAndStopEndsSpin) {
+  auto node = make_node();
+  int ticks = 0;
+  node->every(0.02, [&] {
+    if (++ticks == 10) node->stop();
+  });
+  const auto start = Node::Clock::now();
+  EXPECT_EQ(node->spin(), 0);
+  const double elapsed = std::chrono::duration<double>(Node::Clock::now() - start).count();
+  EXPECT_EQ(ticks, 10);
+  // Ten ticks on absolute deadlines starting now: nine periods at least.
+  EXPECT_GE(elapsed, 9 * 0.02 - 1e-3);
+}
+
+}  // namespace
