@@ -148,10 +148,8 @@ TEST(Description, MissingArmAndJointAreNamed) {
 TEST(Description, WrongValuesAreNamed) {
   const std::string text = read_file(ARDOP_ROBOT_DESCRIPTION);
   const std::vector<std::pair<std::vector<std::string>, std::string>> bad = {
-      {{"lengths", "L1"}, "-0.2"},
-      {{"lengths", "L2"}, "banana"},
-      {{"serial", "baud"}, "1.5"},
-      {{"camera", "fx"}, "0"},
+      {{"lengths", "L1"}, "-0.2"},          {{"lengths", "L2"}, "banana"},
+      {{"serial", "baud"}, "1.5"},          {{"camera", "fx"}, "0"},
       {{"dynamics", "servo_mass"}, ".nan"},
   };
   for (const auto& [path, value] : bad) {

@@ -42,10 +42,11 @@ int main(int argc, char** argv) {
         if (++seen >= count) node.stop();
       });
     } else if (mode == "heartbeat") {
-      node.subscribe<ardop::heartbeat_t>(
-          ardop::runtime::channels::kHealth, [&](const ardop::heartbeat_t& beat) {
-            if (beat.process == target && ++seen >= count) node.stop();
-          });
+      node.subscribe<ardop::heartbeat_t>(ardop::runtime::channels::kHealth,
+                                         [&](const ardop::heartbeat_t& beat) {
+                                           if (beat.process == target && ++seen >= count)
+                                             node.stop();
+                                         });
     } else {
       std::fprintf(stderr, "bus_probe: unknown mode '%s'\n", mode.c_str());
       return 2;

@@ -116,7 +116,8 @@ TEST(Node, HeartbeatReportsCountersIncludingMailboxDrops) {
   ASSERT_GE(beats.size(), 2u);
   const ardop::heartbeat_t& beat = beats.back();
   EXPECT_EQ(beat.process, "ardop-test");
-  EXPECT_EQ(beat.state, int8_t{ardop::heartbeat_t::STATE_RUNNING});  // copy: LCM consts have no definition
+  EXPECT_EQ(beat.state,
+            int8_t{ardop::heartbeat_t::STATE_RUNNING});  // copy: LCM consts have no definition
   bool found = false;
   for (int i = 0; i < beat.num_channels; ++i) {
     if (beat.channel[i] != "ARDOP_JOINT_STATE") continue;

@@ -44,10 +44,10 @@ class ExpressionParser {
     skip_space();
     const size_t start = pos_;
     if (std::isdigit(static_cast<unsigned char>(peek())) || peek() == '.') {
-      while (pos_ < text_.size() && (std::isalnum(static_cast<unsigned char>(text_[pos_])) ||
-                                     text_[pos_] == '.' ||
-                                     ((text_[pos_] == '-' || text_[pos_] == '+') &&
-                                      (text_[pos_ - 1] == 'e' || text_[pos_ - 1] == 'E')))) {
+      while (pos_ < text_.size() &&
+             (std::isalnum(static_cast<unsigned char>(text_[pos_])) || text_[pos_] == '.' ||
+              ((text_[pos_] == '-' || text_[pos_] == '+') &&
+               (text_[pos_ - 1] == 'e' || text_[pos_ - 1] == 'E')))) {
         ++pos_;
       }
       const std::string number = text_.substr(start, pos_ - start);
@@ -274,10 +274,12 @@ RobotDescription parse_robot_description(const std::string& yaml_text,
     s.channel = reader.integer(reader.child(j, key, "channel"), jkey + ".channel");
     if (s.channel < 0 || s.channel > 15) reader.fail(jkey + ".channel", "must be 0..15");
     if (!channels.insert(s.channel).second) reader.fail(jkey + ".channel", "channel used twice");
-    if (s.channel != static_cast<int>(i)) reader.fail(jkey + ".channel", "joints must be listed in channel order");
-    s.us_per_rad = reader.number(joint_or_default(j, servo_defaults, "us_per_rad"),
-                                 jkey + ".us_per_rad", &l);
-    s.zero_us = reader.number(joint_or_default(j, servo_defaults, "zero_us"), jkey + ".zero_us", &l);
+    if (s.channel != static_cast<int>(i))
+      reader.fail(jkey + ".channel", "joints must be listed in channel order");
+    s.us_per_rad =
+        reader.number(joint_or_default(j, servo_defaults, "us_per_rad"), jkey + ".us_per_rad", &l);
+    s.zero_us =
+        reader.number(joint_or_default(j, servo_defaults, "zero_us"), jkey + ".zero_us", &l);
     s.direction =
         reader.integer(joint_or_default(j, servo_defaults, "direction"), jkey + ".direction");
     s.min_us = reader.number(joint_or_default(j, servo_defaults, "min_us"), jkey + ".min_us", &l);
@@ -311,7 +313,8 @@ RobotDescription parse_robot_description(const std::string& yaml_text,
       reader.fail("arms." + arm.name + ".side", a == 0 ? "must be 1" : "must be -1");
     }
     arm.base_from_arm = Eigen::Isometry3d::Identity();
-    arm.base_from_arm.translation() = Eigen::Vector3d(0.0, arm.side * l.shoulder_half_span, -l.neck);
+    arm.base_from_arm.translation() =
+        Eigen::Vector3d(0.0, arm.side * l.shoulder_half_span, -l.neck);
     for (int j = 0; j < kArmJointCount; ++j) {
       const std::string name = arm.name + "_s" + std::to_string(j);
       arm.joint_ids[j] = robot.find_joint(name);
@@ -359,8 +362,8 @@ RobotDescription parse_robot_description(const std::string& yaml_text,
     reader.fail("camera_optical_in_h2", "must be a 3x3 rotation matrix");
   }
   for (int r = 0; r < 3; ++r) {
-    const std::vector<double> row = reader.numbers(
-        optical[r], "camera_optical_in_h2[" + std::to_string(r) + "]", 3, &l);
+    const std::vector<double> row =
+        reader.numbers(optical[r], "camera_optical_in_h2[" + std::to_string(r) + "]", 3, &l);
     for (int k = 0; k < 3; ++k) c.optical_in_h2(r, k) = row[k];
   }
   if (!(c.optical_in_h2 * c.optical_in_h2.transpose()).isIdentity(1e-9) ||

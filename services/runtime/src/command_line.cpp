@@ -26,10 +26,11 @@ CommandLine::CommandLine(std::string program, std::string summary)
        }});
 }
 
-void CommandLine::add(Option option) { options_.push_back(std::move(option)); }
+void CommandLine::add(Option option) {
+  options_.push_back(std::move(option));
+}
 
-void CommandLine::add_option(const std::string& name, std::string* value,
-                             const std::string& help) {
+void CommandLine::add_option(const std::string& name, std::string* value, const std::string& help) {
   add({name, help, *value, true, [value](const std::string& v) {
          *value = v;
          return true;

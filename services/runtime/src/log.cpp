@@ -37,8 +37,12 @@ const char* level_name(LogLevel level) {
 
 }  // namespace
 
-void set_log_name(const std::string& process_name) { g_name = process_name; }
-void set_log_level(LogLevel level) { g_level = level; }
+void set_log_name(const std::string& process_name) {
+  g_name = process_name;
+}
+void set_log_level(LogLevel level) {
+  g_level = level;
+}
 
 int64_t now_utime() {
   return std::chrono::duration_cast<std::chrono::microseconds>(

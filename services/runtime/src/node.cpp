@@ -112,9 +112,10 @@ void Node::on_message(const lcm::ReceiveBuffer* buffer, const std::string& chann
   ++subscriber->errors_since_log;
   const Clock::time_point now = Clock::now();
   if (now - subscriber->last_error_log >= kDecodeErrorLogInterval) {
-    ARDOP_LOG_WARN("%s: dropped %lld malformed or wrong-type message(s) (%u bytes last), %lld in all",
-                   channel.c_str(), static_cast<long long>(subscriber->errors_since_log),
-                   buffer->data_size, static_cast<long long>(counters.decode_errors));
+    ARDOP_LOG_WARN(
+        "%s: dropped %lld malformed or wrong-type message(s) (%u bytes last), %lld in all",
+        channel.c_str(), static_cast<long long>(subscriber->errors_since_log), buffer->data_size,
+        static_cast<long long>(counters.decode_errors));
     subscriber->errors_since_log = 0;
     subscriber->last_error_log = now;
   }
@@ -132,8 +133,8 @@ void Node::add_subscriber(const std::string& channel,
 }
 
 void Node::every(double period_s, std::function<void()> fn) {
-  const auto period = std::chrono::duration_cast<std::chrono::nanoseconds>(
-      std::chrono::duration<double>(period_s));
+  const auto period =
+      std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::duration<double>(period_s));
   timers_.push_back(Timer{period, Clock::now(), std::move(fn)});
 }
 
@@ -149,7 +150,9 @@ double Node::uptime_s() const {
   return std::chrono::duration<double>(Clock::now() - start_).count();
 }
 
-bool Node::stopping() const { return stop_requested_ || g_signal != 0; }
+bool Node::stopping() const {
+  return stop_requested_ || g_signal != 0;
+}
 
 void Node::publish_heartbeat() {
   heartbeat_t beat;

@@ -21,10 +21,9 @@
 //   }
 #pragma once
 
-#include <lcm/lcm-cpp.hpp>
-
 #include <chrono>
 #include <functional>
+#include <lcm/lcm-cpp.hpp>
 #include <map>
 #include <memory>
 #include <stdexcept>
