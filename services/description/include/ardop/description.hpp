@@ -86,6 +86,9 @@ struct JointDescription {
   int stall_torque_motors;  // servos acting on this joint (2 at S1)
 };
 
+// kg·cm, the paper's torque unit, in N·m.
+constexpr double kNewtonMetresPerKgCm = 9.80665 / 100.0;
+
 struct Dynamics {
   double servo_mass;            // kg
   double link_mass_per_length;  // kg/m (K of the paper's eq. 3)
@@ -93,7 +96,7 @@ struct Dynamics {
   double stall_torque_kgcm;     // kg·cm per motor
   double efficiency;            // 1
   double worst_case_factor;     // 1
-  double stall_torque_nm() const { return stall_torque_kgcm * 9.80665 / 100.0; }
+  double stall_torque_nm() const { return stall_torque_kgcm * kNewtonMetresPerKgCm; }  // per motor
 };
 
 struct CameraDescription {

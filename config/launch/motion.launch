@@ -1,0 +1,3 @@
+# The motion service alone: IK and planning on the bus.
+# name    binary          arguments
+motion    ardop-motion
