@@ -10,7 +10,7 @@ packages=(
   # message bus (pkg-config lcm needs glib's headers, not pulled in by liblcm-dev)
   liblcm-dev liblcm-bin liblcm-java libglib2.0-dev
   # lcm-spy GUI and its plots, and a headless X for testing it
-  default-jdk-headless libjchart2d-java xvfb
+  default-jdk-headless default-jre libjchart2d-java xvfb xauth
   # core libraries
   libeigen3-dev libyaml-cpp-dev libgtest-dev libgmock-dev libbenchmark-dev
   # motion planning, mapping, physics, vision, serial

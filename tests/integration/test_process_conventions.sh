@@ -24,6 +24,7 @@ echo "processes: ${processes[*]##*/}"
 
 for binary in "${processes[@]}"; do
   name=$(basename "$binary")
+  failures_before=$failures
   args=()
   [ "$name" = bus_probe ] && args=(listen NOTHING --timeout 60)
 
@@ -64,7 +65,7 @@ for binary in "${processes[@]}"; do
     [ $code -eq 0 ] && grep -q "stopping on" "$tmp/stderr" ||
       fail "$name SIG$sig: exit $code: $(cat "$tmp/out") $(tail -3 "$tmp/stderr")"
   done
-  echo "ok: $name"
+  ((failures > failures_before)) || echo "ok: $name"
 done
 ((failures == 0)) || { echo "$failures failure(s)"; exit 1; }
 echo "all ${#processes[@]} processes keep the conventions"

@@ -84,6 +84,7 @@ int main(int argc, char** argv) {
                                                   std::chrono::duration<double>(wait_s));
     while (!motion_up && Node::Clock::now() < give_up && node.spin_once(0.1)) {
     }
+    if (node.stopping()) return 0;  // interrupted: a clean exit
     if (!motion_up) {
       ARDOP_LOG_ERROR("no heartbeat from ardop-motion within %.0f s", wait_s);
       return 1;
@@ -135,6 +136,7 @@ int main(int argc, char** argv) {
                   response->planning_time_s * 1e3, response->duration_s, response->path_length_rad,
                   trajectory.num_points);
     }
+    if (node.stopping()) return 0;
     std::printf("%d of %zu steps planned\n", planned, steps.size());
     return planned == static_cast<int>(steps.size()) ? 0 : 1;
   });

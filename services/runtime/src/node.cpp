@@ -222,11 +222,14 @@ int Node::spin() {
   ARDOP_LOG_INFO("running");
   while (spin_once(1.0)) {
   }
+  return 0;
+}
+
+void Node::shut_down() {
   state_ = heartbeat_t::STATE_STOPPING;
   status_text_ = g_signal != 0 ? std::string("stopping on ") + strsignal(g_signal) : "stopping";
   publish_heartbeat();
   ARDOP_LOG_INFO("%s", status_text_.c_str());
-  return 0;
 }
 
 int run_process(CommandLine& cli, int argc, char** argv, const std::function<int(Node&)>& body) {
@@ -239,12 +242,14 @@ int run_process(CommandLine& cli, int argc, char** argv, const std::function<int
     std::fprintf(stderr, "%s: error: %s\n", cli.program().c_str(), e.what());
     return 1;
   }
+  int exit_code = 1;
   try {
-    return body(*node);
+    exit_code = body(*node);
   } catch (const std::exception& e) {
     ARDOP_LOG_ERROR("fatal: %s", e.what());
-    return 1;
   }
+  node->shut_down();
+  return exit_code;
 }
 
 }  // namespace ardop::runtime

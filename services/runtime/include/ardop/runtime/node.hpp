@@ -136,7 +136,10 @@ class Node {
   // Handles what is ready and due now, waiting at most timeout_s; false once stopping.
   bool spin_once(double timeout_s);
   void stop() { stop_requested_ = true; }
+  // True once stop() was called or SIGINT/SIGTERM arrived.
   bool stopping() const;
+  // The last heartbeat (state STOPPING) and log line; run_process calls it after body.
+  void shut_down();
 
   double uptime_s() const;
   const std::map<std::string, ChannelCounters>& counters() const { return counters_; }
