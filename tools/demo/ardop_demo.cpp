@@ -12,50 +12,68 @@
 #include <string>
 #include <vector>
 
+#include "ardop/ik_request_t.hpp"
+#include "ardop/ik_response_t.hpp"
 #include "ardop/plan_request_t.hpp"
 #include "ardop/plan_response_t.hpp"
 #include "ardop/runtime/node.hpp"
+#include "ardop/runtime/request_client.hpp"
 
 namespace {
 
 using ardop::runtime::Node;
 using Joints = std::array<double, 6>;
+using Vector3 = std::array<double, 3>;
+constexpr double kAnswerTimeout_s = 5.0;
 
 struct Step {
   std::string what;
   int8_t arm;
-  std::array<double, 3> position;  // m, end-effector goal in the base frame
+  Vector3 position;  // m, end-effector goal in the base frame
+  Vector3 approach;  // unit vector of the gripper's z axis
 };
 
-std::array<double, 3> read_point(const YAML::Node& scene, const std::string& key,
-                                 const std::string& path) {
-  const YAML::Node node = scene[key]["position"];
+Vector3 read_vector(const YAML::Node& scene, const std::string& object, const std::string& key,
+                    const std::string& path) {
+  const YAML::Node node = scene[object][key];
   if (!node.IsSequence() || node.size() != 3) {
-    throw std::runtime_error(path + ": " + key + ".position: missing or not 3 numbers");
+    throw std::runtime_error(path + ": " + object + "." + key + ": missing or not 3 numbers");
   }
   return {node[0].as<double>(), node[1].as<double>(), node[2].as<double>()};
 }
 
+Vector3 raised(Vector3 p, double height) {
+  p[2] += height;
+  return p;
+}
+
+// The task of the paper's Fig. 11 as end-effector goals, from the scene.
 std::vector<Step> load_steps(const std::string& path) {
   const YAML::Node scene = YAML::LoadFile(path);
   const YAML::Node lift_node = scene["approach_height"];
   if (!lift_node.IsDefined()) throw std::runtime_error(path + ": approach_height: missing key");
   const double lift = lift_node.as<double>();
-  const auto ball = read_point(scene, "ball", path);
-  const auto cup = read_point(scene, "cup", path);
-  const auto handover = read_point(scene, "handover", path);
-  auto above = [lift](std::array<double, 3> p) {
-    p[2] += lift;
-    return p;
-  };
+  const Vector3 ball = read_vector(scene, "ball", "position", path);
+  const Vector3 ball_approach = read_vector(scene, "ball", "approach", path);
+  const Vector3 rim = read_vector(scene, "cup", "rim", path);
+  const Vector3 cup_approach = read_vector(scene, "cup", "approach", path);
+  const Vector3 handover = read_vector(scene, "handover", "position", path);
+  const Vector3 left_in = read_vector(scene, "handover", "approach_left", path);
+  const Vector3 right_in = read_vector(scene, "handover", "approach_right", path);
+  const double ball_radius = scene["ball"]["radius"].as<double>();
+  const Vector3 release = raised(rim, ball_radius);  // the ball just clears the rim
   using R = ardop::plan_request_t;
   return {
-      {"left arm: over the ball", R::ARM_LEFT, above(ball)},
-      {"left arm: down to grasp the ball", R::ARM_LEFT, ball},
-      {"left arm: lift the ball", R::ARM_LEFT, above(ball)},
-      {"left arm: carry it to the handover point", R::ARM_LEFT, handover},
-      {"right arm: reach the handover point", R::ARM_RIGHT, handover},
-      {"right arm: lift the ball over the cup", R::ARM_RIGHT, above(cup)},
+      {"left: over the ball", R::ARM_LEFT, raised(ball, lift), ball_approach},
+      {"left: down to grasp the ball", R::ARM_LEFT, ball, ball_approach},
+      {"left: lift the ball", R::ARM_LEFT, raised(ball, lift), ball_approach},
+      {"left: carry it over the handover stand", R::ARM_LEFT, raised(handover, lift), left_in},
+      {"left: set it on the stand", R::ARM_LEFT, handover, left_in},
+      {"left: let go and back off", R::ARM_LEFT, raised(handover, lift), left_in},
+      {"right: over the handover stand", R::ARM_RIGHT, raised(handover, lift), right_in},
+      {"right: down to grasp the ball", R::ARM_RIGHT, handover, right_in},
+      {"right: lift the ball", R::ARM_RIGHT, raised(handover, lift), right_in},
+      {"right: over the cup, drop the ball", R::ARM_RIGHT, release, cup_approach},
   };
 }
 
@@ -71,14 +89,15 @@ int main(int argc, char** argv) {
   return ardop::runtime::run_process(cli, argc, argv, [&](Node& node) {
     const std::vector<Step> steps = load_steps(scene_path);
     bool motion_up = false;
-    std::optional<ardop::plan_response_t> latest;
     node.subscribe<ardop::heartbeat_t>(ardop::runtime::channels::kHealth,
                                        [&](const ardop::heartbeat_t& beat) {
                                          if (beat.process == "ardop-motion") motion_up = true;
                                        });
-    node.subscribe<ardop::plan_response_t>(
-        ardop::runtime::channels::kPlanResponse,
-        [&](const ardop::plan_response_t& response) { latest = response; });
+    namespace channels = ardop::runtime::channels;
+    ardop::runtime::RequestClient<ardop::ik_request_t, ardop::ik_response_t> solver(
+        node, channels::kIkRequest, channels::kIkResponse);
+    ardop::runtime::RequestClient<ardop::plan_request_t, ardop::plan_response_t> planner(
+        node, channels::kPlanRequest, channels::kPlanResponse);
 
     const auto give_up = Node::Clock::now() + std::chrono::duration_cast<Node::Clock::duration>(
                                                   std::chrono::duration<double>(wait_s));
@@ -93,8 +112,24 @@ int main(int argc, char** argv) {
     std::array<Joints, 2> arm_joints{};  // both arms start at the zero pose
     int planned = 0;
     int64_t request_id = ardop::runtime::now_utime();
-    std::printf("%-44s %8s %9s %9s  %s\n", "step", "plan ms", "move s", "path rad", "result");
+    std::printf("%-40s %4s %8s %8s %9s  %s\n", "step", "IK", "plan ms", "move s", "path rad",
+                "result");
     for (const Step& step : steps) {
+      // How many IK branches reach the goal, for the record; the planner picks one.
+      ardop::ik_request_t ik{};
+      ik.utime = ardop::runtime::now_utime();
+      ik.request_id = ++request_id;
+      ik.arm = step.arm;
+      ik.goal_type = ardop::ik_request_t::GOAL_POSITION_APPROACH;
+      std::copy(step.position.begin(), step.position.end(), ik.position);
+      ik.orientation[0] = 1.0;
+      std::copy(step.approach.begin(), step.approach.end(), ik.approach);
+      ik.use_seed = true;
+      std::copy(arm_joints[step.arm].begin(), arm_joints[step.arm].end(), ik.seed);
+      ik.all_solutions = true;
+      const auto ik_answer = solver.call(ik, kAnswerTimeout_s);
+      const std::string branches = ik_answer ? std::to_string(ik_answer->num_solutions) : "-";
+
       ardop::plan_request_t request{};
       request.utime = ardop::runtime::now_utime();
       request.request_id = ++request_id;
@@ -102,28 +137,20 @@ int main(int argc, char** argv) {
       request.goal_type = ardop::plan_request_t::GOAL_POSITION_APPROACH;
       std::copy(step.position.begin(), step.position.end(), request.position);
       request.orientation[0] = 1.0;
-      request.approach[2] = -1.0;  // gripper pointing down
+      std::copy(step.approach.begin(), step.approach.end(), request.approach);
       request.use_start = true;
       std::copy(arm_joints[step.arm].begin(), arm_joints[step.arm].end(), request.start);
       request.avoid_obstacles = true;
       request.execute = false;
       request.velocity_scale = 0.5;
-      latest.reset();
-      std::optional<ardop::plan_response_t> response;
-      node.publish(ardop::runtime::channels::kPlanRequest, request);
-      const auto deadline = Node::Clock::now() + std::chrono::seconds(5);
-      while (Node::Clock::now() < deadline && node.spin_once(0.05)) {
-        if (latest && latest->request_id == request.request_id) {
-          response = latest;
-          break;
-        }
-      }
+      const auto response = planner.call(request, kAnswerTimeout_s);
       if (!response) {
-        std::printf("%-44s %8s %9s %9s  no answer within 5 s\n", step.what.c_str(), "-", "-", "-");
+        std::printf("%-40s %4s %8s %8s %9s  no answer within %.0f s\n", step.what.c_str(),
+                    branches.c_str(), "-", "-", "-", kAnswerTimeout_s);
         continue;
       }
       if (response->error_code != ardop::plan_response_t::OK) {
-        std::printf("%-44s %8.1f %9s %9s  refused: %s\n", step.what.c_str(),
+        std::printf("%-40s %4s %8.1f %8s %9s  refused: %s\n", step.what.c_str(), branches.c_str(),
                     response->planning_time_s * 1e3, "-", "-", response->error_message.c_str());
         continue;
       }
@@ -132,9 +159,9 @@ int main(int argc, char** argv) {
         arm_joints[step.arm][j] = trajectory.positions.back()[j];
       }
       ++planned;
-      std::printf("%-44s %8.1f %9.2f %9.2f  ok, %d points\n", step.what.c_str(),
-                  response->planning_time_s * 1e3, response->duration_s, response->path_length_rad,
-                  trajectory.num_points);
+      std::printf("%-40s %4s %8.1f %8.2f %9.2f  ok, %d points\n", step.what.c_str(),
+                  branches.c_str(), response->planning_time_s * 1e3, response->duration_s,
+                  response->path_length_rad, trajectory.num_points);
     }
     if (node.stopping()) return 0;
     std::printf("%d of %zu steps planned\n", planned, steps.size());
