@@ -1,0 +1,14 @@
+// The planning half of bench_motion (see bench_motion.cpp).
+#pragma once
+
+#include <map>
+#include <string>
+
+#include "ardop/description.hpp"
+
+namespace bench {
+
+void planning_figures(const ardop::RobotDescription& robot, const std::string& source_dir,
+                      std::map<std::string, double>& out);
+
+}  // namespace bench

@@ -1,0 +1,113 @@
+// Collision-aware joint-space planning of one ARDOP arm: OMPL RRT-Connect with
+// the CollisionChecker, then OMPL shortcutting and B-spline smoothing, then
+// time parametrisation (cubic spline re-timing, verified densely; falls back to
+// stopping at the waypoints, which stays on the checked path).
+//
+// Continuous safety: edges are checked every motion_step_rad of joint-space
+// distance with the margin raised by a padding that covers the largest
+// Cartesian motion of any point of the arm between two checks (joint step *
+// sqrt(6) * reach / 2). Near the start and the goals (within
+// endpoint_ramp_rad) the plain margin applies, so a start touching the
+// padding (e.g. just after a grasp) is not refused.
+// Every plan respects its time budget and says why it failed. Offline code
+// (allocates, may take milliseconds); no I/O.
+#pragma once
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "ardop/motion/collision.hpp"
+#include "ardop/motion/trajectory.hpp"
+
+namespace ardop::motion {
+
+enum class PlanResult {
+  kOk = 0,
+  kNotFinite,
+  kJointLimits,  // start or goal outside the position limits
+  kStartInCollision,
+  kGoalInCollision,  // every goal configuration collides
+  kNoPath,           // e.g. no collision-free timed trajectory could be made
+  kTimeout,          // no path within the time budget
+  kInvalidRequest,
+};
+
+const char* to_string(PlanResult result);
+
+struct PlannerParams {
+  double default_time_budget_s = 1.0;  // s, when a request gives 0
+  double margin_m = 0.005;             // m, clearance every checked configuration keeps
+  double motion_step_rad = 0.01;       // rad, joint-space spacing of edge checks
+  double endpoint_ramp_rad = 0.2;      // rad, around start and goals only margin_m applies
+  int smoothing_steps = 3;             // B-spline smoothing passes
+};
+
+struct PlanOptions {
+  double time_budget_s = 0.0;   // s; 0 = default_time_budget_s
+  double velocity_scale = 1.0;  // 0 < scale <= 1 of the joint velocity limits
+  bool avoid_obstacles = true;  // check the OctoMap (self and body always)
+};
+
+struct PlanOutput {
+  std::vector<JointVector> path;           // waypoints of the final path, start first
+  Trajectory trajectory;                   // timed, from rest to rest
+  JointVector goal = JointVector::Zero();  // the goal configuration reached
+  double planning_time_s = 0.0;            // s, everything including smoothing and timing
+  double path_length_rad = 0.0;            // joint-space length of the path
+  double straight_line_rad = 0.0;          // joint-space distance start to goal
+  bool direct = false;                     // the straight joint-space line was free
+  bool spline = false;                     // timed as a spline (else stopping at waypoints)
+  Contact contact = Contact::kNone;        // what the start or goal touches when refused
+  std::string message;                     // one human line when not kOk
+};
+
+// Where everything that does not move during a plan is.
+struct RobotState {
+  JointVector left = JointVector::Zero();   // rad
+  JointVector right = JointVector::Zero();  // rad
+  double head_pan_rad = 0.0;
+  double head_tilt_rad = 0.0;
+};
+
+class MotionPlanner {
+ public:
+  MotionPlanner(const RobotDescription& robot, const RobotBody& body, PlannerParams params = {});
+  ~MotionPlanner();
+  MotionPlanner(const MotionPlanner&) = delete;
+  MotionPlanner& operator=(const MotionPlanner&) = delete;
+
+  void set_obstacles(std::shared_ptr<const ObstacleMap> obstacles);
+  const std::shared_ptr<const ObstacleMap>& obstacles() const { return obstacles_; }
+
+  // Plans `side` from start to the nearest reachable of the goal
+  // configurations (e.g. every IK branch); the other arm and the head stay as in `state`.
+  PlanResult plan(ArmSide side, const RobotState& state, const JointVector& start,
+                  const std::vector<JointVector>& goals, const PlanOptions& options,
+                  PlanOutput& out);
+
+  // Checks a given joint path (e.g. a Cartesian line) densely for collisions and
+  // times it; kNoPath with the contact if it touches something.
+  PlanResult time_checked_path(ArmSide side, const RobotState& state,
+                               const std::vector<JointVector>& path, const PlanOptions& options,
+                               PlanOutput& out);
+
+  // The checker of one arm with the world of the last plan (margins as in params).
+  const CollisionChecker& checker(ArmSide side) const;
+  // Prepares the checker of `side` for `state` and returns it.
+  CollisionChecker& prepare(ArmSide side, const RobotState& state, bool avoid_obstacles);
+  const PlannerParams& params() const { return params_; }
+  double padding_m() const { return padding_m_; }
+
+ private:
+  struct ArmPlanning;
+  // Times a checked path into out.trajectory (spline if it verifies, else stop-and-go).
+  bool time_path(const CollisionChecker& c, const std::vector<JointVector>& path,
+                 double velocity_scale, PlanOutput& out) const;
+  PlannerParams params_;
+  double padding_m_ = 0.0;
+  std::shared_ptr<const ObstacleMap> obstacles_;
+  std::unique_ptr<ArmPlanning> arms_[kArmCount];
+};
+
+}  // namespace ardop::motion

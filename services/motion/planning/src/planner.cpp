@@ -1,0 +1,336 @@
+// OMPL RRT-Connect over the six joints of one arm, with ARDOP's collision
+// checker, OMPL's shortcutting and B-spline smoothing, and cubic-spline time
+// parametrisation verified densely against collisions.
+#include "ardop/motion/planner.hpp"
+
+#include <ompl/base/ProblemDefinition.h>
+#include <ompl/base/ScopedState.h>
+#include <ompl/base/SpaceInformation.h>
+#include <ompl/base/goals/GoalStates.h>
+#include <ompl/base/spaces/RealVectorStateSpace.h>
+#include <ompl/geometric/PathGeometric.h>
+#include <ompl/geometric/PathSimplifier.h>
+#include <ompl/geometric/planners/rrt/RRTConnect.h>
+#include <ompl/util/Console.h>
+
+#include <chrono>
+#include <cmath>
+
+namespace ardop::motion {
+namespace ob = ompl::base;
+namespace og = ompl::geometric;
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double seconds_since(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+JointVector to_joints(const ob::State* state) {
+  const double* v = state->as<ob::RealVectorStateSpace::StateType>()->values;
+  JointVector q;
+  for (int i = 0; i < kArmJointCount; ++i) q[i] = v[i];
+  return q;
+}
+
+void from_joints(const JointVector& q, ob::State* state) {
+  double* v = state->as<ob::RealVectorStateSpace::StateType>()->values;
+  for (int i = 0; i < kArmJointCount; ++i) v[i] = q[i];
+}
+
+double path_length(const std::vector<JointVector>& path) {
+  double length = 0.0;
+  for (size_t k = 1; k < path.size(); ++k) length += (path[k] - path[k - 1]).norm();
+  return length;
+}
+
+}  // namespace
+
+const char* to_string(PlanResult result) {
+  switch (result) {
+    case PlanResult::kOk:
+      return "ok";
+    case PlanResult::kNotFinite:
+      return "not finite";
+    case PlanResult::kJointLimits:
+      return "joint limits";
+    case PlanResult::kStartInCollision:
+      return "start in collision";
+    case PlanResult::kGoalInCollision:
+      return "goal in collision";
+    case PlanResult::kNoPath:
+      return "no path";
+    case PlanResult::kTimeout:
+      return "timeout";
+    case PlanResult::kInvalidRequest:
+      return "invalid request";
+  }
+  return "unknown";
+}
+
+struct MotionPlanner::ArmPlanning {
+  ArmPlanning(const RobotDescription& robot, const RobotBody& body, ArmSide side)
+      : checker(robot, body, side),
+        space(std::make_shared<ob::RealVectorStateSpace>(kArmJointCount)) {
+    ob::RealVectorBounds bounds(kArmJointCount);
+    for (int i = 0; i < kArmJointCount; ++i) {
+      bounds.setLow(i, checker.arm().limits()[i].min_position);
+      bounds.setHigh(i, checker.arm().limits()[i].max_position);
+    }
+    space->setBounds(bounds);
+    si = std::make_shared<ob::SpaceInformation>(space);
+  }
+  CollisionChecker checker;
+  std::shared_ptr<ob::RealVectorStateSpace> space;
+  std::shared_ptr<ob::SpaceInformation> si;
+  // Margins of the current plan: padded margin except near these endpoints.
+  std::vector<JointVector> endpoints;
+};
+
+MotionPlanner::MotionPlanner(const RobotDescription& robot, const RobotBody& body,
+                             PlannerParams params)
+    : params_(params) {
+  ompl::msg::setLogLevel(ompl::msg::LOG_NONE);
+  const Lengths& l = robot.lengths;
+  const double radius = std::max(
+      {body.shoulder_radius, body.upper_arm_radius, body.forearm_radius, body.gripper_radius});
+  const double reach = l.L0 + l.L1 + l.L2 + l.l_eef + body.gripper_extension + radius;
+  padding_m_ =
+      0.5 * params_.motion_step_rad * std::sqrt(static_cast<double>(kArmJointCount)) * reach;
+  for (int a = 0; a < kArmCount; ++a) {
+    arms_[a] = std::make_unique<ArmPlanning>(robot, body, static_cast<ArmSide>(a));
+    ArmPlanning* arm = arms_[a].get();
+    const double margin = params_.margin_m, padded = params_.margin_m + padding_m_;
+    const double ramp = params_.endpoint_ramp_rad;
+    arm->si->setStateValidityChecker([arm, margin, padded, ramp](const ob::State* state) {
+      const JointVector q = to_joints(state);
+      double m = padded;
+      for (const JointVector& e : arm->endpoints) {
+        if ((q - e).norm() < ramp) m = margin;
+      }
+      return arm->checker.valid(q, m);
+    });
+    arm->si->setStateValidityCheckingResolution(params_.motion_step_rad /
+                                                arm->space->getMaximumExtent());
+    arm->si->setup();
+  }
+}
+
+MotionPlanner::~MotionPlanner() = default;
+
+void MotionPlanner::set_obstacles(std::shared_ptr<const ObstacleMap> obstacles) {
+  obstacles_ = std::move(obstacles);
+}
+
+const CollisionChecker& MotionPlanner::checker(ArmSide side) const {
+  return arms_[static_cast<int>(side)]->checker;
+}
+
+CollisionChecker& MotionPlanner::prepare(ArmSide side, const RobotState& state,
+                                         bool avoid_obstacles) {
+  CollisionChecker& c = arms_[static_cast<int>(side)]->checker;
+  WorldState world;
+  world.other_arm = side == ArmSide::kLeft ? state.right : state.left;
+  world.head_pan_rad = state.head_pan_rad;
+  world.head_tilt_rad = state.head_tilt_rad;
+  c.set_world(world);
+  c.set_obstacles(avoid_obstacles ? obstacles_ : nullptr);
+  return c;
+}
+
+bool MotionPlanner::time_path(const CollisionChecker& c, const std::vector<JointVector>& path,
+                              double velocity_scale, PlanOutput& out) const {
+  // A cubic spline through the waypoints, kept only if it stays within the
+  // limits and clear of everything, checked densely; else stop at every
+  // waypoint, which stays exactly on the checked path.
+  const MotionLimits limits = arm_motion_limits(c.arm(), velocity_scale);
+  Trajectory timed;
+  bool spline_ok =
+      retime_path(path, limits, RetimeMode::kCubicSpline, timed) == TrajectoryResult::kOk;
+  if (spline_ok && path.size() > 2) {
+    double longest_step = 0.0;
+    JointVector prev = path.front();
+    // Samples at most half a motion step apart at the fastest joint speeds.
+    const double dt = 0.5 * params_.motion_step_rad / limits.max_velocity.norm();
+    for (double t = 0.0; t <= timed.duration_s() + dt && spline_ok; t += dt) {
+      JointVector q, qd;
+      sample(timed, t, q, qd);
+      longest_step = std::max(longest_step, (q - prev).norm());
+      prev = q;
+      spline_ok = c.valid(q, params_.margin_m);
+    }
+    spline_ok = spline_ok && longest_step <= 0.5 * params_.motion_step_rad + 1e-12;
+  }
+  out.spline = spline_ok;
+  if (spline_ok) {
+    out.trajectory = timed;
+    return true;
+  }
+  return retime_path(path, limits, RetimeMode::kStopAtWaypoints, out.trajectory) ==
+         TrajectoryResult::kOk;
+}
+
+PlanResult MotionPlanner::time_checked_path(ArmSide side, const RobotState& state,
+                                            const std::vector<JointVector>& path,
+                                            const PlanOptions& options, PlanOutput& out) {
+  const auto t0 = Clock::now();
+  out = PlanOutput{};
+  if (path.empty()) {
+    out.message = "empty path";
+    return PlanResult::kInvalidRequest;
+  }
+  const CollisionChecker& c = prepare(side, state, options.avoid_obstacles);
+  for (size_t k = 0; k < path.size(); ++k) {
+    const int steps = k == 0 ? 0
+                             : static_cast<int>(std::ceil((path[k] - path[k - 1]).norm() /
+                                                          (0.5 * params_.motion_step_rad)));
+    for (int s = k == 0 ? 0 : 1; s <= steps; ++s) {
+      const JointVector q =
+          k == 0 ? path[0]
+                 : JointVector(path[k - 1] + (path[k] - path[k - 1]) * (double(s) / steps));
+      const Contact contact = c.check(q, params_.margin_m);
+      if (contact != Contact::kNone) {
+        out.contact = contact;
+        out.message = std::string("the path touches ") + to_string(contact) + " at waypoint " +
+                      std::to_string(k);
+        return k == 0 ? PlanResult::kStartInCollision : PlanResult::kNoPath;
+      }
+    }
+  }
+  const double scale = options.velocity_scale > 0.0 ? std::min(1.0, options.velocity_scale) : 1.0;
+  if (!time_path(c, path, scale, out)) {
+    out.message = "could not time the path";
+    return PlanResult::kNoPath;
+  }
+  out.path = path;
+  out.goal = path.back();
+  out.path_length_rad = path_length(path);
+  out.straight_line_rad = (path.back() - path.front()).norm();
+  out.planning_time_s = seconds_since(t0);
+  return PlanResult::kOk;
+}
+
+PlanResult MotionPlanner::plan(ArmSide side, const RobotState& state, const JointVector& start,
+                               const std::vector<JointVector>& goals, const PlanOptions& options,
+                               PlanOutput& out) {
+  const auto t0 = Clock::now();
+  out = PlanOutput{};
+  const double budget_s =
+      options.time_budget_s > 0.0 ? options.time_budget_s : params_.default_time_budget_s;
+  const double scale = options.velocity_scale > 0.0 ? std::min(1.0, options.velocity_scale) : 1.0;
+  if (!std::isfinite(budget_s) || !std::isfinite(scale)) {
+    out.message = "time budget or velocity scale not finite";
+    return PlanResult::kNotFinite;
+  }
+  if (goals.empty()) {
+    out.message = "no goal configuration";
+    return PlanResult::kInvalidRequest;
+  }
+  ArmPlanning& arm = *arms_[static_cast<int>(side)];
+  CollisionChecker& c = prepare(side, state, options.avoid_obstacles);
+  if (!start.allFinite()) {
+    out.message = "start not finite";
+    return PlanResult::kNotFinite;
+  }
+  if (!c.arm().within_limits(start, 1e-9)) {
+    out.message = "start outside the joint limits";
+    return PlanResult::kJointLimits;
+  }
+  out.contact = c.check(start, params_.margin_m);
+  if (out.contact != Contact::kNone) {
+    out.message = std::string("start touches ") + to_string(out.contact);
+    return PlanResult::kStartInCollision;
+  }
+  std::vector<JointVector> free_goals;
+  Contact goal_contact = Contact::kNone;
+  bool goal_in_limits = false;
+  for (const JointVector& g : goals) {
+    if (!g.allFinite()) {
+      out.message = "goal not finite";
+      return PlanResult::kNotFinite;
+    }
+    if (!c.arm().within_limits(g, 1e-9)) continue;
+    goal_in_limits = true;
+    const Contact contact = c.check(g, params_.margin_m);
+    if (contact == Contact::kNone) {
+      free_goals.push_back(g);
+    } else if (goal_contact == Contact::kNone) {
+      goal_contact = contact;
+    }
+  }
+  if (!goal_in_limits) {
+    out.message = "goal outside the joint limits";
+    return PlanResult::kJointLimits;
+  }
+  if (free_goals.empty()) {
+    out.contact = goal_contact;
+    out.message = std::string("every goal configuration touches ") + to_string(goal_contact);
+    return PlanResult::kGoalInCollision;
+  }
+
+  arm.endpoints = free_goals;
+  arm.endpoints.push_back(start);
+  std::vector<JointVector> path;
+  // The straight joint-space line first: most requests need no search.
+  ob::ScopedState<> s_start(arm.space);
+  from_joints(start, s_start.get());
+  for (const JointVector& g : free_goals) {
+    ob::ScopedState<> s_goal(arm.space);
+    from_joints(g, s_goal.get());
+    if (arm.si->checkMotion(s_start.get(), s_goal.get())) {
+      path = {start, g};
+      out.direct = true;
+      break;
+    }
+  }
+  if (path.empty()) {
+    auto pdef = std::make_shared<ob::ProblemDefinition>(arm.si);
+    pdef->addStartState(s_start);
+    auto goal_states = std::make_shared<ob::GoalStates>(arm.si);
+    for (const JointVector& g : free_goals) {
+      ob::ScopedState<> s_goal(arm.space);
+      from_joints(g, s_goal.get());
+      goal_states->addState(s_goal);
+    }
+    pdef->setGoal(goal_states);
+    auto planner = std::make_shared<og::RRTConnect>(arm.si);
+    planner->setProblemDefinition(pdef);
+    planner->setup();
+    const double remaining = budget_s - seconds_since(t0);
+    const ob::PlannerStatus status =
+        remaining > 0.0 ? planner->solve(ob::timedPlannerTerminationCondition(remaining))
+                        : ob::PlannerStatus(ob::PlannerStatus::TIMEOUT);
+    if (status != ob::PlannerStatus::EXACT_SOLUTION) {
+      arm.endpoints.clear();
+      out.planning_time_s = seconds_since(t0);
+      out.message = "no path found within the time budget of " + std::to_string(budget_s) + " s";
+      return PlanResult::kTimeout;
+    }
+    og::PathGeometric& solution = *pdef->getSolutionPath()->as<og::PathGeometric>();
+    og::PathSimplifier simplifier(arm.si);
+    simplifier.reduceVertices(solution);
+    simplifier.shortcutPath(solution);
+    if (seconds_since(t0) < budget_s) {
+      simplifier.smoothBSpline(solution, static_cast<unsigned>(params_.smoothing_steps));
+    }
+    for (size_t k = 0; k < solution.getStateCount(); ++k) {
+      path.push_back(to_joints(solution.getState(k)));
+    }
+  }
+  arm.endpoints.clear();
+
+  if (!time_path(c, path, scale, out)) {
+    out.message = "could not time the path";
+    return PlanResult::kNoPath;
+  }
+  out.path = path;
+  out.goal = path.back();
+  out.path_length_rad = path_length(path);
+  out.straight_line_rad = (path.back() - start).norm();
+  out.planning_time_s = seconds_since(t0);
+  return PlanResult::kOk;
+}
+
+}  // namespace ardop::motion

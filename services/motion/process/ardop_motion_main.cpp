@@ -1,0 +1,113 @@
+// ardop-motion: the motion service. Answers ARDOP_IK_REQUEST on
+// ARDOP_IK_RESPONSE and ARDOP_PLAN_REQUEST on ARDOP_PLAN_RESPONSE (and, for an
+// executed plan, sends the trajectory to the controller on ARDOP_TRAJECTORY);
+// keeps the newest ARDOP_JOINT_STATE (seeds, start states) and ARDOP_OCTOMAP
+// (obstacles). All the work is in MotionService; this file is the LCM wiring.
+#include <fstream>
+#include <sstream>
+
+#include "ardop/motion/motion_service.hpp"
+#include "ardop/runtime/node.hpp"
+
+namespace {
+
+using namespace ardop;
+using namespace ardop::runtime;
+
+std::string read_text(const std::string& path) {
+  std::ifstream f(path);
+  if (!f) throw StartupError("cannot read the robot body shapes " + path + " (fix: --body FILE)");
+  std::stringstream s;
+  s << f.rdbuf();
+  return s.str();
+}
+
+std::string directory_of(const std::string& path) {
+  const size_t slash = path.find_last_of('/');
+  return slash == std::string::npos ? "." : path.substr(0, slash);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CommandLine cli("ardop-motion", "Kinematics, IK and collision-aware planning service.");
+  std::string body_path;
+  double time_budget_s = motion::PlannerParams{}.default_time_budget_s;
+  double margin_m = motion::PlannerParams{}.margin_m;
+  cli.add_option("--body", &body_path,
+                 "robot collision shapes (default: scenes/ardop_body.yaml next to --config)");
+  cli.add_option("--time-budget", &time_budget_s, "s, planning time when a request gives 0");
+  cli.add_option("--margin", &margin_m, "m, clearance kept from the body and the OctoMap");
+  return run_process(cli, argc, argv, [&](Node& node) {
+    const RobotDescription& robot = node.robot();
+    const std::string path =
+        body_path.empty() ? directory_of(robot.source_path) + "/scenes/ardop_body.yaml" : body_path;
+    const motion::RobotBody body = motion::parse_robot_body(read_text(path), robot);
+    motion::MotionServiceParams params;
+    params.planner.default_time_budget_s = time_budget_s;
+    params.planner.margin_m = margin_m;
+    motion::MotionService service(robot, body, params);
+
+    Mailbox<octomap_t> octomaps;
+    auto update_status = [&] {
+      std::string status = "ready; joint state: ";
+      status += service.has_joint_state() ? "yes" : "not yet";
+      status += "; octomap: ";
+      status +=
+          service.has_octomap() ? std::to_string(service.octomap_voxels()) + " voxels" : "none yet";
+      node.set_state(heartbeat_t::STATE_RUNNING, status);
+    };
+    auto take_octomap = [&] {
+      octomap_t map;
+      if (!octomaps.take(&map)) return;
+      std::string error;
+      bool taken = false;
+      try {
+        taken = service.on_octomap(map, error);
+      } catch (const std::exception& e) {  // never die on input
+        error = e.what();
+      }
+      if (!taken) ARDOP_LOG_WARN("ARDOP_OCTOMAP dropped: %s", error.c_str());
+      update_status();
+    };
+
+    node.subscribe<joint_state_t>(channels::kJointState,
+                                  [&](const joint_state_t& msg) { service.on_joint_state(msg); });
+    node.subscribe<octomap_t>(channels::kOctomap, &octomaps);
+    node.subscribe<ik_request_t>(channels::kIkRequest, [&](const ik_request_t& request) {
+      ik_response_t response;
+      try {
+        response = service.answer_ik(request);
+      } catch (const std::exception& e) {  // never die on input
+        response = ik_response_t{};
+        response.request_id = request.request_id;
+        response.error_code = ik_response_t::INTERNAL;
+        response.error_message = e.what();
+      }
+      node.publish(channels::kIkResponse, response);
+    });
+    node.subscribe<plan_request_t>(channels::kPlanRequest, [&](const plan_request_t& request) {
+      take_octomap();  // a map that came just before the request applies to it
+      bool execute = false;
+      plan_response_t response;
+      try {
+        response = service.answer_plan(request, execute);
+      } catch (const std::exception& e) {  // never die on input
+        response = plan_response_t{};
+        response.request_id = request.request_id;
+        response.error_code = plan_response_t::INTERNAL;
+        response.error_message = e.what();
+        execute = false;
+      }
+      if (execute) node.publish(channels::kTrajectory, response.trajectory);
+      node.publish(channels::kPlanResponse, response);
+      if (response.error_code != plan_response_t::OK) {
+        ARDOP_LOG_INFO("plan %lld refused (%d): %s", static_cast<long long>(request.request_id),
+                       response.error_code, response.error_message.c_str());
+      }
+    });
+    node.every(0.05, take_octomap);
+    update_status();
+    return node.spin();
+  });
+}

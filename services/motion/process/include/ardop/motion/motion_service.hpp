@@ -1,0 +1,65 @@
+// The bridge between the bus and the motion libraries: what ardop-motion does
+// with each message, as plain functions from decoded messages to the
+// messages it answers with. Keeps the latest joint state (seeds and start
+// states) and the latest OctoMap (obstacles). Never throws on input: every
+// malformed or impossible request gets an error response with a code and one
+// human line. The process (ardop_motion_main.cpp) only adds the LCM wiring.
+#pragma once
+
+#include <memory>
+#include <string>
+
+#include "ardop/description.hpp"
+#include "ardop/ik_request_t.hpp"
+#include "ardop/ik_response_t.hpp"
+#include "ardop/joint_state_t.hpp"
+#include "ardop/joint_trajectory_t.hpp"
+#include "ardop/motion/analytic_ik.hpp"
+#include "ardop/motion/planner.hpp"
+#include "ardop/octomap_t.hpp"
+#include "ardop/plan_request_t.hpp"
+#include "ardop/plan_response_t.hpp"
+
+namespace ardop::motion {
+
+struct MotionServiceParams {
+  PlannerParams planner;
+  double trajectory_sample_period_s = 0.0;  // 0: the trajectory's own knots only
+};
+
+class MotionService {
+ public:
+  // Throws DescriptionError if the body shapes are malformed.
+  MotionService(const RobotDescription& robot, const RobotBody& body,
+                MotionServiceParams params = {});
+
+  void on_joint_state(const joint_state_t& msg);
+  // Replaces the obstacles; false (and the reason) if the map cannot be read.
+  bool on_octomap(const octomap_t& msg, std::string& error);
+
+  ik_response_t answer_ik(const ik_request_t& request) const;
+  // publish_trajectory: set when the plan succeeded and the request asked to execute.
+  plan_response_t answer_plan(const plan_request_t& request, bool& publish_trajectory);
+
+  bool has_joint_state() const { return has_joint_state_; }
+  bool has_octomap() const { return planner_.obstacles() != nullptr; }
+  size_t octomap_voxels() const;
+
+ private:
+  // The arm's joints in the latest joint state, or false if any is missing.
+  bool latest_arm(ArmSide side, JointVector& q) const;
+  RobotState latest_state() const;
+  joint_trajectory_t to_message(ArmSide side, const Trajectory& trajectory, int64_t id) const;
+
+  RobotDescription robot_;
+  MotionServiceParams params_;
+  ArmKinematics left_, right_;
+  RobotBody body_;
+  AnalyticIk left_ik_, right_ik_;
+  MotionPlanner planner_;
+  bool has_joint_state_ = false;
+  std::vector<double> positions_;  // rad, indexed like robot_.joints
+  std::vector<bool> known_;        // a position has been received for the joint
+};
+
+}  // namespace ardop::motion

@@ -1,0 +1,454 @@
+// Synchronized trapezoidal moves, path re-timing (stop-and-go or clamped cubic
+// spline with uniform time scaling) and IK-solved Cartesian lines.
+#include "ardop/motion/trajectory.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace ardop::motion {
+namespace {
+
+constexpr double kSameTimeS = 1e-9;
+constexpr double kSameWaypointRad = 1e-9;
+
+bool limits_valid(const MotionLimits& limits) {
+  return limits.max_velocity.allFinite() && limits.max_acceleration.allFinite() &&
+         limits.max_velocity.minCoeff() > 0.0 && limits.max_acceleration.minCoeff() > 0.0;
+}
+
+// Shortest rest-to-rest time of one joint moving distance_rad.
+double rest_to_rest_time(double distance_rad, double v_max, double a_max) {
+  if (distance_rad <= v_max * v_max / a_max) return 2.0 * std::sqrt(distance_rad / a_max);
+  return distance_rad / v_max + v_max / a_max;
+}
+
+// Cubic Hermite segment: position, velocity, acceleration at tau in [0, h].
+void hermite(const TrajectoryPoint& p0, const TrajectoryPoint& p1, double tau, JointVector& q,
+             JointVector& qd, JointVector* qdd) {
+  const double h = p1.time_s - p0.time_s;
+  const JointVector dq = p1.position - p0.position;
+  const JointVector c2 = (3.0 * dq / h - 2.0 * p0.velocity - p1.velocity) / h;
+  const JointVector c3 = (-2.0 * dq / h + p0.velocity + p1.velocity) / (h * h);
+  q = p0.position + tau * (p0.velocity + tau * (c2 + tau * c3));
+  qd = p0.velocity + tau * (2.0 * c2 + 3.0 * tau * c3);
+  if (qdd) *qdd = 2.0 * c2 + 6.0 * tau * c3;
+}
+
+// Largest |velocity| / limit and |acceleration| / limit of a Hermite segment (exact).
+void segment_peaks(const TrajectoryPoint& p0, const TrajectoryPoint& p1, const MotionLimits& limits,
+                   double& velocity_ratio, double& acceleration_ratio, double& jerk_ratio) {
+  const double h = p1.time_s - p0.time_s;
+  const JointVector dq = p1.position - p0.position;
+  const JointVector c2 = (3.0 * dq / h - 2.0 * p0.velocity - p1.velocity) / h;
+  const JointVector c3 = (-2.0 * dq / h + p0.velocity + p1.velocity) / (h * h);
+  for (int i = 0; i < kArmJointCount; ++i) {
+    // Acceleration is linear in tau: extremes at the ends.
+    const double a0 = 2.0 * c2[i], a1 = 2.0 * c2[i] + 6.0 * h * c3[i];
+    acceleration_ratio = std::max(
+        acceleration_ratio, std::max(std::fabs(a0), std::fabs(a1)) / limits.max_acceleration[i]);
+    // Velocity is quadratic: ends and the vertex.
+    double v = std::max(std::fabs(p0.velocity[i]), std::fabs(p1.velocity[i]));
+    if (c3[i] != 0.0) {
+      const double tau = -c2[i] / (3.0 * c3[i]);
+      if (tau > 0.0 && tau < h) {
+        v = std::max(v, std::fabs(p0.velocity[i] + tau * (2.0 * c2[i] + 3.0 * tau * c3[i])));
+      }
+    }
+    velocity_ratio = std::max(velocity_ratio, v / limits.max_velocity[i]);
+    // Jerk is constant on a cubic segment.
+    if (limits.max_jerk[i] > 0.0) {
+      jerk_ratio = std::max(jerk_ratio, std::fabs(6.0 * c3[i]) / limits.max_jerk[i]);
+    }
+  }
+}
+
+}  // namespace
+
+const char* to_string(TrajectoryResult result) {
+  switch (result) {
+    case TrajectoryResult::kOk:
+      return "ok";
+    case TrajectoryResult::kNotFinite:
+      return "not finite";
+    case TrajectoryResult::kJointLimits:
+      return "joint limits";
+    case TrajectoryResult::kInvalidLimits:
+      return "invalid velocity or acceleration limits";
+    case TrajectoryResult::kUnreachable:
+      return "unreachable";
+    case TrajectoryResult::kDiscontinuity:
+      return "discontinuity (branch flip or singularity on the line)";
+    case TrajectoryResult::kEmptyPath:
+      return "empty path";
+  }
+  return "unknown";
+}
+
+MotionLimits arm_motion_limits(const ArmKinematics& arm, double velocity_scale) {
+  MotionLimits m;
+  for (int i = 0; i < kArmJointCount; ++i) {
+    m.max_velocity[i] = arm.limits()[i].max_velocity * velocity_scale;
+    m.max_acceleration[i] = arm.limits()[i].max_acceleration;
+  }
+  return m;
+}
+
+void sample(const Trajectory& trajectory, double t_s, JointVector& position_out,
+            JointVector& velocity_out, JointVector* acceleration_out) {
+  const auto& p = trajectory.points;
+  if (p.empty()) {
+    position_out.setZero();
+    velocity_out.setZero();
+    if (acceleration_out) acceleration_out->setZero();
+    return;
+  }
+  if (p.size() == 1 || t_s <= p.front().time_s) {
+    position_out = p.front().position;
+    velocity_out = p.front().velocity;
+    if (acceleration_out) acceleration_out->setZero();
+    if (p.size() == 1 || t_s < p.front().time_s) return;
+  }
+  if (t_s >= p.back().time_s) {
+    position_out = p.back().position;
+    velocity_out = p.back().velocity;
+    if (acceleration_out) acceleration_out->setZero();
+    return;
+  }
+  const auto next = std::upper_bound(
+      p.begin(), p.end(), t_s, [](double t, const TrajectoryPoint& q) { return t < q.time_s; });
+  const auto& p1 = *next;
+  const auto& p0 = *(next - 1);
+  hermite(p0, p1, t_s - p0.time_s, position_out, velocity_out, acceleration_out);
+}
+
+TrajectoryResult SynchronizedMove::plan(const JointVector& start, const JointVector& goal,
+                                        const MotionLimits& limits,
+                                        Synchronization synchronization) {
+  if (!start.allFinite() || !goal.allFinite()) return TrajectoryResult::kNotFinite;
+  if (!limits_valid(limits)) return TrajectoryResult::kInvalidLimits;
+  start_ = start;
+  goal_ = goal;
+  duration_s_ = 0.0;
+  // Phase: the path parameter s in [0, 1] may go at most min v_i / |dq_i| and
+  // accelerate at most min a_i / |dq_i|; each joint then scales that profile.
+  double phase_velocity = std::numeric_limits<double>::infinity();
+  double phase_acceleration = std::numeric_limits<double>::infinity();
+  for (int i = 0; i < kArmJointCount; ++i) {
+    const double distance = std::fabs(goal[i] - start[i]);
+    if (distance == 0.0) continue;
+    phase_velocity = std::min(phase_velocity, limits.max_velocity[i] / distance);
+    phase_acceleration = std::min(phase_acceleration, limits.max_acceleration[i] / distance);
+    if (synchronization == Synchronization::kTime) {
+      duration_s_ = std::max(duration_s_, rest_to_rest_time(distance, limits.max_velocity[i],
+                                                            limits.max_acceleration[i]));
+    }
+  }
+  if (synchronization == Synchronization::kPhase && std::isfinite(phase_velocity)) {
+    duration_s_ = rest_to_rest_time(1.0, phase_velocity, phase_acceleration);
+  }
+  jerk_limited_ = false;
+  if (synchronization == Synchronization::kPhase && std::isfinite(phase_velocity) &&
+      limits.max_jerk.allFinite() && limits.max_jerk.minCoeff() > 0.0) {
+    double phase_jerk = std::numeric_limits<double>::infinity();
+    for (int i = 0; i < kArmJointCount; ++i) {
+      const double distance = std::fabs(goal[i] - start[i]);
+      if (distance > 0.0) phase_jerk = std::min(phase_jerk, limits.max_jerk[i] / distance);
+    }
+    // Seven-phase S-curve of s from 0 to 1 under (v, a, j) = phase limits.
+    const double a = phase_acceleration, j = phase_jerk;
+    double v = phase_velocity;
+    auto accel_part = [&](double peak_v, double& tj, double& ta) {
+      if (peak_v * j >= a * a) {
+        tj = a / j;
+        ta = tj + peak_v / a;
+      } else {
+        tj = std::sqrt(peak_v / j);
+        ta = 2.0 * tj;
+      }
+    };
+    double tj, ta;
+    accel_part(v, tj, ta);
+    double cruise_time = 1.0 / v - ta;
+    if (cruise_time < 0.0) {  // no cruise: the highest peak velocity that fits
+      v = 0.5 * a * (-a / j + std::sqrt(a * a / (j * j) + 4.0 / a));
+      if (v * j < a * a) v = std::cbrt(j / 4.0);
+      accel_part(v, tj, ta);
+      cruise_time = 0.0;
+    }
+    jerk_limited_ = true;
+    jerk_ = j;
+    jerk_time_ = tj;
+    accel_phase_ = ta;
+    duration_s_ = 2.0 * ta + cruise_time;
+    for (int i = 0; i < kArmJointCount; ++i) {
+      direction_[i] = goal[i] > start[i] ? 1.0 : (goal[i] < start[i] ? -1.0 : 0.0);
+    }
+    return TrajectoryResult::kOk;
+  }
+  for (int i = 0; i < kArmJointCount; ++i) {
+    const double distance = std::fabs(goal[i] - start[i]);
+    direction_[i] = goal[i] > start[i] ? 1.0 : (goal[i] < start[i] ? -1.0 : 0.0);
+    const double a = synchronization == Synchronization::kPhase ? phase_acceleration * distance
+                                                                : limits.max_acceleration[i];
+    acceleration_[i] = a;
+    if (distance == 0.0) {
+      cruise_[i] = 0.0;
+      accel_time_[i] = 0.0;
+      continue;
+    }
+    // Full acceleration, then the cruise speed that ends exactly at duration T:
+    // distance = v (T - v / a)  =>  v = (a T - sqrt(a^2 T^2 - 4 a distance)) / 2.
+    const double t = duration_s_;
+    const double discriminant = std::max(0.0, a * a * t * t - 4.0 * a * distance);
+    cruise_[i] = std::min(limits.max_velocity[i], 0.5 * (a * t - std::sqrt(discriminant)));
+    accel_time_[i] = cruise_[i] / a;
+    // Re-derive the acceleration so the distance is met exactly after rounding.
+    const double dt = t - accel_time_[i];
+    if (dt > 0.0 && accel_time_[i] > 0.0) {
+      cruise_[i] = distance / dt;
+      acceleration_[i] = cruise_[i] / accel_time_[i];
+    }
+  }
+  return TrajectoryResult::kOk;
+}
+
+void SynchronizedMove::s_curve(double t_s, double& s, double& sd, double& sdd) const {
+  // Acceleration part [0, ta]: jerk +j for tj, constant acceleration, jerk -j for tj.
+  const double j = jerk_, tj = jerk_time_, ta = accel_phase_;
+  const double peak_a = j * tj;
+  auto accel_part = [&](double t, double& p, double& v, double& acc) {
+    if (t <= tj) {
+      p = j * t * t * t / 6.0;
+      v = 0.5 * j * t * t;
+      acc = j * t;
+      return;
+    }
+    const double p1 = j * tj * tj * tj / 6.0, v1 = 0.5 * j * tj * tj;
+    const double t_const = ta - 2.0 * tj;
+    if (t <= tj + t_const) {
+      const double u = t - tj;
+      p = p1 + v1 * u + 0.5 * peak_a * u * u;
+      v = v1 + peak_a * u;
+      acc = peak_a;
+      return;
+    }
+    const double p2 = p1 + v1 * t_const + 0.5 * peak_a * t_const * t_const;
+    const double v2 = v1 + peak_a * t_const;
+    const double u = t - tj - t_const;
+    p = p2 + v2 * u + 0.5 * peak_a * u * u - j * u * u * u / 6.0;
+    v = v2 + peak_a * u - 0.5 * j * u * u;
+    acc = peak_a - j * u;
+  };
+  double p_end, v_peak, a_end;
+  accel_part(ta, p_end, v_peak, a_end);
+  if (t_s <= ta) {
+    accel_part(t_s, s, sd, sdd);
+  } else if (t_s <= duration_s_ - ta) {
+    s = p_end + v_peak * (t_s - ta);
+    sd = v_peak;
+    sdd = 0.0;
+  } else {  // deceleration mirrors the acceleration: s(t) = 1 - s(T - t)
+    accel_part(duration_s_ - t_s, s, sd, sdd);
+    s = 1.0 - s;
+    sdd = -sdd;
+  }
+}
+
+void SynchronizedMove::sample(double t_s, JointVector& position_out, JointVector& velocity_out,
+                              JointVector* acceleration_out) const {
+  const double t = std::clamp(t_s, 0.0, duration_s_);
+  if (jerk_limited_) {
+    double s, sd, sdd;
+    s_curve(t, s, sd, sdd);
+    const JointVector delta = goal_ - start_;
+    position_out = t >= duration_s_ ? goal_ : JointVector(start_ + s * delta);
+    velocity_out = sd * delta;
+    if (acceleration_out) *acceleration_out = sdd * delta;
+    return;
+  }
+  for (int i = 0; i < kArmJointCount; ++i) {
+    const double a = acceleration_[i], v = cruise_[i], ta = accel_time_[i];
+    double s, sd, sdd;
+    if (direction_[i] == 0.0) {
+      s = sd = sdd = 0.0;
+    } else if (t < ta) {
+      s = 0.5 * a * t * t;
+      sd = a * t;
+      sdd = a;
+    } else if (t <= duration_s_ - ta) {
+      s = 0.5 * a * ta * ta + v * (t - ta);
+      sd = v;
+      sdd = 0.0;
+    } else {
+      const double r = duration_s_ - t;
+      s = std::fabs(goal_[i] - start_[i]) - 0.5 * a * r * r;
+      sd = a * r;
+      sdd = -a;
+    }
+    position_out[i] = start_[i] + direction_[i] * s;
+    velocity_out[i] = direction_[i] * sd;
+    if (acceleration_out) (*acceleration_out)[i] = direction_[i] * sdd;
+  }
+  if (t >= duration_s_) position_out = goal_;
+}
+
+Trajectory SynchronizedMove::to_trajectory(double period_s) const {
+  std::vector<double> times;
+  const int steps = period_s > 0.0 ? static_cast<int>(std::ceil(duration_s_ / period_s)) : 1;
+  for (int k = 0; k <= steps; ++k) times.push_back(std::min(duration_s_, k * period_s));
+  if (jerk_limited_) {
+    for (double t : {jerk_time_, accel_phase_ - jerk_time_, accel_phase_}) {
+      times.push_back(t);
+      times.push_back(duration_s_ - t);
+    }
+  } else {
+    for (int i = 0; i < kArmJointCount; ++i) {
+      if (direction_[i] == 0.0) continue;
+      times.push_back(accel_time_[i]);
+      times.push_back(duration_s_ - accel_time_[i]);
+    }
+  }
+  times.push_back(duration_s_);
+  std::sort(times.begin(), times.end());
+  Trajectory out;
+  for (double t : times) {
+    if (!out.points.empty() && t - out.points.back().time_s < kSameTimeS) continue;
+    TrajectoryPoint p;
+    p.time_s = t;
+    sample(t, p.position, p.velocity);
+    out.points.push_back(p);
+  }
+  if (out.points.size() == 1) {  // zero-length move: two points at rest
+    TrajectoryPoint p = out.points.front();
+    p.time_s = period_s > 0.0 ? period_s : 1e-3;
+    out.points.push_back(p);
+  }
+  return out;
+}
+
+TrajectoryResult retime_path(const std::vector<JointVector>& waypoints, const MotionLimits& limits,
+                             RetimeMode mode, Trajectory& out) {
+  out.points.clear();
+  if (waypoints.empty()) return TrajectoryResult::kEmptyPath;
+  if (!limits_valid(limits)) return TrajectoryResult::kInvalidLimits;
+  std::vector<JointVector> path;
+  for (const JointVector& q : waypoints) {
+    if (!q.allFinite()) return TrajectoryResult::kNotFinite;
+    if (path.empty() || (q - path.back()).cwiseAbs().maxCoeff() > kSameWaypointRad) {
+      path.push_back(q);
+    }
+  }
+  if (path.size() == 1) path.push_back(path.front());
+
+  if (mode == RetimeMode::kStopAtWaypoints || path.size() == 2) {
+    double t0 = 0.0;
+    for (size_t k = 0; k + 1 < path.size(); ++k) {
+      SynchronizedMove move;
+      const TrajectoryResult r = move.plan(path[k], path[k + 1], limits);
+      if (r != TrajectoryResult::kOk) return r;
+      const double period = std::max(move.duration_s() / 8.0, 1e-3);
+      const Trajectory piece = move.to_trajectory(period);
+      for (const TrajectoryPoint& p : piece.points) {
+        if (!out.points.empty() && p.time_s + t0 - out.points.back().time_s < kSameTimeS) continue;
+        out.points.push_back(TrajectoryPoint{p.time_s + t0, p.position, p.velocity});
+      }
+      t0 = out.points.back().time_s;
+    }
+    return TrajectoryResult::kOk;
+  }
+
+  // Clamped cubic spline: knot spacing from each segment's rest-to-rest time,
+  // knot velocities from C2 continuity (tridiagonal), zero at both ends.
+  const size_t n = path.size();
+  std::vector<double> h(n - 1);
+  for (size_t k = 0; k + 1 < n; ++k) {
+    double t = 0.0;
+    for (int i = 0; i < kArmJointCount; ++i) {
+      t = std::max(t, rest_to_rest_time(std::fabs(path[k + 1][i] - path[k][i]),
+                                        limits.max_velocity[i], limits.max_acceleration[i]));
+    }
+    h[k] = std::max(t, 1e-6);
+  }
+  std::vector<JointVector> v(n, JointVector::Zero());
+  if (n > 2) {
+    // Row k (1..n-2): h[k] v[k-1] + 2 (h[k-1] + h[k]) v[k] + h[k-1] v[k+1] = rhs[k].
+    const size_t m = n - 2;
+    std::vector<double> diag(m), upper(m), lower(m);
+    std::vector<JointVector> rhs(m);
+    for (size_t r = 0; r < m; ++r) {
+      const size_t k = r + 1;
+      lower[r] = h[k];
+      diag[r] = 2.0 * (h[k - 1] + h[k]);
+      upper[r] = h[k - 1];
+      rhs[r] = 3.0 * (h[k] * (path[k] - path[k - 1]) / h[k - 1] +
+                      h[k - 1] * (path[k + 1] - path[k]) / h[k]);
+    }
+    for (size_t r = 1; r < m; ++r) {  // Thomas algorithm
+      const double w = lower[r] / diag[r - 1];
+      diag[r] -= w * upper[r - 1];
+      rhs[r] -= w * rhs[r - 1];
+    }
+    v[m] = rhs[m - 1] / diag[m - 1];
+    for (size_t r = m - 1; r-- > 0;) v[r + 1] = (rhs[r] - upper[r] * v[r + 2]) / diag[r];
+  }
+  out.points.resize(n);
+  double t = 0.0;
+  for (size_t k = 0; k < n; ++k) {
+    out.points[k] = TrajectoryPoint{t, path[k], v[k]};
+    if (k + 1 < n) t += h[k];
+  }
+  // Uniform time scaling by s: velocities / s, accelerations / s^2, jerks / s^3.
+  double velocity_ratio = 0.0, acceleration_ratio = 0.0, jerk_ratio = 0.0;
+  for (size_t k = 0; k + 1 < n; ++k) {
+    segment_peaks(out.points[k], out.points[k + 1], limits, velocity_ratio, acceleration_ratio,
+                  jerk_ratio);
+  }
+  const double scale =
+      std::max({velocity_ratio, std::sqrt(acceleration_ratio), std::cbrt(jerk_ratio), 1e-9}) *
+      (1.0 + 1e-9);
+  for (TrajectoryPoint& p : out.points) {
+    p.time_s *= scale;
+    p.velocity /= scale;
+  }
+  return TrajectoryResult::kOk;
+}
+
+TrajectoryResult cartesian_line(const AnalyticIk& ik, const JointVector& start,
+                                const Eigen::Isometry3d& base_from_goal,
+                                const CartesianLineParams& params,
+                                std::vector<JointVector>& waypoints_out) {
+  waypoints_out.clear();
+  if (!start.allFinite() || !base_from_goal.matrix().allFinite()) {
+    return TrajectoryResult::kNotFinite;
+  }
+  const ArmKinematics& arm = ik.arm();
+  if (!arm.within_limits(start)) return TrajectoryResult::kJointLimits;
+  const Eigen::Isometry3d from = arm.forward(start);
+  const Eigen::Quaterniond q_from(from.linear()), q_to(base_from_goal.linear());
+  const double distance = (base_from_goal.translation() - from.translation()).norm();
+  const double angle = q_from.angularDistance(q_to);
+  const int steps = std::max({1, static_cast<int>(std::ceil(distance / params.max_step_m)),
+                              static_cast<int>(std::ceil(angle / params.max_step_rad))});
+  waypoints_out.push_back(start);
+  JointVector previous = start;
+  for (int k = 1; k <= steps; ++k) {
+    const double s = static_cast<double>(k) / steps;
+    Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+    pose.translation() = (1.0 - s) * from.translation() + s * base_from_goal.translation();
+    pose.linear() = q_from.slerp(s, q_to).toRotationMatrix();
+    JointVector q;
+    const IkResult r = ik.solve(pose, previous, q);
+    if (r == IkResult::kJointLimits) return TrajectoryResult::kJointLimits;
+    if (r == IkResult::kNotFinite) return TrajectoryResult::kNotFinite;
+    if (r != IkResult::kOk) return TrajectoryResult::kUnreachable;
+    if ((q - previous).cwiseAbs().maxCoeff() > params.max_joint_step_rad) {
+      return TrajectoryResult::kDiscontinuity;
+    }
+    waypoints_out.push_back(q);
+    previous = q;
+  }
+  return TrajectoryResult::kOk;
+}
+
+}  // namespace ardop::motion

@@ -1,0 +1,240 @@
+// Collision checking on known touching and non-touching pairs: segment,
+// capsule and box distances against hand-computed values and brute force, the
+// OctoMap distance grid never missing a contact, and the robot's own checks.
+#include <gtest/gtest.h>
+#include <octomap/OcTree.h>
+
+#include <cmath>
+#include <fstream>
+#include <random>
+#include <sstream>
+
+#include "ardop/motion/collision.hpp"
+#include "ardop/motion/scene.hpp"
+#include "motion_test_util.hpp"
+
+namespace ardop::motion {
+namespace {
+
+using test::robot;
+
+std::string read_text(const std::string& relative) {
+  std::ifstream f(std::string(ARDOP_SOURCE_DIR) + "/" + relative);
+  std::stringstream s;
+  s << f.rdbuf();
+  return s.str();
+}
+
+const RobotBody& body() {
+  static const RobotBody b = parse_robot_body(read_text("config/scenes/ardop_body.yaml"), robot());
+  return b;
+}
+
+Box axis_box(const Eigen::Vector3d& centre, const Eigen::Vector3d& size) {
+  Box b;
+  b.pose = Eigen::Isometry3d::Identity();
+  b.pose.translation() = centre;
+  b.half_size = size / 2;
+  return b;
+}
+
+TEST(Distance, SegmentsInKnownPositions) {
+  using V = Eigen::Vector3d;
+  // Crossing at right angles, 1 apart in z.
+  EXPECT_NEAR(segment_distance(V(-1, 0, 0), V(1, 0, 0), V(0, -1, 1), V(0, 1, 1)), 1.0, 1e-12);
+  // Parallel, overlapping, 0.5 apart.
+  EXPECT_NEAR(segment_distance(V(0, 0, 0), V(2, 0, 0), V(1, 0.5, 0), V(3, 0.5, 0)), 0.5, 1e-12);
+  // Collinear, end to end with a gap of 1.
+  EXPECT_NEAR(segment_distance(V(0, 0, 0), V(1, 0, 0), V(2, 0, 0), V(3, 0, 0)), 1.0, 1e-12);
+  // Endpoint to interior.
+  EXPECT_NEAR(segment_distance(V(0, 0, 0), V(0, 0, 1), V(-1, 2, 0.5), V(1, 2, 0.5)), 2.0, 1e-12);
+  // Degenerate: points.
+  EXPECT_NEAR(segment_distance(V(0, 0, 0), V(0, 0, 0), V(3, 4, 0), V(3, 4, 0)), 5.0, 1e-12);
+}
+
+TEST(Distance, CapsulesTouchWhenAxesAreCloserThanTheRadii) {
+  const Capsule a{{0, 0, 0}, {1, 0, 0}, 0.1};
+  const Capsule touching{{0.5, 0.19, -1}, {0.5, 0.19, 1}, 0.1};
+  const Capsule apart{{0.5, 0.21, -1}, {0.5, 0.21, 1}, 0.1};
+  EXPECT_NEAR(distance(a, touching), -0.01, 1e-12);
+  EXPECT_NEAR(distance(a, apart), 0.01, 1e-12);
+}
+
+TEST(Distance, CapsuleToBoxMatchesBruteForce) {
+  std::mt19937_64 rng(4);
+  std::uniform_real_distribution<double> u(-1, 1);
+  Box box = axis_box({0.1, -0.2, 0.3}, {0.4, 0.2, 0.6});
+  box.pose.linear() =
+      Eigen::AngleAxisd(0.7, Eigen::Vector3d(1, 2, 3).normalized()).toRotationMatrix();
+  for (int n = 0; n < 300; ++n) {
+    const Capsule c{{u(rng), u(rng), u(rng)}, {u(rng), u(rng), u(rng)}, 0.05};
+    double brute = 1e9;
+    for (int k = 0; k <= 20000; ++k) {
+      const Eigen::Vector3d p = c.a + (c.b - c.a) * (k / 20000.0);
+      const Eigen::Vector3d local = box.pose.inverse() * p;
+      brute = std::min(brute, (local.cwiseAbs() - box.half_size).cwiseMax(0.0).norm());
+    }
+    EXPECT_NEAR(distance(c, box), brute - c.radius, 2e-4);
+    if (brute > 0) {
+      EXPECT_LE(distance(c, box), brute - c.radius + 1e-9);
+    }
+  }
+  // Known pairs: a vertical capsule 0.1 above the top face, and one reaching
+  // 0.02 into it. The answer is a lower bound within 1e-5 of the segment length.
+  const Box table = axis_box({0, 0, 0}, {1, 1, 0.1});
+  const double above = distance(Capsule{{0, 0, 0.2}, {0, 0, 0.5}, 0.05}, table);
+  EXPECT_LE(above, 0.1);
+  EXPECT_GT(above, 0.1 - 1e-5);
+  const double into = distance(Capsule{{0, 0, 0.08}, {0, 0, 0.5}, 0.05}, table);
+  EXPECT_LE(into, -0.02);
+  EXPECT_GT(into, -0.02 - 1e-5);
+  // An axis through the box: penetration by the full radius at least.
+  EXPECT_EQ(distance(Capsule{{0, 0, -0.5}, {0, 0, 0.5}, 0.05}, table), -0.05);
+}
+
+TEST(ObstacleMap, NeverMissesAContactAndIsTightWithinItsSlack) {
+  std::mt19937_64 rng(12);
+  const double res = 0.02;
+  std::vector<Eigen::Vector3d> voxels;
+  std::uniform_int_distribution<int> cell(-10, 10);
+  for (int k = 0; k < 60; ++k)
+    voxels.emplace_back((cell(rng) + 0.5) * res, (cell(rng) + 0.5) * res, (cell(rng) + 0.5) * res);
+  const auto map = ObstacleMap::from_voxels(voxels, res);
+  std::uniform_real_distribution<double> u(-0.4, 0.4);
+  const double margin = 0.01;
+  int contacts = 0, clear = 0;
+  for (int n = 0; n < 2000; ++n) {
+    const Eigen::Vector3d a(u(rng), u(rng), u(rng));
+    const Eigen::Vector3d b = a + 0.2 * Eigen::Vector3d(u(rng), u(rng), u(rng));
+    const Capsule c{a, b, 0.03};
+    double exact = 1e9;
+    for (const Eigen::Vector3d& v : voxels) {
+      exact = std::min(exact, distance(c, axis_box(v, Eigen::Vector3d::Constant(res))));
+    }
+    const bool hit = map->collides(c, margin);
+    if (exact < margin) {
+      EXPECT_TRUE(hit) << "missed contact at exact distance " << exact;
+      ++contacts;
+    }
+    const double length = (b - a).norm();
+    const double spacing = length / std::max(1.0, std::ceil(length / map->cell()));
+    if (exact > margin + map->slack() + spacing / 2 + res * std::sqrt(3.0) / 2 + 1e-6) {
+      EXPECT_FALSE(hit) << "false contact at exact distance " << exact;
+      ++clear;
+    }
+  }
+  EXPECT_GT(contacts, 50);
+  EXPECT_GT(clear, 50);
+}
+
+TEST(ObstacleMap, OctreeOfTheSceneHasItsBoxes) {
+  const Scene scene = parse_scene(read_text("config/scenes/tabletop_box.yaml"), robot());
+  ASSERT_TRUE(scene.has_task);
+  octomap::OcTree tree(scene.octomap_resolution_m);
+  fill_octree(scene, tree);
+  const auto map = ObstacleMap::from_octree(tree);
+  EXPECT_GT(map->occupied_count(), 1000u);
+  for (const SceneBox& b : scene.boxes) {
+    const Eigen::Vector3d centre = b.box.pose.translation();
+    EXPECT_LE(map->clearance_lower_bound(centre), 0.0) << b.name;
+    const Eigen::Vector3d above = centre + Eigen::Vector3d(0, 0, b.box.half_size.z() + 0.1);
+    EXPECT_GT(map->clearance_lower_bound(above),
+              0.1 - map->slack() - scene.octomap_resolution_m - 1e-6);
+    EXPECT_LE(map->clearance_lower_bound(above), 0.1 + 1e-6);
+  }
+}
+
+TEST(ObstacleMap, CropToTheWorkspaceDropsOnlyFarVoxels) {
+  const Scene scene = parse_scene(read_text("config/scenes/tabletop_box.yaml"), robot());
+  octomap::OcTree tree(scene.octomap_resolution_m);
+  fill_octree(scene, tree);
+  const size_t scene_voxels = ObstacleMap::from_octree(tree)->occupied_count();
+  tree.updateNode(octomap::point3d(4.0, 0.0, 0.0), true);  // a wall far away
+  const Eigen::AlignedBox3d crop = workspace_bounds(robot(), body(), 0.3);
+  EXPECT_EQ(ObstacleMap::from_octree(tree, &crop)->occupied_count(), scene_voxels);
+  EXPECT_EQ(ObstacleMap::from_octree(tree)->occupied_count(), scene_voxels + 1);
+  // The crop contains every point an arm capsule can reach.
+  std::mt19937_64 rng(2);
+  for (ArmSide side : {ArmSide::kLeft, ArmSide::kRight}) {
+    const ArmKinematics arm(robot(), side);
+    for (int n = 0; n < 500; ++n) {
+      for (const Capsule& c : arm_capsules(arm, body(), test::random_configuration(arm, rng))) {
+        EXPECT_TRUE(crop.contains(c.a) && crop.contains(c.b));
+      }
+    }
+  }
+}
+
+TEST(CollisionChecker, HangingArmsAreFree) {
+  for (ArmSide side : {ArmSide::kLeft, ArmSide::kRight}) {
+    const CollisionChecker checker(robot(), body(), side);
+    EXPECT_EQ(checker.check(JointVector::Zero(), 0.0), Contact::kNone);
+  }
+}
+
+TEST(CollisionChecker, ArmSwungInwardAtShoulderHeightHitsTheBody) {
+  const CollisionChecker checker(robot(), body(), ArmSide::kLeft);
+  JointVector q = JointVector::Zero();
+  q[0] = M_PI / 2;  // x1 along +y
+  q[1] = M_PI / 2;  // the arm horizontal along -x1: across the neck
+  EXPECT_EQ(checker.check(q, 0.0), Contact::kBody);
+}
+
+TEST(CollisionChecker, ArmsCrossingInFrontTouchEachOther) {
+  CollisionChecker checker(robot(), body(), ArmSide::kLeft);
+  JointVector left = JointVector::Zero(), right = JointVector::Zero();
+  left << -M_PI / 4, -M_PI / 2, 0, 0, 0, 0;  // forward and inward
+  right << M_PI / 4, -M_PI / 2, 0, 0, 0, 0;
+  WorldState world;
+  world.other_arm = right;
+  checker.set_world(world);
+  EXPECT_EQ(checker.check(left, 0.0), Contact::kOtherArm);
+  world.other_arm = JointVector::Zero();  // the right arm hanging: free
+  checker.set_world(world);
+  EXPECT_EQ(checker.check(left, 0.0), Contact::kNone);
+}
+
+TEST(CollisionChecker, ElbowFoldedOntoTheShoulderIsSelfContact) {
+  const CollisionChecker checker(robot(), body(), ArmSide::kRight);
+  JointVector q = JointVector::Zero();
+  q[1] = -M_PI / 2;
+  q[2] = -M_PI / 2;  // forearm up...
+  q[4] = -M_PI / 2;  // ...and the gripper folded back toward the upper arm
+  const Contact c = checker.check(q, 0.0);
+  const std::array<Capsule, kArmCapsuleCount> caps = arm_capsules(checker.arm(), body(), q);
+  const bool touching = distance(caps[1], caps[3]) < 0 || distance(caps[0], caps[3]) < 0 ||
+                        distance(caps[0], caps[2]) < 0;
+  EXPECT_EQ(c == Contact::kSelf, touching);
+}
+
+TEST(CollisionChecker, OctomapObstacleAtTheGripperIsFound) {
+  CollisionChecker checker(robot(), body(), ArmSide::kLeft);
+  const Eigen::Vector3d tip = checker.arm().forward(JointVector::Zero()).translation();
+  const auto map = ObstacleMap::from_voxels({tip + Eigen::Vector3d(0.0, 0.0, -0.03)}, 0.01);
+  checker.set_obstacles(map);
+  EXPECT_EQ(checker.check(JointVector::Zero(), 0.0), Contact::kObstacle);
+  const auto far = ObstacleMap::from_voxels({tip + Eigen::Vector3d(0.3, 0.0, 0.0)}, 0.01);
+  checker.set_obstacles(far);
+  EXPECT_EQ(checker.check(JointVector::Zero(), 0.0), Contact::kNone);
+}
+
+TEST(CollisionChecker, OutOfLimitOrNonFiniteIsRefused) {
+  const CollisionChecker checker(robot(), body(), ArmSide::kLeft);
+  JointVector q = JointVector::Zero();
+  q[3] = 2.0;
+  EXPECT_EQ(checker.check(q, 0.0), Contact::kJointLimits);
+  q[3] = std::nan("");
+  EXPECT_EQ(checker.check(q, 0.0), Contact::kJointLimits);
+}
+
+TEST(RobotBody, MalformedBodyNamesTheKey) {
+  try {
+    parse_robot_body("arm: {shoulder_radius: 0.1}\n", robot());
+    FAIL() << "accepted a partial body";
+  } catch (const DescriptionError& e) {
+    EXPECT_NE(std::string(e.what()).find("arm.upper_arm_radius"), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace ardop::motion

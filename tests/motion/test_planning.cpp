@@ -1,0 +1,217 @@
+// Planning in the table-top box scene (paper Fig. 8b): paths around the cube
+// that, checked densely along the timed trajectory, touch nothing and respect
+// the joint limits; typed refusals for starts and goals in collision, out of
+// limits, not finite, and for an exhausted time budget.
+#include <gtest/gtest.h>
+#include <octomap/OcTree.h>
+
+#include <cmath>
+#include <fstream>
+#include <limits>
+#include <random>
+#include <sstream>
+
+#include "ardop/motion/analytic_ik.hpp"
+#include "ardop/motion/planner.hpp"
+#include "ardop/motion/scene.hpp"
+#include "motion_test_util.hpp"
+
+namespace ardop::motion {
+namespace {
+
+using test::robot;
+
+std::string read_text(const std::string& relative) {
+  std::ifstream f(std::string(ARDOP_SOURCE_DIR) + "/" + relative);
+  std::stringstream s;
+  s << f.rdbuf();
+  return s.str();
+}
+
+class TabletopPlanning : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    body_ = new RobotBody(parse_robot_body(read_text("config/scenes/ardop_body.yaml"), robot()));
+    scene_ = new Scene(parse_scene(read_text("config/scenes/tabletop_box.yaml"), robot()));
+    octomap::OcTree tree(scene_->octomap_resolution_m);
+    fill_octree(*scene_, tree);
+    map_ = new std::shared_ptr<const ObstacleMap>(ObstacleMap::from_octree(tree));
+  }
+  static void TearDownTestSuite() {
+    delete body_;
+    delete scene_;
+    delete map_;
+  }
+
+  TabletopPlanning() : planner_(robot(), *body_) {
+    planner_.set_obstacles(*map_);
+    side_ = scene_->task.arm;
+  }
+
+  // Every collision-free IK branch of the gripper at p pointing along the task's approach.
+  std::vector<JointVector> feasible(const Eigen::Vector3d& p, double roll_seed) {
+    const CollisionChecker& checker = planner_.prepare(side_, state_, true);
+    const AnalyticIk ik(checker.arm());
+    JointVector seed = JointVector::Zero();
+    seed[5] = roll_seed;
+    IkSolutions all;
+    std::vector<JointVector> out;
+    if (ik.solve_approach_all(p, scene_->task.approach, seed, all) != IkResult::kOk) return out;
+    for (int k = 0; k < all.count; ++k) {
+      if (checker.valid(all.q[k], planner_.params().margin_m)) out.push_back(all.q[k]);
+    }
+    return out;
+  }
+
+  JointVector start() {
+    const std::vector<JointVector> s = feasible(scene_->task.start_position, 0.0);
+    EXPECT_FALSE(s.empty());
+    return s.empty() ? JointVector::Zero() : s.front();
+  }
+
+  // Dense check of a timed trajectory: no contact, within every limit.
+  void expect_clear_and_within_limits(const PlanOutput& out) {
+    const CollisionChecker& checker = planner_.prepare(side_, state_, true);
+    const MotionLimits limits = arm_motion_limits(checker.arm());
+    for (double t = 0.0; t <= out.trajectory.duration_s() + 1e-3; t += 1e-3) {
+      JointVector q, qd, qdd;
+      sample(out.trajectory, t, q, qd, &qdd);
+      ASSERT_EQ(checker.check(q, 0.0), Contact::kNone) << "t=" << t;
+      for (int i = 0; i < kArmJointCount; ++i) {
+        ASSERT_LE(std::fabs(qd[i]), limits.max_velocity[i] * (1 + 1e-6));
+        ASSERT_LE(std::fabs(qdd[i]), limits.max_acceleration[i] * (1 + 1e-6));
+      }
+    }
+  }
+
+  static RobotBody* body_;
+  static Scene* scene_;
+  static std::shared_ptr<const ObstacleMap>* map_;
+  MotionPlanner planner_;
+  ArmSide side_;
+  RobotState state_;
+};
+
+RobotBody* TabletopPlanning::body_ = nullptr;
+Scene* TabletopPlanning::scene_ = nullptr;
+std::shared_ptr<const ObstacleMap>* TabletopPlanning::map_ = nullptr;
+
+TEST_F(TabletopPlanning, PathsAroundTheCubeAreClearWhenCheckedDensely) {
+  const JointVector q0 = start();
+  std::mt19937_64 rng(5);
+  int planned = 0, blocked_lines = 0;
+  for (int attempt = 0; attempt < 2000 && planned < 8; ++attempt) {
+    Eigen::Vector3d p;
+    for (int i = 0; i < 3; ++i) {
+      p[i] = std::uniform_real_distribution<double>(scene_->task.goal_min[i],
+                                                    scene_->task.goal_max[i])(rng);
+    }
+    const std::vector<JointVector> goals = feasible(p, 0.0);
+    if (goals.empty()) continue;
+    ++planned;
+    PlanOutput out;
+    ASSERT_EQ(planner_.plan(side_, state_, q0, goals, PlanOptions{}, out), PlanResult::kOk)
+        << out.message;
+    EXPECT_LT((out.trajectory.points.front().position - q0).norm(), 1e-12);
+    bool reached_a_goal = false;
+    for (const JointVector& g : goals) {
+      reached_a_goal |= (out.trajectory.points.back().position - g).norm() < 1e-9;
+    }
+    EXPECT_TRUE(reached_a_goal);
+    EXPECT_GE(out.path_length_rad, out.straight_line_rad - 1e-12);
+    expect_clear_and_within_limits(out);
+    // The cube is in the way: the straight joint-space line touches it.
+    const CollisionChecker& checker = planner_.prepare(side_, state_, true);
+    for (double s = 0.0; s <= 1.0; s += 0.01) {
+      if (!checker.valid(q0 + s * (out.goal - q0), 0.0)) {
+        ++blocked_lines;
+        break;
+      }
+    }
+  }
+  EXPECT_EQ(planned, 8);
+  EXPECT_GT(blocked_lines, 0);
+}
+
+TEST_F(TabletopPlanning, WithoutObstacleAvoidanceTheMapIsIgnored) {
+  const JointVector q0 = start();
+  const std::vector<JointVector> goals = feasible(Eigen::Vector3d(0.26, 0.22, -0.80), 0.0);
+  ASSERT_FALSE(goals.empty());
+  PlanOptions options;
+  options.avoid_obstacles = false;
+  PlanOutput out;
+  ASSERT_EQ(planner_.plan(side_, state_, q0, goals, options, out), PlanResult::kOk) << out.message;
+  EXPECT_TRUE(out.direct);
+  EXPECT_EQ(out.path.size(), 2u);
+}
+
+TEST_F(TabletopPlanning, StartOrGoalInsideTheCubeIsRefusedWithTheContact) {
+  const CollisionChecker& checker = planner_.prepare(side_, state_, true);
+  const AnalyticIk ik(checker.arm());
+  const Eigen::Vector3d in_cube = scene_->boxes[1].box.pose.translation();
+  IkSolutions all;
+  ASSERT_EQ(ik.solve_approach_all(in_cube, scene_->task.approach, JointVector::Zero(), all),
+            IkResult::kOk);
+  const JointVector inside = all.q[0];
+  const JointVector q0 = start();
+  PlanOutput out;
+  EXPECT_EQ(planner_.plan(side_, state_, inside, {q0}, PlanOptions{}, out),
+            PlanResult::kStartInCollision);
+  EXPECT_EQ(out.contact, Contact::kObstacle);
+  EXPECT_FALSE(out.message.empty());
+  EXPECT_EQ(planner_.plan(side_, state_, q0, {inside}, PlanOptions{}, out),
+            PlanResult::kGoalInCollision);
+  EXPECT_EQ(out.contact, Contact::kObstacle);
+}
+
+TEST_F(TabletopPlanning, ExhaustedTimeBudgetIsATimeout) {
+  const JointVector q0 = start();
+  const std::vector<JointVector> goals = feasible(Eigen::Vector3d(0.26, 0.22, -0.80), 0.0);
+  ASSERT_FALSE(goals.empty());
+  PlanOptions options;
+  options.time_budget_s = 1e-9;
+  PlanOutput out;
+  // The straight line is checked first; it is blocked, and no search time is left.
+  const PlanResult r = planner_.plan(side_, state_, q0, goals, options, out);
+  if (!out.direct) {
+    EXPECT_EQ(r, PlanResult::kTimeout);
+    EXPECT_NE(out.message.find("time budget"), std::string::npos);
+  }
+}
+
+TEST_F(TabletopPlanning, OutOfLimitOrNonFiniteRequestsAreRefused) {
+  const JointVector q0 = start();
+  JointVector bad = q0;
+  bad[2] = 3.0;
+  PlanOutput out;
+  EXPECT_EQ(planner_.plan(side_, state_, q0, {bad}, PlanOptions{}, out), PlanResult::kJointLimits);
+  EXPECT_EQ(planner_.plan(side_, state_, bad, {q0}, PlanOptions{}, out), PlanResult::kJointLimits);
+  bad[2] = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_EQ(planner_.plan(side_, state_, q0, {bad}, PlanOptions{}, out), PlanResult::kNotFinite);
+  EXPECT_EQ(planner_.plan(side_, state_, q0, {}, PlanOptions{}, out), PlanResult::kInvalidRequest);
+}
+
+TEST_F(TabletopPlanning, CartesianLineIsCheckedAndTimed) {
+  const JointVector q0 = start();
+  const CollisionChecker& checker = planner_.prepare(side_, state_, true);
+  const AnalyticIk ik(checker.arm());
+  // 4 cm away from the cube, gripper still pointing down.
+  Eigen::Isometry3d up = checker.arm().forward(q0);
+  up.translation().y() += 0.04;
+  std::vector<JointVector> line;
+  ASSERT_EQ(cartesian_line(ik, q0, up, CartesianLineParams{}, line), TrajectoryResult::kOk);
+  PlanOutput out;
+  ASSERT_EQ(planner_.time_checked_path(side_, state_, line, PlanOptions{}, out), PlanResult::kOk)
+      << out.message;
+  expect_clear_and_within_limits(out);
+  // Sideways into the cube: refused with the contact.
+  Eigen::Isometry3d into = checker.arm().forward(q0);
+  into.translation().y() = scene_->boxes[1].box.pose.translation().y();
+  ASSERT_EQ(cartesian_line(ik, q0, into, CartesianLineParams{}, line), TrajectoryResult::kOk);
+  EXPECT_EQ(planner_.time_checked_path(side_, state_, line, PlanOptions{}, out),
+            PlanResult::kNoPath);
+  EXPECT_EQ(out.contact, Contact::kObstacle);
+}
+
+}  // namespace
+}  // namespace ardop::motion
