@@ -27,7 +27,7 @@ lengths:
 # DH table of one arm (paper Table 1a) in the paper's convention
 # H = Rz(theta) Tz(d) Tx(r) Rx(alpha), theta = q + theta_offset.
 # Any number in this file may be written as an expression of numbers, `pi`
-# and the length names above with * and / (e.g. -pi/2, -L0, 2000/pi).
+# and the length names above with + - * / (e.g. -pi/2, -L0, 2000/pi, -neck - 0.3).
 arm_dh:
   #  theta_offset  alpha    r     d
   - [0,            -pi/2,   0,    -L0]
@@ -94,6 +94,30 @@ joints:
   - {name: right_grip, channel: 13, position: [0.0, 1.2]}
   - {name: head_pan,  channel: 14}
   - {name: head_tilt, channel: 15, position: [-pi/4, pi/4]}
+
+# Collision shapes for the motion planner (services/motion/planning). The arm
+# capsules run along the DH frame origins of the arm; this section adds their
+# radii and the fixed body parts. The radii cover the servo bodies and brackets
+# on the 12 cm wide, 3 mm sheet links of the paper (section 2.3) seen from the
+# side; the gripper capsule runs from the wrist centre to gripper_extension
+# beyond the end-effector frame (the fingertips).
+collision:
+  shoulder_radius: 0.035     # S0 bracket, O_A0 to DH origin 1 (L0)
+  upper_arm_radius: 0.035    # DH origin 1 to 2 (L1)
+  forearm_radius: 0.03       # DH origin 3 to the wrist centre (L2)
+  gripper_radius: 0.035      # wrist centre to the fingertips
+  gripper_extension: 0.02    # fingertips beyond the end-effector frame
+  # Fixed body parts in the base frame: axis-aligned boxes (centre, full size) and capsules.
+  body_boxes:
+    # The upper base (computer, drivers, power) below the shoulders, between the arms.
+    - {name: upper_base, center: [-0.02, 0, -neck - 0.30], size: [0.26, 2*shoulder_half_span - 0.2, 0.40]}
+    # The shoulder bar carrying both S0 brackets at the foot of the neck.
+    - {name: shoulder_bar, center: [0, 0, -neck], size: [0.08, 2*shoulder_half_span - 0.16, 0.03]}
+  body_capsules:
+    - {name: neck, a: [0, 0, -neck], b: [0, 0, 0], radius: 0.025}
+  # The Kinect on the pan-tilt head, in DH frame H2 (x forward, y up, z right at
+  # pan = tilt = 0): 28 cm wide, 7 cm deep, 6 cm tall.
+  head_box: {name: kinect, center: [0, 0, 0], size: [0.07, 0.06, 0.28]}
 
 # Masses and torques (paper section 2.3).
 dynamics:

@@ -65,6 +65,18 @@ TEST(Description, DhTablesFollowTable1) {
   EXPECT_DOUBLE_EQ(robot.head_dh[1].r, robot.lengths.L_H1);
 }
 
+TEST(Description, CollisionShapesAreReadWithLengthNames) {
+  const ardop::RobotDescription robot = ardop::load_robot_description(ARDOP_ROBOT_DESCRIPTION);
+  const auto& c = robot.collision;
+  EXPECT_GT(c.gripper_radius, 0.0);
+  ASSERT_FALSE(c.body_boxes.empty());
+  EXPECT_EQ(c.body_boxes[0].name, "upper_base");
+  EXPECT_DOUBLE_EQ(c.body_boxes[0].center.z(), -robot.lengths.neck - 0.30);
+  ASSERT_FALSE(c.body_capsules.empty());
+  EXPECT_TRUE(c.body_capsules[0].a.isApprox(Eigen::Vector3d(0, 0, -robot.lengths.neck)));
+  EXPECT_EQ(c.head_box.name, "kinect");
+}
+
 TEST(Description, ShouldersSitAtTheFootOfTheNeck) {
   const ardop::RobotDescription robot = ardop::load_robot_description(ARDOP_ROBOT_DESCRIPTION);
   const Eigen::Vector3d left = robot.arm(ardop::ArmSide::kLeft).base_from_arm.translation();
@@ -93,6 +105,10 @@ TEST(Description, ExpressionsUseLengthsAndPi) {
   EXPECT_DOUBLE_EQ(ardop::evaluate_expression("2000/pi", &l), 2000 / M_PI);
   EXPECT_DOUBLE_EQ(ardop::evaluate_expression("-L0", &l), -0.05);
   EXPECT_DOUBLE_EQ(ardop::evaluate_expression("1.5e-3", &l), 1.5e-3);
+  EXPECT_DOUBLE_EQ(ardop::evaluate_expression("-neck - 0.30", &l), -0.76);
+  EXPECT_DOUBLE_EQ(ardop::evaluate_expression("2*shoulder_half_span - 0.2", &l), 0.56);
+  EXPECT_DOUBLE_EQ(ardop::evaluate_expression("1 + 2*3 - 4/2", &l), 5.0);
+  EXPECT_DOUBLE_EQ(ardop::evaluate_expression("1e-3+1", &l), 1.001);
   EXPECT_THROW(ardop::evaluate_expression("L9", &l), ardop::DescriptionError);
   EXPECT_THROW(ardop::evaluate_expression("2 +", &l), ardop::DescriptionError);
   EXPECT_THROW(ardop::evaluate_expression("", &l), ardop::DescriptionError);

@@ -263,7 +263,7 @@ TEST(MotionProcess, ExecutedPlanIsSentToTheController) {
 }
 
 TEST(MotionProcess, PlansAroundTheCubeOfTheReceivedOctomap) {
-  const RobotBody body = parse_robot_body(read_text("config/scenes/ardop_body.yaml"), robot());
+  const RobotBody body = robot_body(robot());
   const Scene scene = parse_scene(read_text("config/scenes/tabletop_box.yaml"), robot());
   octomap::OcTree tree(scene.octomap_resolution_m);
   fill_octree(scene, tree);

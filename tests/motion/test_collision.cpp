@@ -26,7 +26,7 @@ std::string read_text(const std::string& relative) {
 }
 
 const RobotBody& body() {
-  static const RobotBody b = parse_robot_body(read_text("config/scenes/ardop_body.yaml"), robot());
+  static const RobotBody b = robot_body(robot());
   return b;
 }
 
@@ -227,13 +227,14 @@ TEST(CollisionChecker, OutOfLimitOrNonFiniteIsRefused) {
   EXPECT_EQ(checker.check(q, 0.0), Contact::kJointLimits);
 }
 
-TEST(RobotBody, MalformedBodyNamesTheKey) {
-  try {
-    parse_robot_body("arm: {shoulder_radius: 0.1}\n", robot());
-    FAIL() << "accepted a partial body";
-  } catch (const DescriptionError& e) {
-    EXPECT_NE(std::string(e.what()).find("arm.upper_arm_radius"), std::string::npos) << e.what();
-  }
+TEST(RobotBody, ShapesComeFromTheDescription) {
+  const RobotBody& b = body();
+  const CollisionDescription& shapes = robot().collision;
+  EXPECT_EQ(b.gripper_radius, shapes.gripper_radius);
+  ASSERT_EQ(b.body_boxes.size(), shapes.body_boxes.size());
+  EXPECT_TRUE(b.body_boxes[0].pose.translation().isApprox(shapes.body_boxes[0].center));
+  EXPECT_TRUE(b.body_boxes[0].half_size.isApprox(shapes.body_boxes[0].size / 2));
+  EXPECT_TRUE(b.head_box.half_size.isApprox(shapes.head_box.size / 2));
 }
 
 }  // namespace

@@ -18,10 +18,7 @@ namespace {
 using test::robot;
 
 RobotBody body() {
-  std::ifstream f(std::string(ARDOP_SOURCE_DIR) + "/config/scenes/ardop_body.yaml");
-  std::stringstream s;
-  s << f.rdbuf();
-  return parse_robot_body(s.str(), robot());
+  return robot_body(robot());
 }
 
 JointVector start_configuration() {

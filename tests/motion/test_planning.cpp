@@ -31,7 +31,7 @@ std::string read_text(const std::string& relative) {
 class TabletopPlanning : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    body_ = new RobotBody(parse_robot_body(read_text("config/scenes/ardop_body.yaml"), robot()));
+    body_ = new RobotBody(robot_body(robot()));
     scene_ = new Scene(parse_scene(read_text("config/scenes/tabletop_box.yaml"), robot()));
     octomap::OcTree tree(scene_->octomap_resolution_m);
     fill_octree(*scene_, tree);

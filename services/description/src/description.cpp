@@ -15,13 +15,28 @@
 namespace ardop {
 namespace {
 
-// Recursive-descent evaluator for: expr := ['-'] factor (('*'|'/') factor)*
+// Recursive-descent evaluator for:
+//   sum := term (('+'|'-') term)*     term := ['-'|'+'] factor (('*'|'/') factor)*
 class ExpressionParser {
  public:
   ExpressionParser(const std::string& text, const Lengths* lengths)
       : text_(text), lengths_(lengths) {}
 
   double parse() {
+    double value = term();
+    skip_space();
+    while (peek() == '+' || peek() == '-') {
+      const char op = get();
+      const double rhs = term();
+      value = op == '+' ? value + rhs : value - rhs;
+      skip_space();
+    }
+    if (pos_ != text_.size()) fail("unexpected '" + text_.substr(pos_) + "'");
+    return value;
+  }
+
+ private:
+  double term() {
     skip_space();
     double sign = 1.0;
     if (peek() == '-' || peek() == '+') {
@@ -35,11 +50,9 @@ class ExpressionParser {
       value = op == '*' ? value * rhs : value / rhs;
       skip_space();
     }
-    if (pos_ != text_.size()) fail("unexpected '" + text_.substr(pos_) + "'");
     return sign * value;
   }
 
- private:
   double factor() {
     skip_space();
     const size_t start = pos_;
@@ -125,9 +138,9 @@ class Reader {
     return number(child(parent, parent_key, name), join(parent_key, name), lengths);
   }
 
-  double positive(const YAML::Node& parent, const std::string& parent_key,
-                  const std::string& name) const {
-    const double value = number(parent, parent_key, name);
+  double positive(const YAML::Node& parent, const std::string& parent_key, const std::string& name,
+                  const Lengths* lengths = nullptr) const {
+    const double value = number(parent, parent_key, name, lengths);
     if (value <= 0.0) fail(join(parent_key, name), "must be positive");
     return value;
   }
@@ -370,6 +383,45 @@ RobotDescription parse_robot_description(const std::string& yaml_text,
       std::fabs(c.optical_in_h2.determinant() - 1.0) > 1e-9) {
     reader.fail("camera_optical_in_h2", "must be a proper rotation matrix");
   }
+
+  const YAML::Node collision = reader.child(top, "", "collision");
+  CollisionDescription& shapes = robot.collision;
+  shapes.shoulder_radius = reader.positive(collision, "collision", "shoulder_radius", &l);
+  shapes.upper_arm_radius = reader.positive(collision, "collision", "upper_arm_radius", &l);
+  shapes.forearm_radius = reader.positive(collision, "collision", "forearm_radius", &l);
+  shapes.gripper_radius = reader.positive(collision, "collision", "gripper_radius", &l);
+  shapes.gripper_extension = reader.number(collision, "collision", "gripper_extension", &l);
+  auto vector3 = [&](const YAML::Node& node, const std::string& key, const std::string& name) {
+    const std::vector<double> v =
+        reader.numbers(reader.child(node, key, name), key + "." + name, 3, &l);
+    return Eigen::Vector3d(v[0], v[1], v[2]);
+  };
+  auto box = [&](const YAML::Node& node, const std::string& key) {
+    BoxShape shape;
+    shape.name = reader.child(node, key, "name").as<std::string>();
+    shape.center = vector3(node, key, "center");
+    shape.size = vector3(node, key, "size");
+    if (shape.size.minCoeff() <= 0.0) reader.fail(key + ".size", "must be positive");
+    return shape;
+  };
+  for (const char* list : {"body_boxes", "body_capsules"}) {
+    const YAML::Node items = reader.child(collision, "collision", list);
+    if (!items.IsSequence()) reader.fail(std::string("collision.") + list, "must be a list");
+    for (size_t i = 0; i < items.size(); ++i) {
+      const std::string key = std::string("collision.") + list + "[" + std::to_string(i) + "]";
+      if (std::string(list) == "body_boxes") {
+        shapes.body_boxes.push_back(box(items[i], key));
+        continue;
+      }
+      CapsuleShape capsule;
+      capsule.name = reader.child(items[i], key, "name").as<std::string>();
+      capsule.a = vector3(items[i], key, "a");
+      capsule.b = vector3(items[i], key, "b");
+      capsule.radius = reader.positive(items[i], key, "radius", &l);
+      shapes.body_capsules.push_back(capsule);
+    }
+  }
+  shapes.head_box = box(reader.child(collision, "collision", "head_box"), "collision.head_box");
 
   const YAML::Node serial = reader.child(top, "", "serial");
   robot.serial.baud = reader.integer(reader.child(serial, "serial", "baud"), "serial.baud");

@@ -50,8 +50,7 @@ double ms_since(Clock::time_point t0) {
 
 void planning_figures(const ardop::RobotDescription& robot, const std::string& source_dir,
                       std::map<std::string, double>& out) {
-  const RobotBody body =
-      parse_robot_body(read_text(source_dir + "/config/scenes/ardop_body.yaml"), robot);
+  const RobotBody body = robot_body(robot);
   const Scene scene =
       parse_scene(read_text(source_dir + "/config/scenes/tabletop_box.yaml"), robot);
   octomap::OcTree tree(scene.octomap_resolution_m);

@@ -3,46 +3,21 @@
 // executed plan, sends the trajectory to the controller on ARDOP_TRAJECTORY);
 // keeps the newest ARDOP_JOINT_STATE (seeds, start states) and ARDOP_OCTOMAP
 // (obstacles). All the work is in MotionService; this file is the LCM wiring.
-#include <fstream>
-#include <sstream>
-
 #include "ardop/motion/motion_service.hpp"
 #include "ardop/runtime/node.hpp"
-
-namespace {
 
 using namespace ardop;
 using namespace ardop::runtime;
 
-std::string read_text(const std::string& path) {
-  std::ifstream f(path);
-  if (!f) throw StartupError("cannot read the robot body shapes " + path + " (fix: --body FILE)");
-  std::stringstream s;
-  s << f.rdbuf();
-  return s.str();
-}
-
-std::string directory_of(const std::string& path) {
-  const size_t slash = path.find_last_of('/');
-  return slash == std::string::npos ? "." : path.substr(0, slash);
-}
-
-}  // namespace
-
 int main(int argc, char** argv) {
   CommandLine cli("ardop-motion", "Kinematics, IK and collision-aware planning service.");
-  std::string body_path;
   double time_budget_s = motion::PlannerParams{}.default_time_budget_s;
   double margin_m = motion::PlannerParams{}.margin_m;
-  cli.add_option("--body", &body_path,
-                 "robot collision shapes (default: scenes/ardop_body.yaml next to --config)");
   cli.add_option("--time-budget", &time_budget_s, "s, planning time when a request gives 0");
   cli.add_option("--margin", &margin_m, "m, clearance kept from the body and the OctoMap");
   return run_process(cli, argc, argv, [&](Node& node) {
     const RobotDescription& robot = node.robot();
-    const std::string path =
-        body_path.empty() ? directory_of(robot.source_path) + "/scenes/ardop_body.yaml" : body_path;
-    const motion::RobotBody body = motion::parse_robot_body(read_text(path), robot);
+    const motion::RobotBody body = motion::robot_body(robot);
     motion::MotionServiceParams params;
     params.planner.default_time_budget_s = time_budget_s;
     params.planner.margin_m = margin_m;

@@ -110,6 +110,29 @@ struct CameraDescription {
   Eigen::Matrix3d optical_in_h2;     // rotation of the optical frame in DH frame H2
 };
 
+// Collision shapes of the robot body for the planner (the arm capsules' axes
+// come from the DH model; only their radii are here).
+struct BoxShape {
+  std::string name;
+  Eigen::Vector3d center;  // m, in the frame the box is attached to
+  Eigen::Vector3d size;    // m, full extents along that frame's axes
+};
+struct CapsuleShape {
+  std::string name;
+  Eigen::Vector3d a, b;  // m, axis end points in the base frame
+  double radius;         // m
+};
+struct CollisionDescription {
+  double shoulder_radius;                   // m
+  double upper_arm_radius;                  // m
+  double forearm_radius;                    // m
+  double gripper_radius;                    // m
+  double gripper_extension;                 // m, fingertips beyond the end-effector frame
+  std::vector<BoxShape> body_boxes;         // fixed in the base frame
+  std::vector<CapsuleShape> body_capsules;  // fixed in the base frame
+  BoxShape head_box;                        // in DH frame H2, moves with pan and tilt
+};
+
 struct SerialDescription {
   int baud;              // bit/s
   double link_watchdog;  // s
@@ -129,6 +152,7 @@ struct RobotDescription {
   std::vector<JointDescription> joints;  // in servo channel order
   Dynamics dynamics;
   CameraDescription camera;
+  CollisionDescription collision;
   SerialDescription serial;
 
   const ArmDescription& arm(ArmSide side) const { return arms[static_cast<int>(side)]; }
@@ -147,7 +171,8 @@ RobotDescription parse_robot_description(const std::string& yaml_text,
 std::string default_robot_description_path();
 
 // Evaluates a number written in the description: numbers, `pi` and length names
-// combined with unary minus, * and /. Throws DescriptionError on anything else.
+// combined with + - * / (the usual precedence, no parentheses). Throws
+// DescriptionError on anything else.
 double evaluate_expression(const std::string& text, const Lengths* lengths);
 
 }  // namespace ardop

@@ -3,7 +3,6 @@
 #include "ardop/motion/collision.hpp"
 
 #include <octomap/OcTree.h>
-#include <yaml-cpp/yaml.h>
 
 #include <algorithm>
 #include <cmath>
@@ -18,60 +17,11 @@ double point_box_distance(const Eigen::Vector3d& p_box, const Eigen::Vector3d& h
   return (p_box.cwiseAbs() - half).cwiseMax(0.0).norm();
 }
 
-// A sum of terms, each an expression of the description (numbers, pi, length
-// names, unary minus, * and /): e.g. "-neck - 0.17" or "2*shoulder_half_span - 0.2".
-double evaluate_sum(const std::string& text, const RobotDescription& robot,
-                    const std::string& key) {
-  double total = 0.0;
-  std::string term;
-  bool have_operand = false;
-  double sign = 1.0;
-  auto flush = [&] {
-    if (term.find_first_not_of(' ') == std::string::npos) {
-      throw DescriptionError(key + ": malformed expression '" + text + "'");
-    }
-    total += sign * evaluate_expression(term, &robot.lengths);
-    term.clear();
-  };
-  for (size_t i = 0; i < text.size(); ++i) {
-    const char c = text[i];
-    const bool exponent = i >= 2 && (text[i - 1] == 'e' || text[i - 1] == 'E') &&
-                          std::isdigit(static_cast<unsigned char>(text[i - 2]));
-    if ((c == '+' || c == '-') && have_operand && !exponent) {
-      flush();
-      sign = c == '+' ? 1.0 : -1.0;
-      have_operand = false;
-      continue;
-    }
-    term += c;
-    if (c != ' ' && c != '*' && c != '/' && c != '-' && c != '+') have_operand = true;
-    if (c == '*' || c == '/') have_operand = false;
-  }
-  flush();
-  return total;
-}
-
-double number(const YAML::Node& node, const RobotDescription& robot, const std::string& key) {
-  if (!node || !node.IsScalar()) throw DescriptionError(key + ": missing number");
-  return evaluate_sum(node.as<std::string>(), robot, key);
-}
-
-Eigen::Vector3d vector3(const YAML::Node& node, const RobotDescription& robot,
-                        const std::string& key) {
-  if (!node || !node.IsSequence() || node.size() != 3) {
-    throw DescriptionError(key + ": needs 3 numbers");
-  }
-  return Eigen::Vector3d(number(node[0], robot, key + "[0]"), number(node[1], robot, key + "[1]"),
-                         number(node[2], robot, key + "[2]"));
-}
-
-Box parse_box(const YAML::Node& node, const RobotDescription& robot, const std::string& key) {
+Box box_from(const BoxShape& shape) {
   Box box;
   box.pose = Eigen::Isometry3d::Identity();
-  box.pose.translation() = vector3(node["center"], robot, key + ".center");
-  const Eigen::Vector3d size = vector3(node["size"], robot, key + ".size");
-  if (size.minCoeff() <= 0.0) throw DescriptionError(key + ".size: must be positive");
-  box.half_size = size / 2.0;
+  box.pose.translation() = shape.center;
+  box.half_size = shape.size / 2.0;
   return box;
 }
 
@@ -181,40 +131,19 @@ double capsule_box_distance(const Eigen::Vector3d& a, const Eigen::Vector3d& b, 
   return std::max(0.0, best - (b - a).norm() * bracket) - radius;
 }
 
-RobotBody parse_robot_body(const std::string& yaml_text, const RobotDescription& robot) {
-  YAML::Node root;
-  try {
-    root = YAML::Load(yaml_text);
-  } catch (const YAML::Exception& e) {
-    throw DescriptionError(std::string("robot body: ") + e.what());
-  }
+RobotBody robot_body(const RobotDescription& robot) {
+  const CollisionDescription& shapes = robot.collision;
   RobotBody body;
-  const YAML::Node arm = root["arm"];
-  if (!arm) throw DescriptionError("arm: missing");
-  body.shoulder_radius = number(arm["shoulder_radius"], robot, "arm.shoulder_radius");
-  body.upper_arm_radius = number(arm["upper_arm_radius"], robot, "arm.upper_arm_radius");
-  body.forearm_radius = number(arm["forearm_radius"], robot, "arm.forearm_radius");
-  body.gripper_radius = number(arm["gripper_radius"], robot, "arm.gripper_radius");
-  body.gripper_extension = number(arm["gripper_extension"], robot, "arm.gripper_extension");
-  for (double r :
-       {body.shoulder_radius, body.upper_arm_radius, body.forearm_radius, body.gripper_radius}) {
-    if (!(r > 0.0)) throw DescriptionError("arm: radii must be positive");
+  body.shoulder_radius = shapes.shoulder_radius;
+  body.upper_arm_radius = shapes.upper_arm_radius;
+  body.forearm_radius = shapes.forearm_radius;
+  body.gripper_radius = shapes.gripper_radius;
+  body.gripper_extension = shapes.gripper_extension;
+  for (const BoxShape& shape : shapes.body_boxes) body.body_boxes.push_back(box_from(shape));
+  for (const CapsuleShape& shape : shapes.body_capsules) {
+    body.body_capsules.push_back(Capsule{shape.a, shape.b, shape.radius});
   }
-  const YAML::Node boxes = root["body_boxes"];
-  for (size_t i = 0; boxes && i < boxes.size(); ++i) {
-    body.body_boxes.push_back(parse_box(boxes[i], robot, "body_boxes[" + std::to_string(i) + "]"));
-  }
-  const YAML::Node capsules = root["body_capsules"];
-  for (size_t i = 0; capsules && i < capsules.size(); ++i) {
-    const std::string key = "body_capsules[" + std::to_string(i) + "]";
-    Capsule c;
-    c.a = vector3(capsules[i]["a"], robot, key + ".a");
-    c.b = vector3(capsules[i]["b"], robot, key + ".b");
-    c.radius = number(capsules[i]["radius"], robot, key + ".radius");
-    body.body_capsules.push_back(c);
-  }
-  if (!root["head_box"]) throw DescriptionError("head_box: missing");
-  body.head_box = parse_box(root["head_box"], robot, "head_box");
+  body.head_box = box_from(shapes.head_box);
   return body;
 }
 

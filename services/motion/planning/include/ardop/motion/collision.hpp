@@ -4,13 +4,12 @@
 //
 // Geometry: the capsule axes are the DH frame origins of ArmKinematics (so the
 // lengths come from the robot description); radii and body boxes come from
-// config/scenes/ardop_body.yaml, whose numbers may be written with the
-// description's length names (parse_robot_body). Obstacles: the occupied
+// the `collision` section of the same description (robot_body). Obstacles: the occupied
 // leaves of an octomap::OcTree, turned once per map into an ObstacleMap (a
 // Euclidean distance grid); a capsule collides when it comes within margin of
 // an occupied voxel. The grid answer is conservative by at most
 // (cell + resolution) * sqrt(3) / 2 + cell / 2: never a missed contact.
-// No I/O: maps and body text come in as values.
+// No I/O: maps come in as values.
 #pragma once
 
 #include <Eigen/Geometry>
@@ -60,8 +59,8 @@ struct RobotBody {
   Box head_box;  // in DH frame H2 (moves with pan/tilt)
 };
 
-// Parses config/scenes/ardop_body.yaml text; throws DescriptionError naming the key.
-RobotBody parse_robot_body(const std::string& yaml_text, const RobotDescription& robot);
+// The collision shapes of the description's `collision` section (validated when it was loaded).
+RobotBody robot_body(const RobotDescription& robot);
 
 // A box around everything either arm can touch: the shoulders +- the arm's
 // reach with its largest capsule radius, plus extra_m. Obstacles outside it
