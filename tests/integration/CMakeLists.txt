@@ -8,3 +8,5 @@ ardop_script_test(process_conventions LABEL integration
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_process_conventions.sh)
 ardop_script_test(lan_ttl1_two_hosts LABEL integration
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_lan_two_hosts.sh)
+ardop_script_test(launch_profiles LABEL integration
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_launch.sh)
