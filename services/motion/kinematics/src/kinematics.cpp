@@ -33,16 +33,7 @@ Eigen::Isometry3d compose(const Eigen::Isometry3d& a, const Eigen::Isometry3d& b
 }  // namespace
 
 Eigen::Isometry3d dh_transform(const DhRow& row, double q_rad) {
-  const double theta = q_rad + row.theta_offset;
-  const double ct = std::cos(theta), st = std::sin(theta);
-  const double ca = std::cos(row.alpha), sa = std::sin(row.alpha);
-  Eigen::Isometry3d h;
-  Eigen::Matrix4d& m = h.matrix();
-  m << ct, -st * ca, st * sa, row.r * ct,  //
-      st, ct * ca, -ct * sa, row.r * st,   //
-      0.0, sa, ca, row.d,                  //
-      0.0, 0.0, 0.0, 1.0;
-  return h;
+  return dh_transform_cs(row, std::cos(row.alpha), std::sin(row.alpha), q_rad);
 }
 
 ArmKinematics::ArmKinematics(const RobotDescription& robot, ArmSide side)
