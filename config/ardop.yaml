@@ -109,8 +109,9 @@ collision:
   gripper_extension: 0.02    # fingertips beyond the end-effector frame
   # Fixed body parts in the base frame: axis-aligned boxes (centre, full size) and capsules.
   body_boxes:
-    # The upper base (computer, drivers, power) below the shoulders, between the arms.
-    - {name: upper_base, center: [-0.02, 0, -neck - 0.30], size: [0.26, 2*shoulder_half_span - 0.2, 0.40]}
+    # The upper base (computer, drivers, power) between the arms, its top 14 cm below
+    # the shoulders so the raised upper arms can swing in over it.
+    - {name: upper_base, center: [-0.02, 0, -neck - 0.34], size: [0.26, 2*shoulder_half_span - 0.2, 0.40]}
     # The shoulder bar carrying both S0 brackets at the foot of the neck.
     - {name: shoulder_bar, center: [0, 0, -neck], size: [0.08, 2*shoulder_half_span - 0.16, 0.03]}
   body_capsules:

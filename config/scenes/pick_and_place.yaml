@@ -16,9 +16,11 @@ cup:
   radius: 0.035
   height: 0.06
   approach: [0, 0, -1]
+# Where both arms reach: in front of the upper base, between the shoulders. The
+# grippers come in 30 degrees down, from their own side and a little from behind.
 handover:
-  position: [0.25, 0.0, -0.65]    # ball centre on the stand
-  stand_top_z: -0.68
-  approach_left: [0, -0.7071067811865476, -0.7071067811865476]   # from the left, 45 degrees down
-  approach_right: [0, 0.7071067811865476, -0.7071067811865476]   # from the right
-approach_height: 0.06   # m above a grasp or release point where the straight descent starts
+  position: [0.22, 0.0, -0.52]    # ball centre on the stand
+  stand_top_z: -0.55
+  approach_left: [-0.433013, -0.75, -0.5]
+  approach_right: [-0.433013, 0.75, -0.5]
+approach_height: 0.04   # m back along the approach from a grasp or release point: where it starts

@@ -71,7 +71,7 @@ TEST(Description, CollisionShapesAreReadWithLengthNames) {
   EXPECT_GT(c.gripper_radius, 0.0);
   ASSERT_FALSE(c.body_boxes.empty());
   EXPECT_EQ(c.body_boxes[0].name, "upper_base");
-  EXPECT_DOUBLE_EQ(c.body_boxes[0].center.z(), -robot.lengths.neck - 0.30);
+  EXPECT_DOUBLE_EQ(c.body_boxes[0].center.z(), -robot.lengths.neck - 0.34);
   ASSERT_FALSE(c.body_capsules.empty());
   EXPECT_TRUE(c.body_capsules[0].a.isApprox(Eigen::Vector3d(0, 0, -robot.lengths.neck)));
   EXPECT_EQ(c.head_box.name, "kinect");

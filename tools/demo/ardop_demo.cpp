@@ -47,6 +47,12 @@ Vector3 raised(Vector3 p, double height) {
   return p;
 }
 
+// Where a straight approach along `approach` starts: `distance` back from p.
+Vector3 backed_off(Vector3 p, const Vector3& approach, double distance) {
+  for (int i = 0; i < 3; ++i) p[i] -= distance * approach[i];
+  return p;
+}
+
 // The task of the paper's Fig. 11 as end-effector goals, from the scene.
 std::vector<Step> load_steps(const std::string& path) {
   const YAML::Node scene = YAML::LoadFile(path);
@@ -64,15 +70,18 @@ std::vector<Step> load_steps(const std::string& path) {
   const Vector3 release = raised(rim, ball_radius);  // the ball just clears the rim
   using R = ardop::plan_request_t;
   return {
-      {"left: over the ball", R::ARM_LEFT, raised(ball, lift), ball_approach},
+      {"left: over the ball", R::ARM_LEFT, backed_off(ball, ball_approach, lift), ball_approach},
       {"left: down to grasp the ball", R::ARM_LEFT, ball, ball_approach},
-      {"left: lift the ball", R::ARM_LEFT, raised(ball, lift), ball_approach},
-      {"left: carry it over the handover stand", R::ARM_LEFT, raised(handover, lift), left_in},
+      {"left: lift the ball", R::ARM_LEFT, backed_off(ball, ball_approach, lift), ball_approach},
+      {"left: carry it to the handover stand", R::ARM_LEFT, backed_off(handover, left_in, lift),
+       left_in},
       {"left: set it on the stand", R::ARM_LEFT, handover, left_in},
-      {"left: let go and back off", R::ARM_LEFT, raised(handover, lift), left_in},
-      {"right: over the handover stand", R::ARM_RIGHT, raised(handover, lift), right_in},
-      {"right: down to grasp the ball", R::ARM_RIGHT, handover, right_in},
-      {"right: lift the ball", R::ARM_RIGHT, raised(handover, lift), right_in},
+      {"left: let go and back off", R::ARM_LEFT, backed_off(handover, left_in, lift), left_in},
+      {"right: reach for the handover stand", R::ARM_RIGHT, backed_off(handover, right_in, lift),
+       right_in},
+      {"right: grasp the ball", R::ARM_RIGHT, handover, right_in},
+      {"right: take it off the stand", R::ARM_RIGHT, backed_off(handover, right_in, lift),
+       right_in},
       {"right: over the cup, drop the ball", R::ARM_RIGHT, release, cup_approach},
   };
 }
