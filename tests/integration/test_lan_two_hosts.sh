@@ -8,11 +8,10 @@ build=${ARDOP_BUILD_DIR:?}
 probe=$build/tests/bus_probe
 
 if [ "${1:-}" != inside ]; then
-  exec unshare --user --map-root-user --net --mount --fork -- bash "$0" inside
+  exec unshare --user --map-root-user --net --fork -- bash "$0" inside
 fi
 
 # Host A is this namespace; host B a child namespace held open by a sleeper.
-mount -t tmpfs tmpfs /tmp 2>/dev/null || true
 unshare --net --fork sleep 600 &
 holder=$!
 sleep 0.2
