@@ -7,6 +7,8 @@ set -euo pipefail
 packages=(
   # build
   build-essential cmake ninja-build pkg-config clang clang-format
+  # the fuzzer's sanitizer and libFuzzer runtimes (clang only recommends them)
+  libclang-rt-14-dev
   # message bus (pkg-config lcm needs glib's headers, not pulled in by liblcm-dev)
   liblcm-dev liblcm-bin liblcm-java libglib2.0-dev
   # lcm-spy GUI and its plots, and a headless X for testing it
@@ -20,7 +22,7 @@ packages=(
   # firmware toolchain and simulator (pkg-config simavr needs libelf-dev)
   gcc-avr avr-libc binutils-avr avrdude simavr libsimavr-dev libsimavrparts1 libelf-dev
   # isolated test bus
-  iproute2 util-linux
+  iproute2 util-linux procps
 )
 
 missing=()
