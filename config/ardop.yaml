@@ -57,12 +57,14 @@ camera_optical_in_h2:
   - [1, 0, 0]
 
 # Joint limits. Position in rad (the theta of the DH tables, offsets excluded),
-# velocity in rad/s, acceleration in rad/s^2. The servos turn 180 degrees.
-# Grippers: servo angle, 0 = closed.
+# velocity in rad/s, acceleration in rad/s^2, jerk in rad/s^3 (full acceleration
+# in 0.2 s: gentle on the hobby servos' plastic gears). The servos turn 180
+# degrees. Grippers: servo angle, 0 = closed.
 joint_defaults:
   position: [-pi/2, pi/2]
   velocity: 2.0
   acceleration: 8.0
+  jerk: 40.0
 
 # Servo calibration defaults: pulse = zero_us + direction * us_per_rad * q,
 # clamped to [min_us, max_us]. 500–2500 us spans 180 degrees.

@@ -86,7 +86,8 @@ TEST(SynchronizedMove, LastsAsLongAsTheSlowestJointNeedsAndEndsAtRestOnTheGoal) 
 
 TEST(SynchronizedMove, PhaseSynchronizedMoveFollowsTheJointSpaceLineAsFastAsItAllows) {
   const ArmKinematics arm(robot(), ArmSide::kLeft);
-  const MotionLimits limits = arm_motion_limits(arm);
+  MotionLimits limits = arm_motion_limits(arm);
+  limits.max_jerk.setZero();  // the trapezoid profile, whose shortest time is shortest_time()
   std::mt19937_64 rng(6);
   for (int n = 0; n < 100; ++n) {
     const JointVector a = random_configuration(arm, rng), b = random_configuration(arm, rng);

@@ -250,7 +250,7 @@ RobotDescription parse_robot_description(const std::string& yaml_text,
   // Joints, in channel order, with defaults.
   const YAML::Node joint_defaults = reader.child(top, "", "joint_defaults");
   const YAML::Node servo_defaults = reader.child(top, "", "servo_defaults");
-  for (const char* key : {"position", "velocity", "acceleration"}) {
+  for (const char* key : {"position", "velocity", "acceleration", "jerk"}) {
     reader.child(joint_defaults, "joint_defaults", key);
   }
   for (const char* key : {"us_per_rad", "zero_us", "direction", "min_us", "max_us"}) {
@@ -280,7 +280,10 @@ RobotDescription parse_robot_description(const std::string& yaml_text,
         reader.number(joint_or_default(j, joint_defaults, "velocity"), jkey + ".velocity", &l);
     joint.limits.max_acceleration = reader.number(
         joint_or_default(j, joint_defaults, "acceleration"), jkey + ".acceleration", &l);
+    joint.limits.max_jerk =
+        reader.number(joint_or_default(j, joint_defaults, "jerk"), jkey + ".jerk", &l);
     if (joint.limits.max_velocity <= 0) reader.fail(jkey + ".velocity", "must be positive");
+    if (joint.limits.max_jerk <= 0) reader.fail(jkey + ".jerk", "must be positive");
     if (joint.limits.max_acceleration <= 0) reader.fail(jkey + ".acceleration", "must be positive");
 
     ServoCalibration& s = joint.servo;

@@ -58,6 +58,7 @@ struct JointLimits {
   double max_position;      // rad
   double max_velocity;      // rad/s
   double max_acceleration;  // rad/s^2
+  double max_jerk;          // rad/s^3
 
   bool contains(double position_rad) const {
     return position_rad >= min_position && position_rad <= max_position;

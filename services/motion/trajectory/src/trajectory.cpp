@@ -90,6 +90,7 @@ MotionLimits arm_motion_limits(const ArmKinematics& arm, double velocity_scale) 
   for (int i = 0; i < kArmJointCount; ++i) {
     m.max_velocity[i] = arm.limits()[i].max_velocity * velocity_scale;
     m.max_acceleration[i] = arm.limits()[i].max_acceleration;
+    m.max_jerk[i] = arm.limits()[i].max_jerk;
   }
   return m;
 }

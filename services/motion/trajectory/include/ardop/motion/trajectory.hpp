@@ -39,8 +39,8 @@ const char* to_string(TrajectoryResult result);
 struct MotionLimits {
   JointVector max_velocity;      // rad/s, > 0
   JointVector max_acceleration;  // rad/s^2, > 0
-  // rad/s^3; all zero = no jerk limit. The description has no jerk limits yet,
-  // so arm_motion_limits() leaves this zero.
+  // rad/s^3; all zero = no jerk limit. arm_motion_limits() takes the
+  // description's jerk limits.
   JointVector max_jerk = JointVector::Zero();
 };
 
