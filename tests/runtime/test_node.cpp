@@ -100,6 +100,27 @@ TEST(Node, CountsAndDropsGarbageTruncatedAndWrongTypeMessages) {
   EXPECT_EQ(log.find("dropped"), log.rfind("dropped")) << log;
 }
 
+TEST(Node, RawSubscriptionsCountPerChannelAndTheirRefusals) {
+  auto node = make_node();
+  std::vector<std::string> seen;
+  node->subscribe_raw("TEST_.*", [&](const lcm::ReceiveBuffer& buffer, const std::string& channel) {
+    seen.push_back(channel);
+    return buffer.data_size > 1;  // a one-byte message is "malformed"
+  });
+  const std::string two = "ab", one = "a";
+  node->lcm().publish("TEST_A", two.data(), two.size());
+  node->lcm().publish("TEST_B", one.data(), one.size());
+  node->lcm().publish("OTHER", two.data(), two.size());
+  testing::internal::CaptureStderr();
+  spin_for(*node, 0.05);
+  testing::internal::GetCapturedStderr();
+  EXPECT_EQ(seen, (std::vector<std::string>{"TEST_A", "TEST_B"}));
+  EXPECT_EQ(node->counters().at("TEST_A").received, 1);
+  EXPECT_EQ(node->counters().at("TEST_A").decode_errors, 0);
+  EXPECT_EQ(node->counters().at("TEST_B").decode_errors, 1);
+  EXPECT_EQ(node->counters().count("TEST_.*"), 0u);  // patterns are not channels
+}
+
 TEST(Node, HeartbeatReportsCountersIncludingMailboxDrops) {
   auto node = make_node();
   Mailbox<ardop::joint_state_t> box;

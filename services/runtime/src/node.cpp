@@ -107,7 +107,7 @@ void Node::on_message(const lcm::ReceiveBuffer* buffer, const std::string& chann
   Node& node = *subscriber->node;
   ChannelCounters& counters = node.counters_[channel];
   ++counters.received;
-  if (subscriber->decode_and_handle(buffer)) return;
+  if (subscriber->decode_and_handle(*buffer, channel)) return;
   ++counters.decode_errors;
   ++subscriber->errors_since_log;
   const Clock::time_point now = Clock::now();
@@ -121,14 +121,15 @@ void Node::on_message(const lcm::ReceiveBuffer* buffer, const std::string& chann
   }
 }
 
-void Node::add_subscriber(const std::string& channel,
-                          std::function<bool(const lcm::ReceiveBuffer*)> decode_and_handle) {
+void Node::subscribe_raw(const std::string& channel_regex, RawHandler handler) {
   auto subscriber = std::make_unique<Subscriber>();
   subscriber->node = this;
-  subscriber->channel = channel;
-  subscriber->decode_and_handle = std::move(decode_and_handle);
-  lcm_->subscribeFunction(channel, &Node::on_message, subscriber.get());
-  counters_[channel];
+  subscriber->channel = channel_regex;
+  subscriber->decode_and_handle = std::move(handler);
+  lcm_->subscribeFunction(channel_regex, &Node::on_message, subscriber.get());
+  // A plain channel name is listed in the heartbeat from the start; channels
+  // matched by a pattern appear as their messages arrive.
+  if (channel_regex.find_first_of(".*+?[]()|^$\\") == std::string::npos) counters_[channel_regex];
   subscribers_.push_back(std::move(subscriber));
 }
 

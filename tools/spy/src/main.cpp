@@ -79,7 +79,10 @@ class Spy {
   }
 
   int run() {
-    node_.lcm().subscribeFunction(".*", &Spy::on_raw_message, this);
+    // Through the runtime, so malformed messages also show in the spy's own heartbeat.
+    node_.subscribe_raw(".*", [this](const lcm::ReceiveBuffer& buffer, const std::string& channel) {
+      return on_message(static_cast<const uint8_t*>(buffer.data), buffer.data_size, channel);
+    });
     ARDOP_LOG_INFO(
         "%zu catalogue types; %s", schema_.types().size(),
         options_.channel.empty() ? "listing channels" : ("printing " + options_.channel).c_str());
@@ -99,12 +102,8 @@ class Spy {
   }
 
  private:
-  static void on_raw_message(const lcm::ReceiveBuffer* buffer, const std::string& channel,
-                             Spy* spy) {
-    spy->on_message(static_cast<const uint8_t*>(buffer->data), buffer->data_size, channel);
-  }
-
-  void on_message(const uint8_t* data, size_t size, const std::string& channel) {
+  // False for a malformed message (an unknown type is not the message's fault).
+  bool on_message(const uint8_t* data, size_t size, const std::string& channel) {
     DecodedMessage decoded;
     const DecodeStatus status = decode_message(schema_, data, size, &decoded);
     // An unknown type is not the message's fault; everything else that is not ok is.
@@ -118,6 +117,7 @@ class Spy {
     if (!options_.channel.empty() && std::regex_match(channel, channel_pattern_)) {
       print_message(channel, size, decoded, status);
     }
+    return !malformed;
   }
 
   void on_heartbeat(const uint8_t* data, size_t size) {

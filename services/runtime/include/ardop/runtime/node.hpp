@@ -119,6 +119,11 @@ class Node {
   // Puts every well-formed message into box (newest wins); box must outlive the node.
   template <class Msg>
   void subscribe(const std::string& channel, Mailbox<Msg>* box);
+  // Raw bytes of every message on the channels matching the regular expression;
+  // the handler returns false for a message it could not decode, which is then
+  // counted and logged like any other decode error.
+  using RawHandler = std::function<bool(const lcm::ReceiveBuffer&, const std::string& channel)>;
+  void subscribe_raw(const std::string& channel_regex, RawHandler handler);
 
   template <class Msg>
   void publish(const std::string& channel, const Msg& msg) {
@@ -153,14 +158,13 @@ class Node {
   struct Subscriber {
     Node* node;
     std::string channel;
-    std::function<bool(const lcm::ReceiveBuffer*)> decode_and_handle;  // false: malformed
+    RawHandler decode_and_handle;  // false: malformed
     Clock::time_point last_error_log{};
     int64_t errors_since_log = 0;
   };
   static void on_message(const lcm::ReceiveBuffer* buffer, const std::string& channel,
                          Subscriber* subscriber);
-  void add_subscriber(const std::string& channel,
-                      std::function<bool(const lcm::ReceiveBuffer*)> decode_and_handle);
+
   void publish_heartbeat();
   void publish_description();
   void run_due_timers();
@@ -184,9 +188,9 @@ int run_process(CommandLine& cli, int argc, char** argv, const std::function<int
 
 template <class Msg>
 void Node::subscribe(const std::string& channel, std::function<void(const Msg&)> handler) {
-  add_subscriber(channel, [handler](const lcm::ReceiveBuffer* buffer) {
+  subscribe_raw(channel, [handler](const lcm::ReceiveBuffer& buffer, const std::string&) {
     Msg msg;
-    if (msg.decode(buffer->data, 0, buffer->data_size) != static_cast<int>(buffer->data_size)) {
+    if (msg.decode(buffer.data, 0, buffer.data_size) != static_cast<int>(buffer.data_size)) {
       return false;
     }
     handler(msg);
