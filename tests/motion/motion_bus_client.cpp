@@ -34,13 +34,6 @@ namespace {
 using test::robot;
 using Clock = std::chrono::steady_clock;
 
-std::string read_text(const std::string& relative) {
-  std::ifstream f(std::string(ARDOP_SOURCE_DIR) + "/" + relative);
-  std::stringstream s;
-  s << f.rdbuf();
-  return s.str();
-}
-
 lcm::LCM& bus() {
   static lcm::LCM instance;
   return instance;
@@ -264,7 +257,8 @@ TEST(MotionProcess, ExecutedPlanIsSentToTheController) {
 
 TEST(MotionProcess, PlansAroundTheCubeOfTheReceivedOctomap) {
   const RobotBody body = robot_body(robot());
-  const Scene scene = parse_scene(read_text("config/scenes/tabletop_box.yaml"), robot());
+  const Scene scene =
+      parse_scene(test::read_source_file("config/scenes/tabletop_box.yaml"), robot());
   octomap::OcTree tree(scene.octomap_resolution_m);
   fill_octree(scene, tree);
   std::stringstream wire;

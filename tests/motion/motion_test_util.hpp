@@ -1,9 +1,12 @@
-// Shared helpers of the motion tests: the robot description of the source
-// tree, seeded random joint configurations and pose comparisons.
+// Shared helpers of the motion tests: the robot description and files of the
+// source tree, seeded random joint configurations and pose comparisons.
 #pragma once
 
 #include <Eigen/Geometry>
+#include <fstream>
 #include <random>
+#include <sstream>
+#include <string>
 
 #include "ardop/description.hpp"
 #include "ardop/motion/kinematics.hpp"
@@ -13,6 +16,14 @@ namespace ardop::motion::test {
 inline const RobotDescription& robot() {
   static const RobotDescription description = load_robot_description(ARDOP_ROBOT_DESCRIPTION);
   return description;
+}
+
+// The text of a file of the source tree, e.g. "config/scenes/tabletop_box.yaml".
+inline std::string read_source_file(const std::string& relative) {
+  std::ifstream f(std::string(ARDOP_SOURCE_DIR) + "/" + relative);
+  std::stringstream s;
+  s << f.rdbuf();
+  return s.str();
 }
 
 // Uniform within the joint limits, shrunk by margin_rad on each side.

@@ -18,13 +18,6 @@ namespace {
 
 using test::robot;
 
-std::string read_text(const std::string& relative) {
-  std::ifstream f(std::string(ARDOP_SOURCE_DIR) + "/" + relative);
-  std::stringstream s;
-  s << f.rdbuf();
-  return s.str();
-}
-
 const RobotBody& body() {
   static const RobotBody b = robot_body(robot());
   return b;
@@ -128,7 +121,8 @@ TEST(ObstacleMap, NeverMissesAContactAndIsTightWithinItsSlack) {
 }
 
 TEST(ObstacleMap, OctreeOfTheSceneHasItsBoxes) {
-  const Scene scene = parse_scene(read_text("config/scenes/tabletop_box.yaml"), robot());
+  const Scene scene =
+      parse_scene(test::read_source_file("config/scenes/tabletop_box.yaml"), robot());
   ASSERT_TRUE(scene.has_task);
   octomap::OcTree tree(scene.octomap_resolution_m);
   fill_octree(scene, tree);
@@ -145,7 +139,8 @@ TEST(ObstacleMap, OctreeOfTheSceneHasItsBoxes) {
 }
 
 TEST(ObstacleMap, CropToTheWorkspaceDropsOnlyFarVoxels) {
-  const Scene scene = parse_scene(read_text("config/scenes/tabletop_box.yaml"), robot());
+  const Scene scene =
+      parse_scene(test::read_source_file("config/scenes/tabletop_box.yaml"), robot());
   octomap::OcTree tree(scene.octomap_resolution_m);
   fill_octree(scene, tree);
   const size_t scene_voxels = ObstacleMap::from_octree(tree)->occupied_count();

@@ -21,18 +21,12 @@ namespace {
 
 using test::robot;
 
-std::string read_text(const std::string& relative) {
-  std::ifstream f(std::string(ARDOP_SOURCE_DIR) + "/" + relative);
-  std::stringstream s;
-  s << f.rdbuf();
-  return s.str();
-}
-
 class TabletopPlanning : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     body_ = new RobotBody(robot_body(robot()));
-    scene_ = new Scene(parse_scene(read_text("config/scenes/tabletop_box.yaml"), robot()));
+    scene_ =
+        new Scene(parse_scene(test::read_source_file("config/scenes/tabletop_box.yaml"), robot()));
     octomap::OcTree tree(scene_->octomap_resolution_m);
     fill_octree(*scene_, tree);
     map_ = new std::shared_ptr<const ObstacleMap>(ObstacleMap::from_octree(tree));
