@@ -1,4 +1,5 @@
-# Helpers to declare tests uniformly: every test carries the CTest label of its
+# CMake helpers of the project: LCM code generation, benchmarks, and tests
+# declared uniformly. Every test carries the CTest label of its
 # component (lcmtypes, services, controller, vision, sim, firmware, tools,
 # integration, replay) so `ctest -L <component>` runs one part.
 
@@ -39,4 +40,21 @@ function(ardop_bench name)
     ARDOP_ROBOT_DESCRIPTION="${ARDOP_ROBOT_DESCRIPTION}"
     ARDOP_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
   set_target_properties(bench_${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bench/bin)
+endfunction()
+
+# ardop_lcm_cpp(<target> PACKAGE <package> OUTPUT_DIR <dir> FILES <.lcm files...>):
+# lcm-gen C++ headers of the given types into <dir>/<package>/, built by <target>.
+function(ardop_lcm_cpp target)
+  cmake_parse_arguments(ARG "" "PACKAGE;OUTPUT_DIR" "FILES" ${ARGN})
+  set(headers "")
+  foreach(lcm_file ${ARG_FILES})
+    get_filename_component(type_name ${lcm_file} NAME_WE)
+    list(APPEND headers ${ARG_OUTPUT_DIR}/${ARG_PACKAGE}/${type_name}.hpp)
+  endforeach()
+  add_custom_command(
+    OUTPUT ${headers}
+    COMMAND lcm-gen --cpp --cpp-hpath ${ARG_OUTPUT_DIR} ${ARG_FILES}
+    DEPENDS ${ARG_FILES}
+    COMMENT "lcm-gen: C++ headers of package ${ARG_PACKAGE}")
+  add_custom_target(${target} DEPENDS ${headers})
 endfunction()

@@ -5,18 +5,7 @@ set(ARDOP_LCM_FILES ${ARDOP_LCM_FILES} PARENT_SCOPE)
 set(gen_cpp_dir ${CMAKE_CURRENT_BINARY_DIR}/cpp)
 set(gen_java_dir ${CMAKE_CURRENT_BINARY_DIR}/java)
 
-set(cpp_headers "")
-foreach(lcm_file ${ARDOP_LCM_FILES})
-  get_filename_component(type_name ${lcm_file} NAME_WE)
-  list(APPEND cpp_headers ${gen_cpp_dir}/ardop/${type_name}.hpp)
-endforeach()
-
-add_custom_command(
-  OUTPUT ${cpp_headers}
-  COMMAND lcm-gen --cpp --cpp-hpath ${gen_cpp_dir} ${ARDOP_LCM_FILES}
-  DEPENDS ${ARDOP_LCM_FILES}
-  COMMENT "lcm-gen: C++ message catalogue")
-add_custom_target(ardop_lcmtypes_cpp DEPENDS ${cpp_headers})
+ardop_lcm_cpp(ardop_lcmtypes_cpp PACKAGE ardop OUTPUT_DIR ${gen_cpp_dir} FILES ${ARDOP_LCM_FILES})
 
 add_library(ardop_lcmtypes INTERFACE)
 add_dependencies(ardop_lcmtypes ardop_lcmtypes_cpp)

@@ -7,17 +7,8 @@
 # code beyond what the catalogue happens to use.
 file(GLOB spy_test_lcm_files CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/spy_types/*.lcm)
 set(spy_test_gen_dir ${CMAKE_CURRENT_BINARY_DIR}/spy_types_cpp)
-set(spy_test_headers "")
-foreach(lcm_file ${spy_test_lcm_files})
-  get_filename_component(type_name ${lcm_file} NAME_WE)
-  list(APPEND spy_test_headers ${spy_test_gen_dir}/spytest/${type_name}.hpp)
-endforeach()
-add_custom_command(
-  OUTPUT ${spy_test_headers}
-  COMMAND lcm-gen --cpp --cpp-hpath ${spy_test_gen_dir} ${spy_test_lcm_files}
-  DEPENDS ${spy_test_lcm_files}
-  COMMENT "lcm-gen: the spy's test schema")
-add_custom_target(spy_test_types_cpp DEPENDS ${spy_test_headers})
+ardop_lcm_cpp(spy_test_types_cpp PACKAGE spytest OUTPUT_DIR ${spy_test_gen_dir}
+  FILES ${spy_test_lcm_files})
 
 ardop_gtest(test_spy_codec LABEL tools
   SOURCES test_spy_codec.cpp
