@@ -6,7 +6,7 @@ set -euo pipefail
 
 packages=(
   # build
-  build-essential cmake ninja-build pkg-config clang clang-format
+  build-essential cmake ninja-build pkg-config clang clang-format ccache
   # the fuzzer's sanitizer and libFuzzer runtimes (clang only recommends them)
   libclang-rt-14-dev
   # message bus (pkg-config lcm needs glib's headers, not pulled in by liblcm-dev)
