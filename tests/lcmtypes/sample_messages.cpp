@@ -256,6 +256,21 @@ void fill_sample(ardop::sim_ground_truth_t* msg) {
   msg->joint_position = {0.125, -0.25, 0.5};
 }
 
+void fill_sample(ardop::sim_clock_t* msg) {
+  msg->utime = kSampleUtime + 17;
+  msg->step = 12500;
+  msg->lockstep = true;
+  msg->real_time_factor = 7.25;
+}
+
+void fill_sample(ardop::sim_sync_t* msg) {
+  msg->utime = kSampleUtime + 18;
+  msg->process = "ardop-controller";
+  msg->pid = 4242;
+  msg->done_utime = kSampleUtime + 18;
+  msg->next_deadline_utime = kSampleUtime + 10018;
+}
+
 const std::vector<SampleType>& catalogue_samples() {
   static const std::vector<SampleType> samples = [] {
     std::vector<SampleType> out;

@@ -32,7 +32,9 @@ void fill_sample(ardop::octomap_t* msg);
 void fill_sample(ardop::plan_request_t* msg);
 void fill_sample(ardop::plan_response_t* msg);
 void fill_sample(ardop::robot_description_t* msg);
+void fill_sample(ardop::sim_clock_t* msg);
 void fill_sample(ardop::sim_ground_truth_t* msg);
+void fill_sample(ardop::sim_sync_t* msg);
 
 // A catalogue type, type-erased so programs can loop over all of them.
 struct SampleType {

@@ -57,6 +57,9 @@ inline constexpr const char* kDetections = "ARDOP_DETECTIONS";
 inline constexpr const char* kHealth = "ARDOP_HEALTH";
 inline constexpr const char* kRobotDescription = "ARDOP_ROBOT_DESCRIPTION";
 inline constexpr const char* kSimGroundTruth = "SIM_GROUND_TRUTH";
+inline constexpr const char* kSimClock = "SIM_CLOCK";
+inline constexpr const char* kSimSync = "SIM_SYNC";
+inline constexpr const char* kSimCommand = "SIM_COMMAND";
 }  // namespace channels
 
 // A fatal start-up problem, reported as one line by run_process.
