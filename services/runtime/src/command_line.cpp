@@ -24,6 +24,11 @@ CommandLine::CommandLine(std::string program, std::string summary)
          config_path_ = v;
          return !v.empty();
        }});
+  add({"--sim-time", "take time from the simulator (channel SIM_CLOCK) instead of the wall clock",
+       "", false, [this](const std::string&) {
+         sim_time_ = true;
+         return true;
+       }});
 }
 
 void CommandLine::add(Option option) {

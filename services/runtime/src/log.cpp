@@ -1,6 +1,8 @@
 // Log lines on stderr with a UTC timestamp, the process name and pid.
 #include "ardop/runtime/log.hpp"
 
+#include "ardop/runtime/clock.hpp"
+
 #include <unistd.h>
 
 #include <chrono>
@@ -45,14 +47,12 @@ void set_log_level(LogLevel level) {
 }
 
 int64_t now_utime() {
-  return std::chrono::duration_cast<std::chrono::microseconds>(
-             std::chrono::system_clock::now().time_since_epoch())
-      .count();
+  return runtime_clock().now_utime();
 }
 
 void vlog(LogLevel level, const char* format, va_list args) {
   if (level < g_level) return;
-  const int64_t utime = now_utime();
+  const int64_t utime = wall_utime();  // log stamps stay wall time under --sim-time
   const std::time_t seconds = static_cast<std::time_t>(utime / 1000000);
   std::tm tm{};
   gmtime_r(&seconds, &tm);

@@ -8,11 +8,16 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <algorithm>
 #include <cerrno>
+#include <climits>
+#include <cmath>
 #include <cstdio>
 #include <cstring>
 
 #include "ardop/robot_description_t.hpp"
+#include "ardop/sim_clock_t.hpp"
+#include "ardop/sim_sync_t.hpp"
 
 namespace ardop::runtime {
 namespace {
@@ -21,6 +26,7 @@ constexpr double kHeartbeatPeriod_s = 1.0;
 constexpr double kDescriptionPeriod_s = 5.0;
 constexpr std::chrono::seconds kDecodeErrorLogInterval{1};
 constexpr int kMaxMessagesPerWake = 1000;  // bound the drain so timers still run under flood
+constexpr int64_t kUnset = INT64_MIN;      // a timer deadline before the clock has time
 
 std::atomic<int> g_signal{0};
 int g_wake_pipe[2] = {-1, -1};
@@ -94,6 +100,18 @@ Node::Node(const CommandLine& cli) : name_(cli.program()), start_(Clock::now()) 
   robot_ = load_robot_description(cli.config_path());
   install_signal_handlers();
   lcm_ = start_lcm(cli.lcm_url());
+  if (cli.sim_time()) {
+    runtime_clock().use_simulated_time();
+    subscribe<sim_clock_t>(channels::kSimClock, [](const sim_clock_t& msg) {
+      if (!runtime_clock().on_sim_clock(msg.utime, msg.step, msg.lockstep)) {
+        ARDOP_LOG_WARN("SIM_CLOCK went backwards (utime %lld < %lld): ignored",
+                       static_cast<long long>(msg.utime),
+                       static_cast<long long>(runtime_clock().now_utime()));
+      }
+    });
+    ARDOP_LOG_INFO("time from %s (--sim-time): nothing runs until the simulator publishes it",
+                   channels::kSimClock);
+  }
   every(kHeartbeatPeriod_s, [this] { publish_heartbeat(); });
   every(kDescriptionPeriod_s, [this] { publish_description(); });
   ARDOP_LOG_INFO("started: robot description %s, LCM %s", robot_.source_path.c_str(),
@@ -134,9 +152,10 @@ void Node::subscribe_raw(const std::string& channel_regex, RawHandler handler) {
 }
 
 void Node::every(double period_s, std::function<void()> fn) {
-  const auto period =
-      std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::duration<double>(period_s));
-  timers_.push_back(Timer{period, Clock::now(), std::move(fn)});
+  const int64_t period_ns = std::max<int64_t>(1, std::llround(period_s * 1e9));
+  const RuntimeClock& clock = runtime_clock();
+  timers_.push_back(
+      Timer{period_ns, clock.has_time() ? clock.timer_now_ns() : kUnset, std::move(fn)});
 }
 
 void Node::set_state(int8_t state, const std::string& status_text) {
@@ -184,27 +203,34 @@ void Node::publish_description() {
 }
 
 void Node::run_due_timers() {
-  const Clock::time_point now = Clock::now();
+  const RuntimeClock& clock = runtime_clock();
+  if (!clock.has_time()) return;
+  const int64_t now = clock.timer_now_ns();
   for (Timer& timer : timers_) {
-    if (now < timer.deadline) continue;
+    if (timer.deadline_ns == kUnset) timer.deadline_ns = now;
+    if (now < timer.deadline_ns) continue;
     timer.fn();
     // Next absolute deadline after now: a late tick does not cause a burst.
-    do {
-      timer.deadline += timer.period;
-    } while (timer.deadline <= now);
+    timer.deadline_ns += ((now - timer.deadline_ns) / timer.period_ns + 1) * timer.period_ns;
   }
 }
 
-bool Node::spin_once(double timeout_s) {
-  if (stopping()) return false;
-  if (state_ == heartbeat_t::STATE_STARTING) state_ = heartbeat_t::STATE_RUNNING;
-  Clock::time_point wake = Clock::now() + std::chrono::duration_cast<Clock::duration>(
-                                              std::chrono::duration<double>(timeout_s));
-  for (const Timer& timer : timers_) wake = std::min(wake, timer.deadline);
-  const auto wait = std::chrono::duration_cast<std::chrono::milliseconds>(wake - Clock::now());
+int64_t Node::next_timer_deadline_ns() const {
+  int64_t next = INT64_MAX;
+  const RuntimeClock& clock = runtime_clock();
+  for (const Timer& timer : timers_) {
+    const int64_t deadline = timer.deadline_ns == kUnset
+                                 ? (clock.has_time() ? clock.timer_now_ns() : INT64_MAX)
+                                 : timer.deadline_ns;
+    next = std::min(next, deadline);
+  }
+  return next;
+}
+
+void Node::poll_input(double timeout_s) {
   pollfd fds[2] = {{lcm_->getFileno(), POLLIN, 0}, {g_wake_pipe[0], POLLIN, 0}};
   // Round up so we never wake just before a deadline and spin.
-  const int wait_ms = wait.count() < 0 ? 0 : static_cast<int>(wait.count()) + 1;
+  const int wait_ms = timeout_s <= 0.0 ? 0 : static_cast<int>(std::ceil(timeout_s * 1e3));
   const int ready = poll(fds, 2, wait_ms);
   if (ready > 0 && (fds[0].revents & POLLIN)) {
     for (int i = 0; i < kMaxMessagesPerWake && lcm_->handleTimeout(0) > 0; ++i) {
@@ -215,7 +241,41 @@ bool Node::spin_once(double timeout_s) {
     while (read(g_wake_pipe[0], drain, sizeof drain) > 0) {
     }
   }
+}
+
+bool Node::sync_lockstep(int64_t other_deadline_ns) {
+  const RuntimeClock& clock = runtime_clock();
+  if (!clock.lockstep() || !clock.has_time()) return false;
+  const int64_t done_utime = clock.now_utime();
+  if (done_utime <= last_synced_utime_) return false;
+  const int64_t next_ns = std::min(next_timer_deadline_ns(), other_deadline_ns);
+  sim_sync_t sync;
+  sync.utime = done_utime;
+  sync.process = name_;
+  sync.pid = getpid();
+  sync.done_utime = done_utime;
+  sync.next_deadline_utime = next_ns == INT64_MAX ? -1 : clock.timer_ns_to_utime(next_ns);
+  publish(channels::kSimSync, sync);
+  last_synced_utime_ = done_utime;
+  ++sim_syncs_sent_;
+  return true;
+}
+
+bool Node::spin_once(double timeout_s) {
+  if (stopping()) return false;
+  if (state_ == heartbeat_t::STATE_STARTING) state_ = heartbeat_t::STATE_RUNNING;
+  const RuntimeClock& clock = runtime_clock();
+  double wait_s = timeout_s;
+  // On simulated time only a message (SIM_CLOCK) can make a deadline come.
+  if (!clock.simulated()) {
+    const int64_t next = next_timer_deadline_ns();
+    if (next != INT64_MAX) {
+      wait_s = std::min(wait_s, std::max(0.0, (next - clock.timer_now_ns()) * 1e-9));
+    }
+  }
+  poll_input(wait_s);
   run_due_timers();
+  sync_lockstep();
   return !stopping();
 }
 

@@ -1,5 +1,5 @@
-// Command-line options shared by every ARDOP process: --help, --lcm-url and
-// --config are always there; a process adds its own before parsing.
+// Command-line options shared by every ARDOP process: --help, --lcm-url,
+// --config and --sim-time are always there; a process adds its own before parsing.
 //
 //   CommandLine cli("ardop-motion", "Kinematics, IK and planning service.");
 //   double budget_s = 0.05;
@@ -34,6 +34,8 @@ class CommandLine {
   const std::string& lcm_url() const { return lcm_url_; }
   // The robot description path: --config, else $ARDOP_CONFIG, else the source tree's.
   const std::string& config_path() const { return config_path_; }
+  // --sim-time: take the runtime clock from SIM_CLOCK (clock.hpp).
+  bool sim_time() const { return sim_time_; }
   const std::vector<std::string>& positional() const { return positional_; }
   std::string usage() const;
 
@@ -52,6 +54,7 @@ class CommandLine {
   std::vector<Option> options_;
   std::string lcm_url_;
   std::string config_path_;
+  bool sim_time_ = false;
   std::vector<std::string> positional_;
   std::string positional_usage_;
   size_t positional_min_ = 0;

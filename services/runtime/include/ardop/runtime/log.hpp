@@ -23,7 +23,8 @@ void vlog(LogLevel level, const char* format, va_list args);
 #define ARDOP_LOG_WARN(...) ::ardop::runtime::log(::ardop::runtime::LogLevel::kWarn, __VA_ARGS__)
 #define ARDOP_LOG_ERROR(...) ::ardop::runtime::log(::ardop::runtime::LogLevel::kError, __VA_ARGS__)
 
-// Wall-clock time in microseconds since the epoch: the `utime` of every message.
+// The runtime clock's time in microseconds since the epoch (clock.hpp): wall
+// time, or simulated time under --sim-time. The `utime` of every message.
 int64_t now_utime();
 
 }  // namespace ardop::runtime

@@ -7,9 +7,13 @@
 //  - a 1 Hz heartbeat on ARDOP_HEALTH with per-channel received, decode-error
 //    and dropped counts, and the robot description on ARDOP_ROBOT_DESCRIPTION
 //    every 5 s, so every log carries the configuration it was made with;
-//  - timers with absolute deadlines, and a loop that sleeps in poll() on the
-//    LCM file descriptor until the next message or deadline (no busy-spinning);
+//  - timers with absolute deadlines on the runtime clock (clock.hpp: wall, or
+//    SIM_CLOCK with --sim-time), and a loop that sleeps in poll() on the LCM
+//    file descriptor until the next message or deadline (no busy-spinning);
+//  - the lock-step participant side of simulated time: once every timer due
+//    at the SIM_CLOCK time has run, one SIM_SYNC (sync_lockstep());
 //  - clean shutdown on SIGINT/SIGTERM.
+// A fixed-rate control loop uses ControlLoop (control_loop.hpp) instead of spin().
 //
 //   int main(int argc, char** argv) {
 //     CommandLine cli("ardop-foo", "What it does.");
@@ -32,6 +36,7 @@
 
 #include "ardop/description.hpp"
 #include "ardop/heartbeat_t.hpp"
+#include "ardop/runtime/clock.hpp"
 #include "ardop/runtime/command_line.hpp"
 #include "ardop/runtime/log.hpp"
 
@@ -133,8 +138,28 @@ class Node {
     lcm_->publish(channel, &msg);
   }
 
-  // Calls fn every period_s seconds on absolute deadlines (missed ones are skipped, not bunched).
+  // Calls fn every period_s seconds of the runtime clock on absolute deadlines
+  // (missed ones are skipped, not bunched). Under --sim-time the first call is
+  // at the first SIM_CLOCK.
   void every(double period_s, std::function<void()> fn);
+
+  RuntimeClock& clock() { return runtime_clock(); }
+
+  // Building blocks of spin_once() for loops of their own (ControlLoop):
+  // waits at most timeout_s (0: does not block) for bus input or a signal and
+  // handles every message that is ready (bounded per call).
+  void poll_input(double timeout_s);
+  // Runs every timer whose deadline has come on the runtime clock.
+  void run_due_timers();
+  // The earliest timer deadline, runtime-clock timer ns (INT64_MAX if none).
+  int64_t next_timer_deadline_ns() const;
+  // Lock-step participant: under --sim-time, when the latest SIM_CLOCK asked
+  // for lock-step and no SIM_SYNC answered it yet, publishes SIM_SYNC with
+  // done_utime = the clock's time and next_deadline_utime = the earlier of the
+  // timers' next deadline and other_deadline_ns. Call it only once everything
+  // due at that time is done. Returns true if it published.
+  bool sync_lockstep(int64_t other_deadline_ns = INT64_MAX);
+  int64_t sim_syncs_sent() const { return sim_syncs_sent_; }
 
   // What the heartbeat reports (heartbeat_t::STATE_*), with one line of status.
   void set_state(int8_t state, const std::string& status_text);
@@ -154,8 +179,8 @@ class Node {
 
  private:
   struct Timer {
-    std::chrono::nanoseconds period;
-    Clock::time_point deadline;
+    int64_t period_ns;
+    int64_t deadline_ns;  // runtime-clock timer ns; kUnset until the clock has time
     std::function<void()> fn;
   };
   struct Subscriber {
@@ -170,7 +195,6 @@ class Node {
 
   void publish_heartbeat();
   void publish_description();
-  void run_due_timers();
 
   std::string name_;
   RobotDescription robot_;
@@ -182,6 +206,8 @@ class Node {
   int8_t state_ = heartbeat_t::STATE_STARTING;
   std::string status_text_;
   bool stop_requested_ = false;
+  int64_t last_synced_utime_ = -1;
+  int64_t sim_syncs_sent_ = 0;
 };
 
 // Parses the command line, builds the Node and runs body(node). Start-up
