@@ -39,6 +39,8 @@ std::string list(const std::vector<long>& values) {
 
 }  // namespace
 
+static_assert(ARDOP_BOARD_TICKS_PER_US == 2, "the board's timer tick must be the protocol's half us");
+
 int main(int argc, char** argv) {
   long baud_override = 0;
   if (argc > 2 && std::string(argv[1]) == "--baud") {
@@ -71,13 +73,11 @@ int main(int argc, char** argv) {
         throw ardop::DescriptionError(robot.source_path + ": joints[" + std::to_string(ch) +
                                       "].channel: joints must be listed in channel order");
       }
-      // The pulse range is the servo's own range cut down to the joint's position limits.
-      const double a = joint.servo.pulse_us(joint.limits.min_position);
-      const double b = joint.servo.pulse_us(joint.limits.max_position);
-      const double lo = std::max(joint.servo.min_us, std::min(a, b));
-      const double hi = std::min(joint.servo.max_us, std::max(a, b));
-      const long lo_ticks = std::lround(std::ceil(lo * ticks_per_us - 1e-6));
-      const long hi_ticks = std::lround(std::floor(hi * ticks_per_us + 1e-6));
+      // The pulse range is the servo's own range cut down to the joint's position
+      // limits: the description's one conversion, which the controller uses too.
+      const ardop::PulseRange range = ardop::pulse_range_units(joint);
+      const long lo_ticks = range.min_units;
+      const long hi_ticks = range.max_units;
       if (lo_ticks >= hi_ticks || lo_ticks < 1 || hi_ticks * 4 > period_ticks) {
         throw ardop::DescriptionError(robot.source_path + ": joints[" + std::to_string(ch) + "] (" +
                                       joint.name + "): empty or too long pulse range");

@@ -59,14 +59,23 @@ void fill_sample(ardop::controller_status_t* msg) {
   msg->utime = kSampleUtime + 2;
   msg->mode = ardop::controller_status_t::MODE_FOLLOWING;
   msg->armed = 1;
+  msg->estop_engaged = 0;
   msg->faults =
       ardop::controller_status_t::FAULT_SERIAL_LINK | ardop::controller_status_t::FAULT_LIMIT;
   msg->fault_text = "left_s1 at its upper limit";
   msg->trajectory_id = 42;
   msg->trajectory_progress = 0.375;
+  msg->trajectories_accepted = 17;
+  msg->trajectories_rejected = 4;
+  msg->targets_accepted = 250;
+  msg->targets_rejected = 1;
+  msg->last_reject = ardop::controller_status_t::REJECT_START_TOO_FAR;
+  msg->commands_limited = 12;
   msg->period_target_s = 0.01;
   msg->period_mean_s = 0.0100125;
   msg->period_max_s = 0.0142;
+  msg->period_jitter_p99_us = 85.5;
+  msg->period_jitter_max_us = 4200.0;
   msg->run_time_max_s = 0.0009;
   msg->ticks = 123456789;
   msg->overruns = 3;
@@ -75,6 +84,10 @@ void fill_sample(ardop::controller_status_t* msg) {
   msg->frames_received = 98760;
   msg->frame_errors = 2;
   msg->link_timeouts = 3;
+  msg->reconnects = 1;
+  msg->nacks = 0;
+  msg->board_watchdog_trips = 2;
+  msg->board_clamped = 5;
   msg->round_trip_s = 0.0031;
   msg->supply_voltage = 6.05;
 }

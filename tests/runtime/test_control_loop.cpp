@@ -2,7 +2,6 @@
 // tick count and period, overrun accounting, stopping, and the percentile
 // window it reports.
 #include <gtest/gtest.h>
-
 #include <time.h>
 
 #include "ardop/runtime/control_loop.hpp"

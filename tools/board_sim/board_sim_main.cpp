@@ -66,8 +66,9 @@ int main(int argc, char** argv) {
     if (!(speed > 0.0 && speed <= 100.0)) throw StartupError("--speed: 0 < speed <= 100");
     if (supply_mv < 0 || supply_mv > 30000) throw StartupError("--supply-mv: 0..30000");
     if (access(elf_path.c_str(), R_OK) != 0) {
-      throw StartupError(elf_path + ": no firmware to run (build it: cmake --build build "
-                                    "--target ardop_firmware, or pass --firmware)");
+      throw StartupError(elf_path +
+                         ": no firmware to run (build it: cmake --build build "
+                         "--target ardop_firmware, or pass --firmware)");
     }
     SimulatedBoard::Options options;
     options.elf_path = elf_path;
@@ -99,8 +100,8 @@ int main(int argc, char** argv) {
       char line[96];
       for (const PulseRecord& record : batch) {
         std::snprintf(line, sizeof line, "%.6f,%d,%.3f\n",
-                      static_cast<double>(record.pulse.rise_cycle) / cycles_per_s,
-                      record.channel, record.pulse.width_cycles * 1e6 / cycles_per_s);
+                      static_cast<double>(record.pulse.rise_cycle) / cycles_per_s, record.channel,
+                      record.pulse.width_cycles * 1e6 / cycles_per_s);
         pulses_out << line;
       }
       pulses_out.flush();

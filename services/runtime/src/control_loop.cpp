@@ -28,8 +28,8 @@ double SampleWindow::percentile(double q) const {
   if (count_ == 0) return 0.0;
   std::copy(values_.begin(), values_.begin() + static_cast<std::ptrdiff_t>(count_),
             scratch_.begin());
-  const size_t rank = std::min(count_ - 1, static_cast<size_t>(std::ceil(q * count_)) -
-                                               (q > 0.0 ? 1 : 0));
+  const size_t rank =
+      std::min(count_ - 1, static_cast<size_t>(std::ceil(q * count_)) - (q > 0.0 ? 1 : 0));
   std::nth_element(scratch_.begin(), scratch_.begin() + static_cast<std::ptrdiff_t>(rank),
                    scratch_.begin() + static_cast<std::ptrdiff_t>(count_));
   return scratch_[rank];
@@ -129,7 +129,8 @@ int ControlLoop::run_wall(const TickFn& tick) {
   int64_t deadline = monotonic_ns() + period_ns_;
   Tick info{0, 0, 0, 0};
   while (!node_.stopping()) {
-    timespec ts{static_cast<time_t>(deadline / 1000000000), static_cast<long>(deadline % 1000000000)};
+    timespec ts{static_cast<time_t>(deadline / 1000000000),
+                static_cast<long>(deadline % 1000000000)};
     const int rc = clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr);
     if (rc == EINTR) continue;  // a signal: stopping() decides
     const int64_t start = monotonic_ns();

@@ -1,8 +1,6 @@
 // Log lines on stderr with a UTC timestamp, the process name and pid.
 #include "ardop/runtime/log.hpp"
 
-#include "ardop/runtime/clock.hpp"
-
 #include <unistd.h>
 
 #include <chrono>
@@ -10,6 +8,8 @@
 #include <cstdlib>
 #include <cstring>
 #include <ctime>
+
+#include "ardop/runtime/clock.hpp"
 
 namespace ardop::runtime {
 namespace {

@@ -8,7 +8,9 @@
 #pragma once
 
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <array>
+#include <cmath>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -86,6 +88,37 @@ struct JointDescription {
   ServoCalibration servo;
   int stall_torque_motors;  // servos acting on this joint (2 at S1)
 };
+
+// The servo pulse unit of the board and its protocol: half microseconds (the
+// 0.5 us tick of the servo timers; firmware/PROTOCOL.md).
+constexpr double kPulseUnitsPerUs = 2.0;
+
+// The one angle <-> pulse conversion of the stack, shared by the firmware's
+// limits generator (firmware/tools/gen_limits.cpp) and the controller:
+// PulseRange is the servo's min_us..max_us cut down to the pulses of the
+// joint's position limits, rounded inwards to whole pulse units.
+struct PulseRange {
+  long min_units;  // half us
+  long max_units;  // half us
+};
+inline PulseRange pulse_range_units(const JointDescription& joint) {
+  const double a = joint.servo.pulse_us(joint.limits.min_position);
+  const double b = joint.servo.pulse_us(joint.limits.max_position);
+  const double lo = std::max(joint.servo.min_us, std::min(a, b));
+  const double hi = std::min(joint.servo.max_us, std::max(a, b));
+  return {std::lround(std::ceil(lo * kPulseUnitsPerUs - 1e-6)),
+          std::lround(std::floor(hi * kPulseUnitsPerUs + 1e-6))};
+}
+// rad -> half us, rounded to the nearest unit and clamped into the pulse range.
+inline long position_to_pulse_units(const JointDescription& joint, double position_rad) {
+  const PulseRange range = pulse_range_units(joint);
+  const long units = std::lround(joint.servo.pulse_us(position_rad) * kPulseUnitsPerUs);
+  return std::clamp(units, range.min_units, range.max_units);
+}
+// half us -> rad (exact inverse of the calibration; no clamping).
+inline double pulse_units_to_position(const JointDescription& joint, long units) {
+  return joint.servo.position_rad(static_cast<double>(units) / kPulseUnitsPerUs);
+}
 
 // kg·cm, the paper's torque unit, in N·m.
 constexpr double kNewtonMetresPerKgCm = 9.80665 / 100.0;

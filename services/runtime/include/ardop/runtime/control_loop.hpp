@@ -44,34 +44,34 @@ class SampleWindow {
 };
 
 struct LoopTiming {
-  double period_target_s = 0;      // s
-  double period_mean_s = 0;        // s, over the window
-  double period_max_s = 0;         // s, over the window
-  double period_jitter_p50_us = 0; // us, |period - target| over the window
-  double period_jitter_p99_us = 0; // us
-  double period_jitter_max_us = 0; // us, worst since start
-  double wake_latency_max_us = 0;  // us, deadline to tick start, worst since start
-  double run_time_mean_us = 0;     // us, tick computation over the window
-  double run_time_max_us = 0;      // us, worst since start
-  int64_t ticks = 0;               // since start
-  int64_t overruns = 0;            // deadlines missed since start
-  bool realtime = false;           // SCHED_FIFO is in effect
-  bool memory_locked = false;      // mlockall is in effect
+  double period_target_s = 0;       // s
+  double period_mean_s = 0;         // s, over the window
+  double period_max_s = 0;          // s, over the window
+  double period_jitter_p50_us = 0;  // us, |period - target| over the window
+  double period_jitter_p99_us = 0;  // us
+  double period_jitter_max_us = 0;  // us, worst since start
+  double wake_latency_max_us = 0;   // us, deadline to tick start, worst since start
+  double run_time_mean_us = 0;      // us, tick computation over the window
+  double run_time_max_us = 0;       // us, worst since start
+  int64_t ticks = 0;                // since start
+  int64_t overruns = 0;             // deadlines missed since start
+  bool realtime = false;            // SCHED_FIFO is in effect
+  bool memory_locked = false;       // mlockall is in effect
 };
 
 class ControlLoop {
  public:
   struct Options {
-    double period_s = 0.01;        // s
-    bool realtime = true;          // try SCHED_FIFO and mlockall
-    int fifo_priority = 50;        // 1..99
-    size_t window = 1000;          // samples of the timing windows
+    double period_s = 0.01;  // s
+    bool realtime = true;    // try SCHED_FIFO and mlockall
+    int fifo_priority = 50;  // 1..99
+    size_t window = 1000;    // samples of the timing windows
   };
   struct Tick {
-    int64_t index;         // 0, 1, ...
-    int64_t deadline_ns;   // runtime-clock timer ns of this tick's deadline
-    int64_t utime;         // runtime-clock utime at the tick's start
-    int64_t start_mono_ns; // CLOCK_MONOTONIC at the tick's start (latency measurements)
+    int64_t index;          // 0, 1, ...
+    int64_t deadline_ns;    // runtime-clock timer ns of this tick's deadline
+    int64_t utime;          // runtime-clock utime at the tick's start
+    int64_t start_mono_ns;  // CLOCK_MONOTONIC at the tick's start (latency measurements)
   };
   using TickFn = std::function<void(const Tick&)>;
 

@@ -1,0 +1,3 @@
+ardop_gtest(test_controller LABEL controller
+  SOURCES test_controller.cpp
+  LIBS ardop_controller)
