@@ -89,6 +89,8 @@ void fill_sample(ardop::controller_status_t* msg) {
   msg->board_watchdog_trips = 2;
   msg->board_clamped = 5;
   msg->round_trip_s = 0.0031;
+  msg->tick_to_wire_p99_us = 310.0;
+  msg->target_to_wire_s = 0.0084;
   msg->supply_voltage = 6.05;
 }
 

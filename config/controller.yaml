@@ -1,0 +1,37 @@
+# ardop-controller tunables (controller/). The robot's limits and calibration
+# are in ardop.yaml; these are the controller's own choices where the paper is
+# silent, each with its reason. Loaded from the directory of --config.
+format_version: 1
+
+# 100 Hz: five commands per 20 ms servo frame, so a new set-point reaches the
+# next frame with at most 10 ms of delay; the board takes ~740 commands/s at
+# 1 Mbaud, and one tick costs well under 5 % of a core on the laptop.
+rate_hz: 100
+
+# A trajectory whose first point is further than this from the commanded
+# position is rejected rather than jumped to: 0.05 rad (2.9 deg) is ~64 pulse
+# units, more than any tick moves at the velocity limit (0.02 rad at 2 rad/s).
+start_tolerance: 0.05          # rad
+
+# Messages whose utime is further than this from the controller's clock are
+# stale (a replayed log, a stuck sender, a clock off between hosts).
+max_input_age: 0.5             # s
+
+# E-stop and link loss: hold the pose this long (the arm does not drop at once
+# while the operator sees what happened), then cut the pulses.
+hold_before_disarm: 0.5        # s
+
+# Board status older than this is stale: the link is lost (the issue's 100 ms
+# detection goal; equal to the board's own serial.link_watchdog).
+status_fresh: 0.1              # s
+
+# Relative slack on the velocity and acceleration checks of incoming
+# trajectories (planner rounding; sampled splines touch the limit exactly).
+limit_tolerance: 0.05
+
+# A reply later than this is lost and counted (two periods at 100 Hz; the
+# round trip at 1 Mbaud is ~1.5 ms, at 115200 baud ~10 ms).
+reply_timeout: 0.02            # s
+
+# Seconds between attempts to open a lost port.
+reconnect_interval: 0.5        # s

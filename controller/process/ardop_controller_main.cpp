@@ -1,0 +1,317 @@
+// ardop-controller: the only process that commands the servos. A fixed-rate
+// loop (runtime ControlLoop) that, every tick: reads the board's replies
+// (BoardLink), steps the pure controller core (ardop_controller) with the
+// inputs that arrived, writes SET_TARGETS to the board, and publishes
+//   ARDOP_JOINT_STATE    the servo model's estimate of the horns (position,
+//                        velocity; effort 0 = not measured: hobby servos give
+//                        no feedback), every tick;
+//   ARDOP_JOINT_COMMAND  the pulses the board reports driving, converted to
+//                        angles by the calibration (velocity: the commanded
+//                        velocity; effort 0), every tick;
+//   ARDOP_CONTROLLER_STATUS  10 Hz and on a change.
+// Inputs: ARDOP_TRAJECTORY, ARDOP_JOINT_TARGET, ARDOP_ARM, ARDOP_ESTOP. Bad
+// input is rejected, counted in the status and logged (at most once a second
+// per kind); nothing moves because of it. On shutdown the servos are disarmed.
+#include <cmath>
+#include <cstring>
+#include <vector>
+
+#include "ardop/arm_request_t.hpp"
+#include "ardop/controller/board_link.hpp"
+#include "ardop/controller/controller.hpp"
+#include "ardop/controller_status_t.hpp"
+#include "ardop/estop_t.hpp"
+#include "ardop/joint_state_t.hpp"
+#include "ardop/joint_target_t.hpp"
+#include "ardop/joint_trajectory_t.hpp"
+#include "ardop/runtime/control_loop.hpp"
+#include "ardop/runtime/node.hpp"
+#include "ardop_limits.h"
+#include "controller_params.hpp"
+
+namespace {
+
+using namespace ardop;
+using namespace ardop::controller;
+using runtime::ControlLoop;
+using runtime::Node;
+using runtime::StartupError;
+namespace channels = runtime::channels;
+
+constexpr const char* kJointCommandChannel = "ARDOP_JOINT_COMMAND";
+constexpr double kStatusPeriod_s = 0.1;
+
+// A joint_state_t encoded into a buffer allocated once: publishing it every
+// tick does not allocate.
+class JointStatePublisher {
+ public:
+  JointStatePublisher(lcm::LCM& lcm, std::string channel, const RobotDescription& robot)
+      : lcm_(lcm), channel_(std::move(channel)) {
+    for (const JointDescription& joint : robot.joints) msg_.name.push_back(joint.name);
+    msg_.num_joints = static_cast<int32_t>(msg_.name.size());
+    msg_.position.assign(msg_.name.size(), 0.0);
+    msg_.velocity.assign(msg_.name.size(), 0.0);
+    msg_.effort.assign(msg_.name.size(), 0.0);
+    buffer_.resize(static_cast<size_t>(msg_.getEncodedSize()));
+  }
+  joint_state_t& msg() { return msg_; }
+  void publish() {
+    const int size = msg_.encode(buffer_.data(), 0, static_cast<int>(buffer_.size()));
+    if (size > 0) lcm_.publish(channel_, buffer_.data(), static_cast<unsigned>(size));
+  }
+
+ private:
+  lcm::LCM& lcm_;
+  std::string channel_;
+  joint_state_t msg_;
+  std::vector<uint8_t> buffer_;
+};
+
+// At most one log line per second per kind of event, with the count since.
+class ThrottledLog {
+ public:
+  void warn(int64_t now_utime, const std::string& text) {
+    ++count_;
+    if (now_utime - last_utime_ < 1000000 && last_utime_ != 0) return;
+    if (count_ > 1) {
+      ARDOP_LOG_WARN("%s (%lld like it in the last second)", text.c_str(),
+                     static_cast<long long>(count_));
+    } else {
+      ARDOP_LOG_WARN("%s", text.c_str());
+    }
+    count_ = 0;
+    last_utime_ = now_utime;
+  }
+
+ private:
+  int64_t last_utime_ = 0;
+  int64_t count_ = 0;
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  runtime::CommandLine cli("ardop-controller",
+                           "The fixed-rate servo controller: follows trajectories and targets "
+                           "within the robot's limits and drives the servo board over serial.");
+  std::string port = "auto";
+  std::string transport_text = "auto";
+  std::string controller_config;
+  double rate_hz = 0.0;
+  bool no_realtime = false;
+  bool any_firmware = false;
+  cli.add_option("--port", &port,
+                 "serial port of the servo board; auto: /dev/ardop-servo, else the Mega by USB "
+                 "VID:PID");
+  cli.add_option("--transport", &transport_text, "auto, termios (ptys) or libserialport");
+  cli.add_option("--controller-config", &controller_config,
+                 "controller tunables (default: controller.yaml next to --config)");
+  cli.add_option("--rate", &rate_hz, "Hz, control rate (default: rate_hz of the tunables)");
+  cli.add_flag("--no-realtime", &no_realtime, "do not ask for SCHED_FIFO and mlockall");
+  cli.add_flag("--any-firmware", &any_firmware,
+               "accept a firmware whose build id differs from this tree's (logged)");
+  return runtime::run_process(cli, argc, argv, [&](Node& node) {
+    Transport transport;
+    if (!parse_transport(transport_text, &transport)) {
+      throw StartupError("--transport: auto, termios or libserialport, not '" + transport_text +
+                         "'");
+    }
+    const RobotDescription& robot = node.robot();
+    if (robot.joints.size() > static_cast<size_t>(kMaxJoints)) {
+      throw StartupError(robot.source_path + ": joints: the board has 16 channels");
+    }
+    ControllerConfig config = load_controller_config(
+        controller_config.empty() ? default_controller_config_path(robot.source_path)
+                                  : controller_config);
+    if (rate_hz != 0.0) {
+      if (!(rate_hz >= 1.0 && rate_hz <= 1000.0)) throw StartupError("--rate: 1..1000 Hz");
+      config.params.period_s = 1.0 / rate_hz;
+    }
+    Controller controller(robot, config.params);
+
+    BoardLinkOptions link_options;
+    link_options.port = port;
+    link_options.transport = transport;
+    link_options.baud = robot.serial.baud;
+    link_options.reply_timeout_s = config.reply_timeout_s;
+    link_options.reconnect_interval_s = config.reconnect_interval_s;
+    link_options.watchdog_ms = static_cast<uint16_t>(std::lround(robot.serial.link_watchdog * 1e3));
+    link_options.expected_build_id = ARDOP_LIMITS_BUILD_ID;
+    link_options.check_build_id = !any_firmware;
+    BoardLink link(link_options, [](bool warning, const std::string& line) {
+      if (warning) {
+        ARDOP_LOG_WARN("%s", line.c_str());
+      } else {
+        ARDOP_LOG_INFO("%s", line.c_str());
+      }
+    });
+
+    ThrottledLog trajectory_log, target_log;
+    int64_t pending_target_utime = 0;  // accepted target not yet on the wire
+    double target_to_wire_s = 0.0;
+    node.subscribe<joint_trajectory_t>(channels::kTrajectory, [&](const joint_trajectory_t& msg) {
+      const int64_t now = runtime::now_utime();
+      const InputResult result = controller.submit_trajectory(msg, now);
+      if (result == InputResult::kAccepted) {
+        ARDOP_LOG_INFO(
+            "trajectory %lld accepted: %d joints, %d points, %.3f s",
+            static_cast<long long>(msg.trajectory_id), msg.num_joints, msg.num_points,
+            msg.num_points > 0 && !msg.time_from_start.empty() ? msg.time_from_start.back() : 0.0);
+      } else {
+        trajectory_log.warn(now, controller.state().fault_text);
+      }
+    });
+    node.subscribe<joint_target_t>(channels::kJointTarget, [&](const joint_target_t& msg) {
+      const int64_t now = runtime::now_utime();
+      if (controller.submit_target(msg, now) == InputResult::kAccepted) {
+        if (pending_target_utime == 0) pending_target_utime = msg.utime;
+      } else {
+        target_log.warn(now, controller.state().fault_text);
+      }
+    });
+    node.subscribe<arm_request_t>(channels::kArm, [&](const arm_request_t& msg) {
+      const ArmResult result = controller.request_arm(msg.arm, runtime::now_utime());
+      ARDOP_LOG_INFO("%s request from '%s': %s", msg.arm ? "arm" : "disarm", msg.source.c_str(),
+                     to_string(result));
+    });
+    node.subscribe<estop_t>(channels::kEstop, [&](const estop_t& msg) {
+      const bool was = controller.state().estop_engaged;
+      controller.estop(msg.engaged, runtime::now_utime(), msg.source + ": " + msg.reason);
+      if (was != msg.engaged) {
+        ARDOP_LOG_WARN("e-stop %s by '%s': %s", msg.engaged ? "ENGAGED" : "released",
+                       msg.source.c_str(), msg.reason.c_str());
+      }
+    });
+
+    JointStatePublisher joint_state(node.lcm(), channels::kJointState, robot);
+    JointStatePublisher joint_command(node.lcm(), kJointCommandChannel, robot);
+    ControlLoop loop(node, {config.params.period_s, !no_realtime, 80, 1000});
+    runtime::SampleWindow tick_to_wire_us(1000);
+    controller_status_t status;
+    int64_t last_status_utime = 0;
+    int8_t last_mode = -1, last_link = -1;
+    int32_t last_faults = -1;
+    int64_t last_trajectory = -1;
+    bool firmware_noted = false;
+    BoardCommand command;
+    std::string nack_text;
+
+    auto link_state = [&]() -> int8_t {
+      if (!link.feedback().link_up) return controller_status_t::LINK_DOWN;
+      return link.stats().missed_recently ? controller_status_t::LINK_DEGRADED
+                                          : controller_status_t::LINK_UP;
+    };
+    auto publish_status = [&](int64_t now) {
+      const ControllerState& s = controller.state();
+      const runtime::LoopTiming& timing = loop.timing();
+      const BoardLinkStats& ls = link.stats();
+      status.utime = now;
+      status.mode = static_cast<int8_t>(s.mode);
+      status.armed = s.board_armed;
+      status.estop_engaged = s.estop_engaged;
+      status.faults = s.faults;
+      status.fault_text = s.fault_text;
+      status.trajectory_id = s.trajectory_id;
+      status.trajectory_progress = s.trajectory_progress;
+      status.trajectories_accepted = s.trajectories_accepted;
+      status.trajectories_rejected = s.trajectories_rejected;
+      status.targets_accepted = s.targets_accepted;
+      status.targets_rejected = s.targets_rejected;
+      status.last_reject = static_cast<int8_t>(s.last_reject);
+      status.commands_limited = s.commands_limited;
+      status.period_target_s = timing.period_target_s;
+      status.period_mean_s = timing.period_mean_s;
+      status.period_max_s = timing.period_max_s;
+      status.period_jitter_p99_us = timing.period_jitter_p99_us;
+      status.period_jitter_max_us = timing.period_jitter_max_us;
+      status.run_time_max_s = timing.run_time_max_us * 1e-6;
+      status.ticks = timing.ticks;
+      status.overruns = timing.overruns;
+      status.link_state = link_state();
+      status.frames_sent = ls.frames_sent;
+      status.frames_received = ls.frames_received;
+      status.frame_errors = ls.frame_errors;
+      status.link_timeouts = ls.reply_timeouts;
+      status.reconnects = ls.reconnects;
+      status.nacks = ls.nacks;
+      status.board_watchdog_trips = ls.board_watchdog_trips;
+      status.board_clamped = ls.board_clamped;
+      status.round_trip_s = ls.round_trip_s;
+      status.tick_to_wire_p99_us = tick_to_wire_us.percentile(0.99);
+      status.target_to_wire_s = target_to_wire_s;
+      status.supply_voltage = link.feedback().supply_mv * 1e-3;
+      node.publish(channels::kControllerStatus, status);
+      last_status_utime = now;
+      last_mode = status.mode;
+      last_faults = status.faults;
+      last_link = status.link_state;
+      last_trajectory = status.trajectory_id;
+      const bool healthy = status.link_state != controller_status_t::LINK_DOWN &&
+                           (s.faults & ~(controller_status_t::FAULT_BAD_TRAJECTORY)) == 0;
+      static const char* const kModeNames[] = {"disarmed", "holding", "following", "e-stop",
+                                               "fault"};
+      node.set_state(healthy ? heartbeat_t::STATE_RUNNING : heartbeat_t::STATE_DEGRADED,
+                     std::string(kModeNames[status.mode]) + ", link " +
+                         (link.feedback().link_up ? "up" : "down"));
+    };
+
+    const int code = loop.run([&](const ControlLoop::Tick& tick) {
+      const int64_t now = tick.utime;
+      link.poll(now);
+      if (link.wrong_firmware() && !firmware_noted) {
+        controller.note_firmware_mismatch(link.wrong_firmware_text());
+        firmware_noted = true;
+      }
+      if (link.take_nack(&nack_text)) controller.note_nack(nack_text);
+      controller.step(link.feedback(), now, command);
+      const int64_t frames_before = link.stats().frames_sent;
+      link.send(command, now);
+      if (link.stats().frames_sent != frames_before) {
+        // Deadline to the last byte written (wall clock only: in simulated
+        // time the deadline is not a monotonic instant).
+        if (!node.clock().simulated()) {
+          tick_to_wire_us.add((link.stats().last_write_end_mono_ns - tick.deadline_ns) * 1e-3);
+        }
+        if (pending_target_utime != 0) {
+          target_to_wire_s = (runtime::wall_utime() - pending_target_utime) * 1e-6;
+          if (node.clock().simulated()) target_to_wire_s = (now - pending_target_utime) * 1e-6;
+          pending_target_utime = 0;
+        }
+      }
+      link.wait_replies(std::min(config.reply_timeout_s, 0.4 * config.params.period_s), now);
+
+      const ControllerState& s = controller.state();
+      joint_state_t& estimate = joint_state.msg();
+      joint_state_t& commanded = joint_command.msg();
+      estimate.utime = commanded.utime = now;
+      for (int j = 0; j < controller.joint_count(); ++j) {
+        const JointEstimate& e = s.joints[j];
+        estimate.position[j] = e.model_rad;
+        estimate.velocity[j] = e.model_velocity;
+        commanded.position[j] = e.pulse_valid ? e.pulse_rad : e.commanded_rad;
+        commanded.velocity[j] = e.commanded_velocity;
+      }
+      joint_state.publish();
+      joint_command.publish();
+      const bool changed = static_cast<int8_t>(s.mode) != last_mode || s.faults != last_faults ||
+                           link_state() != last_link || s.trajectory_id != last_trajectory;
+      if (changed || (now - last_status_utime) * 1e-6 >= kStatusPeriod_s) publish_status(now);
+    });
+    // Leave the servos disarmed (PROTOCOL.md's session end); the board's
+    // watchdog would hold them otherwise.
+    if (link.feedback().link_up) {
+      command.armed = false;
+      const int64_t now = runtime::now_utime();
+      link.send(command, now);
+      link.wait_replies(0.05, now);
+      ARDOP_LOG_INFO("servos disarmed");
+    }
+    publish_status(runtime::now_utime());
+    const runtime::LoopTiming& timing = loop.timing();
+    ARDOP_LOG_INFO(
+        "loop: %lld ticks, %lld overruns, jitter p99 %.1f us, max %.1f us, run time max %.1f us",
+        static_cast<long long>(timing.ticks), static_cast<long long>(timing.overruns),
+        timing.period_jitter_p99_us, timing.period_jitter_max_us, timing.run_time_max_us);
+    return code;
+  });
+}

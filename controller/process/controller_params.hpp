@@ -1,0 +1,22 @@
+// Loads config/controller.yaml (the controller's own tunables) into
+// ControllerParams and the link timings; throws runtime::StartupError naming
+// the file and key on anything missing or out of range.
+#pragma once
+
+#include <string>
+
+#include "ardop/controller/controller.hpp"
+
+namespace ardop::controller {
+
+struct ControllerConfig {
+  ControllerParams params;
+  double reply_timeout_s = 0.02;
+  double reconnect_interval_s = 0.5;
+};
+
+ControllerConfig load_controller_config(const std::string& path);
+// controller.yaml next to the robot description.
+std::string default_controller_config_path(const std::string& description_path);
+
+}  // namespace ardop::controller

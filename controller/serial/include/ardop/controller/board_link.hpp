@@ -1,0 +1,120 @@
+// The host side of firmware/PROTOCOL.md over a SerialPort, driven once per
+// control tick and never blocking it:
+//   poll(now)   reads every byte there, decodes replies (ardop_protocol),
+//               expires requests whose reply is late (counted, retried),
+//               re-opens a lost port every reconnect_interval;
+//   send(cmd)   ARM when the board's arm state must change, then SET_TARGETS.
+// The session: open, flush (0x00), PING -> VERSION (protocol version, channel
+// count and build_id checked), SET_WATCHDOG (the description's link watchdog,
+// HOLD) -> STATUS, then SET_TARGETS every tick with a STATUS per reply.
+// Requests carry a fresh seq; a reply is matched to its request by seq (a
+// reply to an expired request is counted as late and dropped). PING,
+// SET_WATCHDOG and ARM are re-sent until answered; SET_TARGETS is not (the
+// next tick sends newer targets). Port errors close the port: link down.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <string>
+
+#include "ardop/controller/controller.hpp"
+#include "ardop/controller/serial_port.hpp"
+#include "ardop/protocol.h"
+
+namespace ardop::controller {
+
+struct BoardLinkOptions {
+  std::string port;  // path; "" or "auto": /dev/ardop-servo, else by VID:PID
+  Transport transport = Transport::kAuto;
+  int baud = 1000000;                 // bit/s, serial.baud of the description
+  double reply_timeout_s = 0.02;      // s, a reply later than this counts as lost
+  double reconnect_interval_s = 0.5;  // s between attempts to open a lost port
+  uint16_t watchdog_ms = 100;         // board link watchdog (serial.link_watchdog)
+  uint32_t expected_build_id = 0;     // firmware build id to expect
+  bool check_build_id = true;         // false: any build id is accepted (logged)
+};
+
+struct BoardLinkStats {
+  int64_t frames_sent = 0;
+  int64_t frames_received = 0;
+  int64_t frame_errors = 0;    // host decoder: framing, oversize, length, CRC, type
+  int64_t reply_timeouts = 0;  // requests unanswered within reply_timeout_s
+  int64_t late_replies = 0;    // replies to an expired request, dropped
+  int64_t retries = 0;         // PING / SET_WATCHDOG / ARM sent again
+  int64_t nacks = 0;
+  int64_t reconnects = 0;              // successful opens after the first
+  int64_t port_errors = 0;             // read/write failures that closed the port
+  int64_t board_watchdog_trips = 0;    // latest STATUS counter
+  int64_t board_clamped = 0;           // latest STATUS counter
+  double round_trip_s = 0;             // s, latest request-to-reply time
+  int64_t last_write_end_mono_ns = 0;  // CLOCK_MONOTONIC when the last frame was written
+  bool missed_recently = false;        // a reply was lost in the last second
+};
+
+enum class LinkPhase { kClosed, kPinging, kConfiguring, kUp, kWrongFirmware };
+
+class BoardLink {
+ public:
+  using EventLog = std::function<void(bool warning, const std::string& line)>;
+  BoardLink(const BoardLinkOptions& options, EventLog log);
+
+  void poll(int64_t now_utime);
+  void send(const BoardCommand& command, int64_t now_utime);
+  // Waits (poll() on the port, at most max_wait_s of wall time) until every
+  // request sent is answered, handling the replies; now_utime stamps them.
+  void wait_replies(double max_wait_s, int64_t now_utime);
+  // Sends PING (when the link is up) for round-trip measurements.
+  void ping(int64_t now_utime);
+
+  const BoardFeedback& feedback() const { return feedback_; }
+  const BoardLinkStats& stats() const { return stats_; }
+  LinkPhase phase() const { return phase_; }
+  const std::string& port_path() const { return port_path_; }
+  // The latest NACK's text, and whether one came since the last call.
+  bool take_nack(std::string* text);
+  // The firmware's build id did not match (arming must be refused).
+  bool wrong_firmware() const { return phase_ == LinkPhase::kWrongFirmware; }
+  const std::string& wrong_firmware_text() const { return wrong_firmware_text_; }
+  // Closes the port (tests, shutdown): the board's watchdog takes over.
+  void close_port();
+
+ private:
+  struct Pending {
+    bool used = false;
+    uint8_t seq = 0;
+    uint8_t type = 0;
+    int64_t sent_utime = 0;    // runtime clock
+    int64_t sent_mono_ns = 0;  // CLOCK_MONOTONIC, for the round-trip time
+  };
+  void try_open(int64_t now_utime);
+  void lost(const std::string& why);
+  bool write_frame(ardop_frame_t& frame, int64_t now_utime);
+  void request(uint8_t type, int64_t now_utime);  // PING / GET_STATUS by type
+  void handle(const ardop_frame_t& frame, int64_t now_utime);
+  void expire(int64_t now_utime);
+  bool pending_type(uint8_t type) const;
+
+  BoardLinkOptions options_;
+  EventLog log_;
+  std::unique_ptr<SerialPort> port_;
+  std::string port_path_;
+  LinkPhase phase_ = LinkPhase::kClosed;
+  ardop_decoder_t decoder_{};
+  uint16_t decoder_errors_seen_ = 0;
+  BoardFeedback feedback_;
+  BoardLinkStats stats_;
+  std::array<Pending, 8> pending_{};
+  uint8_t next_seq_ = 1;
+  int64_t next_open_utime_ = 0;
+  int64_t phase_sent_utime_ = 0;
+  int64_t last_miss_utime_ = 0;
+  bool opened_before_ = false;
+  bool nack_new_ = false;
+  std::string nack_text_;
+  std::string wrong_firmware_text_;
+  std::string last_open_error_;
+};
+
+}  // namespace ardop::controller

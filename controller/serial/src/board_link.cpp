@@ -1,0 +1,311 @@
+// The protocol session with the servo board. See board_link.hpp.
+#include "ardop/controller/board_link.hpp"
+
+#include <poll.h>
+#include <unistd.h>
+
+#include <cstdio>
+
+#include "ardop/runtime/clock.hpp"
+
+namespace ardop::controller {
+namespace {
+
+constexpr const char* kUdevName = "/dev/ardop-servo";
+
+std::string hex32(uint32_t value) {
+  char text[16];
+  std::snprintf(text, sizeof text, "0x%08X", static_cast<unsigned>(value));
+  return text;
+}
+
+}  // namespace
+
+BoardLink::BoardLink(const BoardLinkOptions& options, EventLog log)
+    : options_(options), log_(std::move(log)) {
+  ardop_decoder_init(&decoder_);
+}
+
+void BoardLink::close_port() {
+  port_.reset();
+  phase_ = LinkPhase::kClosed;
+  feedback_.link_up = false;
+  for (Pending& p : pending_) p.used = false;
+}
+
+void BoardLink::lost(const std::string& why) {
+  ++stats_.port_errors;
+  log_(true, "serial link lost on " + port_path_ + ": " + why + "; reconnecting");
+  close_port();
+}
+
+void BoardLink::try_open(int64_t now_utime) {
+  next_open_utime_ = now_utime + static_cast<int64_t>(options_.reconnect_interval_s * 1e6);
+  std::string path = options_.port;
+  if (path.empty() || path == "auto") {
+    path = access(kUdevName, F_OK) == 0 ? kUdevName : find_board_port();
+    if (path.empty()) {
+      const std::string error = "no servo board found (no " + std::string(kUdevName) +
+                                ", no Arduino Mega USB VID:PID); pass --port";
+      if (error != last_open_error_) log_(true, error);
+      last_open_error_ = error;
+      return;
+    }
+  }
+  std::string error;
+  port_ = open_serial_port(path, options_.baud, options_.transport, &error);
+  if (!port_) {
+    if (error != last_open_error_) log_(true, "cannot open the servo board: " + error);
+    last_open_error_ = error;
+    return;
+  }
+  last_open_error_.clear();
+  port_path_ = path;
+  if (opened_before_) ++stats_.reconnects;
+  opened_before_ = true;
+  ardop_decoder_init(&decoder_);
+  decoder_errors_seen_ = 0;
+  feedback_ = BoardFeedback{};
+  log_(false,
+       "opened " + path + " (" + port_->kind() + ", " + std::to_string(options_.baud) + " baud)");
+  const uint8_t flush = 0x00;  // ends whatever partial frame the board holds
+  if (!port_->write_all(&flush, 1)) {
+    lost("write failed");
+    return;
+  }
+  phase_ = LinkPhase::kPinging;
+  request(ARDOP_MSG_PING, now_utime);
+}
+
+bool BoardLink::write_frame(ardop_frame_t& frame, int64_t now_utime) {
+  frame.seq = next_seq_++;
+  if (next_seq_ == 0) next_seq_ = 1;
+  uint8_t wire[ARDOP_MAX_ENCODED];
+  const size_t size = ardop_encode(&frame, wire, sizeof wire);
+  if (size == 0 || !port_->write_all(wire, size)) {
+    lost("write failed");
+    return false;
+  }
+  stats_.last_write_end_mono_ns = runtime::monotonic_ns();
+  ++stats_.frames_sent;
+  // Remember it; a full table drops the oldest (counted as unanswered).
+  Pending* slot = nullptr;
+  for (Pending& p : pending_) {
+    if (!p.used) {
+      slot = &p;
+      break;
+    }
+  }
+  if (slot == nullptr) {
+    slot = &pending_[0];
+    for (Pending& p : pending_) {
+      if (p.sent_utime < slot->sent_utime) slot = &p;
+    }
+    ++stats_.reply_timeouts;
+  }
+  *slot = Pending{true, frame.seq, frame.type, now_utime, stats_.last_write_end_mono_ns};
+  return true;
+}
+
+void BoardLink::request(uint8_t type, int64_t now_utime) {
+  ardop_frame_t frame;
+  ardop_pack_empty(type, 0, &frame);
+  write_frame(frame, now_utime);
+}
+
+bool BoardLink::pending_type(uint8_t type) const {
+  for (const Pending& p : pending_) {
+    if (p.used && p.type == type) return true;
+  }
+  return false;
+}
+
+void BoardLink::ping(int64_t now_utime) {
+  if (port_ && phase_ == LinkPhase::kUp) request(ARDOP_MSG_PING, now_utime);
+}
+
+void BoardLink::expire(int64_t now_utime) {
+  const int64_t timeout_us = static_cast<int64_t>(options_.reply_timeout_s * 1e6);
+  for (Pending& p : pending_) {
+    if (p.used && now_utime - p.sent_utime > timeout_us) {
+      p.used = false;
+      ++stats_.reply_timeouts;
+      last_miss_utime_ = now_utime;
+    }
+  }
+}
+
+void BoardLink::handle(const ardop_frame_t& frame, int64_t now_utime) {
+  ++stats_.frames_received;
+  Pending* request = nullptr;
+  for (Pending& p : pending_) {
+    if (p.used && p.seq == frame.seq) request = &p;
+  }
+  if (request == nullptr) {
+    ++stats_.late_replies;
+    return;
+  }
+  const uint8_t request_type = request->type;
+  stats_.round_trip_s = static_cast<double>(runtime::monotonic_ns() - request->sent_mono_ns) * 1e-9;
+  request->used = false;
+
+  if (frame.type == ARDOP_MSG_VERSION) {
+    ardop_version_t version;
+    if (!ardop_unpack_version(&frame, &version)) return;
+    if (phase_ != LinkPhase::kPinging) return;  // a measurement ping
+    if (version.protocol_version != ARDOP_PROTOCOL_VERSION ||
+        version.channel_count != ARDOP_CHANNEL_COUNT) {
+      wrong_firmware_text_ = "firmware speaks protocol " +
+                             std::to_string(version.protocol_version) + " with " +
+                             std::to_string(version.channel_count) + " channels; expected " +
+                             std::to_string(ARDOP_PROTOCOL_VERSION) + " and 16";
+      phase_ = LinkPhase::kWrongFirmware;
+      log_(true, wrong_firmware_text_ + ": not arming");
+      return;
+    }
+    if (version.build_id != options_.expected_build_id) {
+      const std::string text = "firmware build id " + hex32(version.build_id) +
+                               " differs from this tree's " + hex32(options_.expected_build_id) +
+                               " (flash it: firmware/flash.sh)";
+      if (options_.check_build_id) {
+        wrong_firmware_text_ = text;
+        phase_ = LinkPhase::kWrongFirmware;
+        log_(true, text + ": not arming");
+        return;
+      }
+      log_(true, text + ": accepted (--any-firmware)");
+    }
+    phase_ = LinkPhase::kConfiguring;
+    ardop_set_watchdog_t watchdog{options_.watchdog_ms, ARDOP_WATCHDOG_HOLD};
+    ardop_frame_t out;
+    ardop_pack_set_watchdog(&watchdog, 0, &out);
+    write_frame(out, now_utime);
+    return;
+  }
+  if (frame.type == ARDOP_MSG_NACK) {
+    ardop_nack_t nack;
+    if (!ardop_unpack_nack(&frame, &nack)) return;
+    ++stats_.nacks;
+    char text[96];
+    std::snprintf(text, sizeof text, "board NACKed request type 0x%02X: code %u",
+                  nack.rejected_type, nack.code);
+    nack_text_ = text;
+    nack_new_ = true;
+    return;
+  }
+  if (frame.type == ARDOP_MSG_STATUS) {
+    ardop_status_t status;
+    if (!ardop_unpack_status(&frame, &status)) return;
+    feedback_.status_valid = true;
+    feedback_.status_utime = now_utime;
+    for (int i = 0; i < ARDOP_CHANNEL_COUNT; ++i)
+      feedback_.pulse_half_us[i] = status.pulse_half_us[i];
+    feedback_.flags = status.flags;
+    feedback_.supply_mv = status.supply_mv;
+    stats_.board_watchdog_trips = status.watchdog_trips;
+    stats_.board_clamped = status.clamped;
+    if (phase_ == LinkPhase::kConfiguring && request_type == ARDOP_MSG_SET_WATCHDOG) {
+      phase_ = LinkPhase::kUp;
+      log_(false, "servo board link up on " + port_path_);
+    }
+  }
+}
+
+void BoardLink::poll(int64_t now_utime) {
+  if (!port_) {
+    if (now_utime >= next_open_utime_) try_open(now_utime);
+    feedback_.link_up = false;
+    return;
+  }
+  uint8_t buffer[512];
+  for (int round = 0; round < 16 && port_; ++round) {
+    const long n = port_->read_some(buffer, sizeof buffer);
+    if (n < 0) {
+      lost("the port closed");
+      return;
+    }
+    for (long i = 0; i < n; ++i) {
+      ardop_frame_t frame;
+      const ardop_decode_result_t result = ardop_decoder_push(&decoder_, buffer[i], &frame);
+      if (result == ARDOP_DECODE_FRAME) {
+        handle(frame, now_utime);
+        if (!port_) return;
+      } else if (result != ARDOP_DECODE_PENDING) {
+        ++stats_.frame_errors;
+      }
+    }
+    if (n < static_cast<long>(sizeof buffer)) break;
+  }
+  expire(now_utime);
+  // Handshake requests are re-sent until answered.
+  if (phase_ == LinkPhase::kPinging && !pending_type(ARDOP_MSG_PING)) {
+    ++stats_.retries;
+    request(ARDOP_MSG_PING, now_utime);
+  } else if (phase_ == LinkPhase::kConfiguring && !pending_type(ARDOP_MSG_SET_WATCHDOG)) {
+    ++stats_.retries;
+    ardop_set_watchdog_t watchdog{options_.watchdog_ms, ARDOP_WATCHDOG_HOLD};
+    ardop_frame_t out;
+    ardop_pack_set_watchdog(&watchdog, 0, &out);
+    write_frame(out, now_utime);
+  }
+  feedback_.link_up = port_ != nullptr && phase_ == LinkPhase::kUp;
+  stats_.missed_recently = last_miss_utime_ != 0 && now_utime - last_miss_utime_ < 1000000;
+}
+
+void BoardLink::send(const BoardCommand& command, int64_t now_utime) {
+  if (!port_ || phase_ != LinkPhase::kUp) return;
+  const bool board_armed = (feedback_.flags & ARDOP_STATUS_ARMED) != 0;
+  if (command.armed != board_armed && !pending_type(ARDOP_MSG_ARM)) {
+    ardop_arm_t arm{static_cast<uint8_t>(command.armed ? 1 : 0)};
+    ardop_frame_t frame;
+    ardop_pack_arm(&arm, 0, &frame);
+    if (!write_frame(frame, now_utime)) return;
+  }
+  ardop_set_targets_t targets;
+  for (int i = 0; i < ARDOP_CHANNEL_COUNT; ++i)
+    targets.target_half_us[i] = command.target_half_us[i];
+  targets.max_step_half_us = command.max_step_half_us;
+  ardop_frame_t frame;
+  ardop_pack_set_targets(&targets, 0, &frame);
+  write_frame(frame, now_utime);
+}
+
+void BoardLink::wait_replies(double max_wait_s, int64_t now_utime) {
+  const int64_t end = runtime::monotonic_ns() + static_cast<int64_t>(max_wait_s * 1e9);
+  while (port_) {
+    bool any = false;
+    for (const Pending& p : pending_) any = any || p.used;
+    if (!any) return;
+    const int64_t left_ns = end - runtime::monotonic_ns();
+    if (left_ns <= 0) return;
+    pollfd p{port_->fd(), POLLIN, 0};
+    if (p.fd < 0) return;
+    const timespec wait{0, static_cast<long>(left_ns)};
+    if (ppoll(&p, 1, &wait, nullptr) <= 0) return;
+    uint8_t buffer[256];
+    const long n = port_->read_some(buffer, sizeof buffer);
+    if (n < 0) {
+      lost("the port closed");
+      return;
+    }
+    for (long i = 0; i < n; ++i) {
+      ardop_frame_t frame;
+      const ardop_decode_result_t result = ardop_decoder_push(&decoder_, buffer[i], &frame);
+      if (result == ARDOP_DECODE_FRAME) {
+        handle(frame, now_utime);
+        if (!port_) return;
+      } else if (result != ARDOP_DECODE_PENDING) {
+        ++stats_.frame_errors;
+      }
+    }
+  }
+}
+
+bool BoardLink::take_nack(std::string* text) {
+  if (!nack_new_) return false;
+  nack_new_ = false;
+  *text = nack_text_;
+  return true;
+}
+
+}  // namespace ardop::controller
