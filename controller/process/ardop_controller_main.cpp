@@ -146,7 +146,7 @@ int main(int argc, char** argv) {
       }
     });
 
-    ThrottledLog trajectory_log, target_log;
+    ThrottledLog trajectory_log, target_log, nack_log;
     int64_t pending_target_utime = 0;  // accepted target not yet on the wire
     double target_to_wire_s = 0.0;
     node.subscribe<joint_trajectory_t>(channels::kTrajectory, [&](const joint_trajectory_t& msg) {
@@ -262,7 +262,10 @@ int main(int argc, char** argv) {
         controller.note_firmware_mismatch(link.wrong_firmware_text());
         firmware_noted = true;
       }
-      if (link.take_nack(&nack_text)) controller.note_nack(nack_text);
+      if (link.take_nack(&nack_text)) {
+        controller.note_nack(nack_text);
+        nack_log.warn(now, nack_text);
+      }
       controller.step(link.feedback(), now, command);
       const int64_t frames_before = link.stats().frames_sent;
       link.send(command, now);

@@ -50,8 +50,8 @@ int ioctl(int fd, unsigned long request, ...) {
   va_start(args, request);
   void* arg = va_arg(args, void*);
   va_end(args);
-  if (is_pty(fd) && (request == TIOCMGET || request == TIOCMBIS || request == TIOCMBIC ||
-                     request == TIOCMSET)) {
+  if (is_pty(fd) &&
+      (request == TIOCMGET || request == TIOCMBIS || request == TIOCMBIC || request == TIOCMSET)) {
     if (request == TIOCMGET) *(int*)arg = TIOCM_DTR | TIOCM_RTS | TIOCM_CTS | TIOCM_DSR;
     return 0;
   }

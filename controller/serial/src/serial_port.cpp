@@ -10,6 +10,8 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <climits>
+#include <cstdlib>
 #include <cstring>
 
 namespace ardop::controller {
@@ -150,11 +152,18 @@ std::unique_ptr<SerialPort> open_termios(const std::string& path, int baud, std:
 
 std::unique_ptr<SerialPort> open_libserialport(const std::string& path, int baud,
                                                std::string* error) {
+  // libserialport looks the device up in sysfs by its /dev name: resolve a
+  // symlink such as the udev rule's /dev/ardop-servo to /dev/ttyACM0 first.
+  char resolved[PATH_MAX];
+  if (realpath(path.c_str(), resolved) == nullptr) {
+    *error = path + ": " + std::strerror(errno);
+    return nullptr;
+  }
   sp_port* port = nullptr;
-  if (sp_get_port_by_name(path.c_str(), &port) != SP_OK) {
-    char* message = sp_last_error_message();
-    *error = path + ": libserialport: " + (message ? message : "no such port");
-    sp_free_error_message(message);
+  if (sp_get_port_by_name(resolved, &port) != SP_OK) {
+    *error = path + " (" + resolved +
+             "): libserialport does not know this device (not a serial port in sysfs; a "
+             "pseudo-terminal needs --transport termios)";
     return nullptr;
   }
   const bool ok = sp_open(port, SP_MODE_READ_WRITE) == SP_OK;

@@ -1,0 +1,540 @@
+// ardop-controller against the real firmware (ardop-board-sim) on the bus of
+// the network namespace this runs in (tools/netns-run). Between the two sits
+// this program's serial proxy (a pty of its own, behind a symlink the
+// controller opens), which forwards bytes and injects line faults: garbage,
+// silence, a forged NACK, the port vanishing and coming back. Each step checks
+// the controller's status on the bus and the pulses the firmware really made
+// (ardop-board-sim --pulse-log). Exit 0 if every check passed.
+//
+//   controller_bus_test BUILD_DIR CONFIG [--transport libserialport]
+#include <fcntl.h>
+#include <poll.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <termios.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+#include <functional>
+#include <lcm/lcm-cpp.hpp>
+#include <map>
+#include <random>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "ardop/arm_request_t.hpp"
+#include "ardop/controller_status_t.hpp"
+#include "ardop/description.hpp"
+#include "ardop/estop_t.hpp"
+#include "ardop/joint_target_t.hpp"
+#include "ardop/joint_trajectory_t.hpp"
+#include "ardop/motion/trajectory.hpp"
+#include "ardop/protocol.h"
+
+namespace {
+
+using Status = ardop::controller_status_t;
+
+int g_failures = 0;
+void check(bool ok, const std::string& what) {
+  std::printf("%s: %s\n", ok ? "ok" : "FAIL", what.c_str());
+  std::fflush(stdout);
+  if (!ok) ++g_failures;
+}
+
+int64_t wall_utime() {
+  timespec ts{};
+  clock_gettime(CLOCK_REALTIME, &ts);
+  return static_cast<int64_t>(ts.tv_sec) * 1000000 + ts.tv_nsec / 1000;
+}
+
+pid_t spawn(const std::vector<std::string>& args, const std::string& log) {
+  const pid_t pid = fork();
+  if (pid == 0) {
+    const int fd = ::open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    dup2(fd, STDERR_FILENO);
+    dup2(fd, STDOUT_FILENO);
+    std::vector<char*> argv;
+    for (const std::string& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+    argv.push_back(nullptr);
+    execv(argv[0], argv.data());
+    _exit(127);
+  }
+  return pid;
+}
+
+int stop(pid_t pid) {
+  kill(pid, SIGTERM);
+  int status = 0;
+  for (int i = 0; i < 50; ++i) {
+    if (waitpid(pid, &status, WNOHANG) == pid) return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+    usleep(100000);
+  }
+  kill(pid, SIGKILL);
+  waitpid(pid, &status, 0);
+  return -2;
+}
+
+void make_raw(int fd) {
+  termios tio{};
+  tcgetattr(fd, &tio);
+  cfmakeraw(&tio);
+  tcsetattr(fd, TCSANOW, &tio);
+}
+
+// The serial proxy between the controller and the simulated board.
+class Proxy {
+ public:
+  enum class Mode { kForward, kSilence };
+  Proxy(const std::string& board_pty, std::string link_path) : link_path_(std::move(link_path)) {
+    board_ = ::open(board_pty.c_str(), O_RDWR | O_NOCTTY | O_NONBLOCK | O_CLOEXEC);
+    make_raw(board_);
+    ardop_decoder_init(&to_board_);
+    ardop_decoder_init(&to_host_);
+    appear();
+  }
+  void appear() {
+    master_ = posix_openpt(O_RDWR | O_NOCTTY | O_NONBLOCK | O_CLOEXEC);
+    grantpt(master_);
+    unlockpt(master_);
+    const std::string slave = ptsname(master_);
+    slave_keep_ = ::open(slave.c_str(), O_RDWR | O_NOCTTY | O_CLOEXEC);
+    make_raw(slave_keep_);
+    unlink(link_path_.c_str());
+    if (symlink(slave.c_str(), link_path_.c_str()) != 0) std::perror("symlink");
+  }
+  void vanish() {
+    unlink(link_path_.c_str());
+    close(master_);
+    close(slave_keep_);
+    master_ = slave_keep_ = -1;
+  }
+  void set_mode(Mode mode) { mode_ = mode; }
+  void garbage_to_host(size_t n) {
+    inject_host_.insert(inject_host_.end(), n, 0);
+    fill(n);
+  }
+  void garbage_to_board(size_t n) {
+    std::vector<uint8_t> bytes(n);
+    for (auto& b : bytes) b = static_cast<uint8_t>(rng_());
+    if (write(board_, bytes.data(), n) < 0) {
+    }
+  }
+  // The board's next reply is replaced by a NACK for the same request.
+  void forge_nack_next() { forge_nack_ = true; }
+  int64_t host_frames() const { return host_frames_; }
+
+  void pump() {
+    uint8_t buf[512];
+    ssize_t n;
+    if (master_ >= 0) {
+      while ((n = ::read(master_, buf, sizeof buf)) > 0) {
+        for (ssize_t i = 0; i < n; ++i) {
+          ardop_frame_t f;
+          if (ardop_decoder_push(&to_board_, buf[i], &f) == ARDOP_DECODE_FRAME) ++host_frames_;
+        }
+        if (mode_ == Mode::kForward && write(board_, buf, static_cast<size_t>(n)) < 0) {
+        }
+      }
+    }
+    while ((n = ::read(board_, buf, sizeof buf)) > 0) {
+      if (mode_ != Mode::kForward || master_ < 0) continue;
+      std::vector<uint8_t> out;
+      for (ssize_t i = 0; i < n; ++i) {
+        out.push_back(buf[i]);
+        ardop_frame_t f;
+        if (ardop_decoder_push(&to_host_, buf[i], &f) == ARDOP_DECODE_FRAME && forge_nack_) {
+          // Replace the frame just completed by a NACK with its seq.
+          forge_nack_ = false;
+          while (!out.empty()) {
+            out.pop_back();
+            if (out.empty() || out.back() == 0) break;
+          }
+          ardop_nack_t nack{ARDOP_NACK_BAD_VALUE, ARDOP_MSG_SET_TARGETS};
+          ardop_frame_t forged;
+          ardop_pack_nack(&nack, f.seq, &forged);
+          uint8_t wire[ARDOP_MAX_ENCODED];
+          const size_t size = ardop_encode(&forged, wire, sizeof wire);
+          out.insert(out.end(), wire, wire + size);
+        }
+      }
+      if (!inject_host_.empty()) {
+        out.insert(out.begin(), inject_host_.begin(), inject_host_.end());
+        inject_host_.clear();
+      }
+      if (write(master_, out.data(), out.size()) < 0) {
+      }
+    }
+  }
+
+ private:
+  void fill(size_t n) {
+    for (size_t i = inject_host_.size() - n; i < inject_host_.size(); ++i) {
+      inject_host_[i] = static_cast<uint8_t>(rng_() | 1);  // no 0x00: one long broken frame
+    }
+    inject_host_.push_back(0);
+  }
+  std::string link_path_;
+  int board_ = -1, master_ = -1, slave_keep_ = -1;
+  Mode mode_ = Mode::kForward;
+  ardop_decoder_t to_board_{}, to_host_{};
+  std::vector<uint8_t> inject_host_;
+  bool forge_nack_ = false;
+  int64_t host_frames_ = 0;
+  std::mt19937 rng_{7};
+};
+
+struct PulseSample {
+  double t_s;
+  double width_us;
+};
+
+// Pulses per channel from ardop-board-sim's --pulse-log.
+class PulseLog {
+ public:
+  explicit PulseLog(std::string path) : path_(std::move(path)) {}
+  void read() {
+    std::ifstream in(path_);
+    in.seekg(offset_);
+    std::string line;
+    while (std::getline(in, line)) {
+      if (in.eof()) break;  // a line still being written
+      offset_ = in.tellg();
+      double t, w;
+      int ch;
+      if (std::sscanf(line.c_str(), "%lf,%d,%lf", &t, &ch, &w) == 3) pulses_[ch].push_back({t, w});
+    }
+  }
+  std::vector<PulseSample>& channel(int ch) { return pulses_[ch]; }
+  double last_time() {
+    double t = 0;
+    for (auto& [ch, v] : pulses_) {
+      if (!v.empty()) t = std::max(t, v.back().t_s);
+    }
+    return t;
+  }
+
+ private:
+  std::string path_;
+  std::streamoff offset_ = 0;
+  std::map<int, std::vector<PulseSample>> pulses_;
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc < 3) {
+    std::fprintf(stderr, "usage: controller_bus_test BUILD_DIR CONFIG [--transport T]\n");
+    return 2;
+  }
+  const std::string build = argv[1];
+  const std::string config = argv[2];
+  const std::string transport = argc > 4 ? argv[4] : "auto";
+  char tmp_template[] = "/tmp/ardop-controller-test.XXXXXX";
+  const std::string tmp = mkdtemp(tmp_template);
+  const ardop::RobotDescription robot = ardop::load_robot_description(config);
+
+  const pid_t board = spawn({build + "/bin/ardop-board-sim", "--config", config, "--pty-link",
+                             tmp + "/board.pty", "--pulse-log", tmp + "/pulses.csv"},
+                            tmp + "/board.log");
+  std::string board_pty;
+  for (int i = 0; i < 100 && board_pty.empty(); ++i) {
+    usleep(100000);
+    std::ifstream in(tmp + "/board.pty");
+    std::getline(in, board_pty);
+  }
+  check(!board_pty.empty(), "ardop-board-sim wrote its pty path");
+  if (board_pty.empty()) return 1;
+  Proxy proxy(board_pty, tmp + "/servo");
+  const pid_t controller = spawn({build + "/bin/ardop-controller", "--config", config, "--port",
+                                  tmp + "/servo", "--transport", transport, "--no-realtime"},
+                                 tmp + "/controller.log");
+
+  lcm::LCM lcm;
+  Status status;
+  int64_t statuses = 0;
+  struct Handler {
+    Status* status;
+    int64_t* count;
+    void on(const lcm::ReceiveBuffer*, const std::string&, const Status* msg) {
+      *status = *msg;
+      ++*count;
+    }
+  } handler{&status, &statuses};
+  lcm.subscribe("ARDOP_CONTROLLER_STATUS", &Handler::on, &handler);
+  PulseLog pulses(tmp + "/pulses.csv");
+
+  // Runs the proxy and the bus until done() or timeout; true if done.
+  auto run_until = [&](double timeout_s, const std::function<bool()>& done) {
+    const int64_t end = wall_utime() + static_cast<int64_t>(timeout_s * 1e6);
+    while (wall_utime() < end) {
+      proxy.pump();
+      lcm.handleTimeout(1);
+      if (done && done()) return true;
+    }
+    return false;
+  };
+  auto arm = [&](bool on) {
+    ardop::arm_request_t msg;
+    msg.utime = wall_utime();
+    msg.arm = on;
+    msg.source = "controller_bus_test";
+    lcm.publish("ARDOP_ARM", &msg);
+  };
+  auto estop = [&](bool on) {
+    ardop::estop_t msg;
+    msg.utime = wall_utime();
+    msg.engaged = on;
+    msg.source = "controller_bus_test";
+    msg.reason = "test";
+    lcm.publish("ARDOP_ESTOP", &msg);
+  };
+  const int s0 = robot.find_joint("left_s0");
+  const auto& s0_joint = robot.joints[s0];
+
+  // A smooth 1.5 s move of left_s0 0 -> 0.3 rad (cubic, rest to rest).
+  const double goal = 0.3, duration = 1.5;
+  auto make_trajectory = [&](int64_t id, double from, double to) {
+    ardop::joint_trajectory_t msg;
+    msg.utime = wall_utime();
+    msg.trajectory_id = id;
+    msg.start_utime = 0;
+    msg.num_joints = 1;
+    msg.joint_names = {"left_s0"};
+    msg.num_points = 16;
+    for (int p = 0; p < 16; ++p) {
+      const double s = p / 15.0;
+      msg.time_from_start.push_back(s * duration);
+      msg.positions.push_back({from + (to - from) * (3 * s * s - 2 * s * s * s)});
+      msg.velocities.push_back({(to - from) * (6 * s - 6 * s * s) / duration});
+    }
+    return msg;
+  };
+
+  check(run_until(10, [&] { return statuses > 0 && status.link_state == Status::LINK_UP; }),
+        "controller reports the board link up");
+  check(status.mode == Status::MODE_DISARMED && !status.armed, "controller starts disarmed");
+  arm(true);
+  check(run_until(3, [&] { return status.armed && status.mode == Status::MODE_HOLDING; }),
+        "arms on request: board armed, holding");
+
+  // 1. A trajectory in; the firmware's pulses follow it.
+  const auto trajectory = make_trajectory(101, 0.0, goal);
+  lcm.publish("ARDOP_TRAJECTORY", &trajectory);
+  check(
+      run_until(
+          3, [&] { return status.trajectory_id == 101 && status.mode == Status::MODE_FOLLOWING; }),
+      "trajectory 101 accepted and followed");
+  check(run_until(4,
+                  [&] {
+                    return status.trajectory_progress == 1.0 && status.mode == Status::MODE_HOLDING;
+                  }),
+        "trajectory 101 finished (progress 1, holding)");
+  run_until(0.5, nullptr);
+  pulses.read();
+  {
+    ardop::motion::Trajectory expected;
+    for (int p = 0; p < trajectory.num_points; ++p) {
+      ardop::motion::TrajectoryPoint point{trajectory.time_from_start[p], {}, {}};
+      point.position.setZero();
+      point.velocity.setZero();
+      point.position[0] = trajectory.positions[p][0];
+      point.velocity[0] = trajectory.velocities[p][0];
+      expected.points.push_back(point);
+    }
+    auto width_at = [&](double t) {
+      ardop::motion::JointVector q, v;
+      ardop::motion::sample(expected, std::max(0.0, t), q, v);
+      return ardop::position_to_pulse_units(s0_joint, q[0]) / ardop::kPulseUnitsPerUs;
+    };
+    const auto& samples = pulses.channel(s0_joint.servo.channel);
+    double first_move = -1;
+    const double home = s0_joint.servo.zero_us;
+    for (const auto& p : samples) {
+      if (first_move < 0 && std::fabs(p.width_us - home) > 0.6) first_move = p.t_s;
+    }
+    check(first_move > 0, "left_s0 pulses moved");
+    // Each pulse lies between the trajectory's value one servo period (plus a
+    // tick and the board's handling) before it and its value at it, within the
+    // calibration's rounding.
+    const double period = robot.serial.servo_period;
+    int best_violations = 1 << 30;
+    double best_offset = 0;
+    for (double offset = first_move - 0.1; offset <= first_move + 0.05; offset += 0.001) {
+      int violations = 0;
+      for (const auto& p : samples) {
+        if (p.t_s < first_move - 0.2) continue;
+        const double t = p.t_s - offset;
+        const double lo = std::min(width_at(t - period - 0.0105), width_at(t));
+        const double hi = std::max(width_at(t - period - 0.0105), width_at(t));
+        if (p.width_us < lo - 0.5 || p.width_us > hi + 0.5) ++violations;
+      }
+      if (violations < best_violations) {
+        best_violations = violations;
+        best_offset = offset;
+      }
+    }
+    check(best_violations == 0, "left_s0 pulses follow the trajectory within one servo period (" +
+                                    std::to_string(best_violations) + " off, offset " +
+                                    std::to_string(best_offset) + " s)");
+    const double final_width = samples.empty() ? 0 : samples.back().width_us;
+    check(std::fabs(final_width - width_at(duration)) <= 0.5,
+          "left_s0 ends at the goal's pulse (" + std::to_string(final_width) + " us)");
+  }
+
+  // 2. Bad input: each rejected and counted, the pulses stay put.
+  pulses.read();
+  const double before_bad = pulses.last_time();
+  const int64_t rejected0 = status.trajectories_rejected;
+  std::vector<ardop::joint_trajectory_t> bad;
+  for (int k = 0; k < 7; ++k) bad.push_back(make_trajectory(200 + k, goal, 0.0));
+  bad[0].positions[5][0] = std::nan("");
+  bad[1].velocities[3][0] = INFINITY;
+  bad[2].positions[8][0] = 3.0;                           // outside the limits
+  bad[3].joint_names[0] = "left_s7";                      // unknown joint
+  bad[4].time_from_start[6] = bad[4].time_from_start[5];  // not increasing
+  bad[5].utime -= 5000000;                                // stale
+  for (auto& row : bad[6].positions) row[0] += 0.4;       // far from the current state
+  for (const auto& msg : bad) lcm.publish("ARDOP_TRAJECTORY", &msg);
+  const bool seven = run_until(2, [&] { return status.trajectories_rejected == rejected0 + 7; });
+  check(seven, "7 bad trajectories rejected and counted (" +
+                   std::to_string(status.trajectories_rejected - rejected0) + ")");
+  // A flood: 500 bad trajectories at 2000/s (UDP on lo drops a faster burst
+  // before any process sees it).
+  for (int k = 0; k < 500; ++k) {
+    lcm.publish("ARDOP_TRAJECTORY", &bad[k % 7]);
+    if (k % 5 == 4) run_until(0.0025, nullptr);
+  }
+  run_until(2, [&] { return status.trajectories_rejected >= rejected0 + 7 + 500; });
+  check(status.trajectories_rejected >= rejected0 + 7 + 450,
+        "a flood of 500 bad trajectories is rejected and counted (" +
+            std::to_string(status.trajectories_rejected - rejected0 - 7) + ")");
+  check(status.mode == Status::MODE_HOLDING && status.armed, "still holding after bad input");
+  ardop::joint_target_t target;
+  target.utime = wall_utime();
+  target.num_joints = 1;
+  target.name = {"head_pan"};
+  target.position = {NAN};
+  target.max_velocity = {0};
+  lcm.publish("ARDOP_JOINT_TARGET", &target);
+  check(run_until(2, [&] { return status.targets_rejected == 1; }), "NaN joint target rejected");
+  run_until(0.5, nullptr);
+  pulses.read();
+  {
+    bool still = true;
+    for (int ch = 0; ch < 16; ++ch) {
+      const auto& s = pulses.channel(ch);
+      for (const auto& p : s) {
+        // Within the calibration's rounding (the software-timed channels 12..15
+        // carry a few cycles of interrupt latency).
+        if (p.t_s > before_bad && std::fabs(p.width_us - s.back().width_us) > 0.5) {
+          if (still)
+            std::printf("channel %d moved: %.3f -> %.3f us\n", ch, p.width_us, s.back().width_us);
+          still = false;
+        }
+      }
+    }
+    check(still, "no pulse moved during the bad input");
+  }
+
+  // 3. Garbage on the line from the board: counted, the link stays up.
+  const int64_t errors0 = status.frame_errors;
+  proxy.garbage_to_host(40);
+  proxy.garbage_to_board(40);
+  check(run_until(2, [&] { return status.frame_errors > errors0; }),
+        "garbage from the board counted as frame errors");
+  check(run_until(2, [&] { return status.link_state != Status::LINK_DOWN && status.armed; }),
+        "link up and armed after garbage");
+
+  // 4. A NACK from the board: counted and shown.
+  proxy.forge_nack_next();
+  check(run_until(2, [&] { return status.nacks >= 1; }), "a NACK is counted");
+
+  // 5. Silence on the line: link loss within 100 ms, hold, then disarm.
+  pulses.read();
+  const double before_silence = pulses.last_time();
+  proxy.set_mode(Proxy::Mode::kSilence);
+  const int64_t silence_start = wall_utime();
+  check(run_until(1, [&] { return (status.faults & Status::FAULT_SERIAL_LINK) != 0; }),
+        "silence detected as a serial link fault");
+  const double detect_s = (wall_utime() - silence_start) * 1e-6;
+  check(detect_s < 0.2,
+        "link loss reported within 0.2 s incl. the bus (" + std::to_string(detect_s) + " s)");
+  check(status.mode == Status::MODE_FAULT, "mode FAULT on link loss");
+  run_until(1.0, nullptr);
+  proxy.set_mode(Proxy::Mode::kForward);
+  check(run_until(2, [&] { return status.link_state != Status::LINK_DOWN && !status.armed; }),
+        "after the silence: link back, servos disarmed");
+  check(status.board_watchdog_trips >= 1,
+        "the board's link watchdog tripped (" + std::to_string(status.board_watchdog_trips) + ")");
+  pulses.read();
+  {
+    const auto& s = pulses.channel(s0_joint.servo.channel);
+    bool held = true;
+    for (const auto& p : s) {
+      if (p.t_s > before_silence && std::fabs(p.width_us - s.back().width_us) > 0.5) held = false;
+    }
+    check(held, "the pulses held (no jump) through the silence until disarmed");
+  }
+  arm(true);
+  run_until(0.5, nullptr);
+  check(!status.armed, "arming refused while the link fault is latched");
+  arm(false);
+  run_until(0.3, nullptr);
+  arm(true);
+  check(run_until(2, [&] { return status.armed; }), "disarm clears the fault; arming works again");
+
+  // 6. The port vanishes and returns: reconnect.
+  const int64_t reconnects0 = status.reconnects;
+  proxy.vanish();
+  check(run_until(2, [&] { return status.link_state == Status::LINK_DOWN; }),
+        "port vanished: link down");
+  run_until(0.7, nullptr);
+  proxy.appear();
+  check(run_until(4,
+                  [&] {
+                    return status.link_state != Status::LINK_DOWN &&
+                           status.reconnects > reconnects0;
+                  }),
+        "port back: reconnected (" + std::to_string(status.reconnects) + ")");
+  check(run_until(1, [&] { return !status.armed; }), "comes back disarmed after the port vanished");
+
+  // 7. E-stop: hold then disarm, latched, release never re-arms.
+  arm(false);
+  run_until(0.3, nullptr);
+  arm(true);
+  check(run_until(2, [&] { return status.armed; }), "armed again");
+  estop(true);
+  check(run_until(1, [&] { return status.mode == Status::MODE_ESTOP && status.estop_engaged; }),
+        "e-stop engaged");
+  check(run_until(2, [&] { return !status.armed; }), "e-stop: disarmed after the hold");
+  arm(true);
+  run_until(0.5, nullptr);
+  check(!status.armed, "arming refused while the e-stop is latched");
+  estop(false);
+  check(run_until(1, [&] { return status.mode == Status::MODE_DISARMED && !status.armed; }),
+        "e-stop released: disarmed, not re-armed");
+  std::printf("control loop: %lld overruns, jitter p99 %.0f us (load-dependent, not checked)\n",
+              static_cast<long long>(status.overruns), status.period_jitter_p99_us);
+
+  const int controller_exit = stop(controller);
+  const int board_exit = stop(board);
+  check(controller_exit == 0, "ardop-controller exits 0 on SIGTERM");
+  check(board_exit == 0, "ardop-board-sim exits 0 on SIGTERM");
+  if (g_failures) {
+    std::printf("--- controller log ---\n");
+    std::ifstream log(tmp + "/controller.log");
+    std::printf("%s\n", std::string(std::istreambuf_iterator<char>(log), {}).c_str());
+  }
+  {
+    std::ifstream log(tmp + "/controller.log");
+    const std::string text(std::istreambuf_iterator<char>(log), {});
+    check(text.find("NACK") != std::string::npos, "the NACK is logged by the controller");
+  }
+  std::printf("%d failure(s)\n", g_failures);
+  return g_failures == 0 ? 0 : 1;
+}
