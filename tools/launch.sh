@@ -1,50 +1,25 @@
 #!/usr/bin/env bash
-# Starts the processes of a launch profile (config/launch/<profile>.launch)
-# and keeps them running. Ctrl-C or
-# SIGTERM stops them all with SIGTERM (each exits cleanly). If one of them
-# dies, the launcher says which and with what status, and stops the others:
-# a half-running robot stack is never left behind.
+# Compatibility wrapper: runs build/bin/ardop-launch (the supervising
+# launcher, tools/launch/) with the same profile.
 #
-#   tools/launch.sh PROFILE [BUILD_DIR]      e.g. tools/launch.sh motion
-#
-# Options for every process (e.g. --lcm-url) can be given in ARDOP_LAUNCH_ARGS.
+#   tools/launch.sh PROFILE [BUILD_DIR] [ardop-launch options...]
 set -uo pipefail
-profile=${1:?usage: tools/launch.sh PROFILE [BUILD_DIR]}
 source_dir=$(cd "$(dirname "$0")/.." && pwd)
-build_dir=$(cd "${2:-$source_dir/build}" && pwd)
-file=$source_dir/config/launch/$profile.launch
-[ -f "$file" ] || { echo "launch: no profile $file" >&2; exit 2; }
-
-names=() pids=()
-stop_all() {
-  trap - INT TERM
-  echo "launch: stopping ${names[*]}" >&2
-  kill -TERM "${pids[@]}" 2>/dev/null
-  wait "${pids[@]}" 2>/dev/null
-}
-trap 'stop_all; exit 0' INT TERM
-
-while read -r name binary args; do
-  case $name in '' | '#'*) continue ;; esac
-  path=$build_dir/bin/$binary
-  if [ ! -x "$path" ]; then
-    echo "launch: $name: $path is not built" >&2
-    stop_all
-    exit 1
-  fi
-  # shellcheck disable=SC2086  # word splitting of the profile's arguments is intended
-  "$path" $args ${ARDOP_LAUNCH_ARGS:-} &
-  pids+=($!) names+=("$name")
-  echo "launch: started $name (pid $!): $binary $args" >&2
-done <"$file"
-
-# Any exit is a failure of the stack: report it and stop the rest.
-wait -n "${pids[@]}"
-status=$?
-for i in "${!pids[@]}"; do
-  if ! kill -0 "${pids[$i]}" 2>/dev/null; then
-    echo "launch: ${names[$i]} (pid ${pids[$i]}) exited with status $status" >&2
-  fi
-done
-stop_all
-exit 1
+if (($# == 0)); then
+  echo "usage: tools/launch.sh PROFILE [BUILD_DIR] [options]   (profiles: $(cd "$source_dir/config/launch" && ls *.yaml 2>/dev/null | sed 's/\.yaml$//' | tr '\n' ' '))" >&2
+  exit 2
+fi
+profile=$1
+shift
+build_dir=$source_dir/build
+if (($# > 0)) && [[ $1 != -* ]]; then build_dir=$1; shift; fi
+if [ ! -d "$build_dir" ]; then
+  echo "launch.sh: build directory $build_dir does not exist (build first: make build)" >&2
+  exit 2
+fi
+launcher=$(cd "$build_dir" && pwd)/bin/ardop-launch
+if [ ! -x "$launcher" ]; then
+  echo "launch.sh: $launcher is not built (cmake --build $build_dir --target ardop-launch)" >&2
+  exit 2
+fi
+exec "$launcher" "$profile" "$@"

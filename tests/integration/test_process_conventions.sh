@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# Every ARDOP process (build/bin/ardop-*, but the offline tool ardop-ik) keeps
+# Every ARDOP process (build/bin/ardop-*, but the offline tools ardop-ik and
+# ardop-arm-design) keeps
 # the process conventions: --help, a clear error for a bad option, a missing
 # description and a missing multicast route, a heartbeat on the bus, and a
 # clean exit 0 on SIGTERM and SIGINT. Runs on isolated buses only.
@@ -16,7 +17,7 @@ fail() { echo "FAIL: $*"; failures=$((failures + 1)); }
 processes=()
 for binary in "$build"/bin/ardop-* "$probe"; do
   [ -x "$binary" ] || continue
-  case $(basename "$binary") in ardop-ik) continue ;; esac
+  case $(basename "$binary") in ardop-ik | ardop-arm-design) continue ;; esac
   processes+=("$binary")
 done
 echo "processes: ${processes[*]##*/}"
@@ -27,6 +28,8 @@ for binary in "${processes[@]}"; do
   failures_before=$failures
   args=()
   [ "$name" = bus_probe ] && args=(listen NOTHING --timeout 60)
+  # The launcher needs a profile: an empty one, so it supervises nothing.
+  [ "$name" = ardop-launch ] && args=(/dev/null --no-record --log-dir "$tmp/launch-logs")
 
   "$binary" --help >"$tmp/help" 2>&1 || fail "$name --help exits $?"
   grep -q -- --lcm-url "$tmp/help" && grep -q -- --config "$tmp/help" ||
