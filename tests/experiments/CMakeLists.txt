@@ -1,0 +1,6 @@
+# The experiments' pure logic (tools/experiments/) and their programs.
+ardop_gtest(test_arm_design LABEL experiments SOURCES test_arm_design.cpp LIBS ardop_arm_design)
+if(TARGET ardop-arm-design)
+  ardop_script_test(arm_design_tool LABEL experiments
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_arm_design_tool.sh)
+endif()
