@@ -4,3 +4,4 @@ if(TARGET ardop-arm-design)
   ardop_script_test(arm_design_tool LABEL experiments
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_arm_design_tool.sh)
 endif()
+ardop_gtest(test_tictactoe LABEL experiments SOURCES test_tictactoe.cpp LIBS ardop_tictactoe)
