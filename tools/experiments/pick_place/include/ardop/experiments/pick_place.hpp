@@ -1,0 +1,117 @@
+// Placement planning of the pick-and-place experiment (paper section 3.2):
+// the left arm picks the ball, sets it on the handover stand, the right arm
+// takes it and drops it into the cup. For one placement of ball and cup this
+// chooses, with the closed-form IK (services/motion/ik) and the joint limits of
+// the robot description (never re-typed here):
+//  - the left arm's approach direction and grasp pose: straight down when it
+//    is reachable, else the most downward approach that is (a straight-down
+//    approach is not always reachable), with its pre-grasp point backed off
+//    along the approach on the same IK branch;
+//  - a handover point and one approach per arm that both arms reach;
+//  - the right arm's drop pose over the cup (the ball above the rim).
+// A placement out of reach gets a reason naming the object, the arm and why
+// (too far from the shoulder, below the table, or only joint limits).
+//
+// Convention (as tools/demo): a pose is the position of the end-effector DH
+// frame 6 (the ball centre between the fingers) and its z axis, the approach
+// direction; the roll about it is free. Positions in the base frame, metres.
+#pragma once
+
+#include <Eigen/Geometry>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "ardop/description.hpp"
+#include "ardop/motion/analytic_ik.hpp"
+
+namespace ardop::experiments::pick_place {
+
+struct Scene {
+  Eigen::Vector3d ball_m;     // ball centre
+  double ball_radius_m;       // m
+  Eigen::Vector3d cup_rim_m;  // centre of the cup's rim
+  double table_top_z_m;       // m, the gripper stays above it
+};
+
+struct PlanParams {
+  double approach_distance_m = 0.04;  // pre-grasp / lift / back-off distance along the approach
+  double table_clearance_m = 0.01;    // m, wrist centre and pre-grasp kept above table + radius
+  double drop_clearance_m = 0.02;     // m, ball bottom above the rim when it is dropped
+  double max_branch_jump_rad = 0.8;   // rad, largest joint change between a pose and its pre-pose
+  double max_tilt_from_down_rad = 1.40;  // rad, most an approach may tilt from straight down
+  // The handover search: a box between the arms (base frame) searched on a grid.
+  Eigen::Vector3d handover_min_m{0.15, 0.0, -0.62};
+  Eigen::Vector3d handover_max_m{0.35, 0.0, -0.44};
+  double handover_step_m = 0.02;
+};
+
+// One reachable pose of one arm with its joint solution.
+struct ArmPose {
+  ArmSide arm;
+  Eigen::Vector3d position_m;  // frame 6 origin
+  Eigen::Vector3d approach;    // unit z axis of frame 6
+  motion::JointVector q;       // rad, within the description's limits
+  double limit_margin_rad;     // rad, the smallest distance of any joint to its limit
+};
+
+// A pose and the one backed off along its approach (where it starts / ends).
+struct Approach {
+  ArmPose at;
+  ArmPose before;
+};
+
+struct Handover {
+  Eigen::Vector3d position_m;  // the ball centre on the stand
+  Approach left;
+  Approach right;
+};
+
+struct Plan {
+  Approach grasp;     // left arm at the ball
+  Handover handover;  // both arms at the stand
+  Approach drop;      // right arm over the cup
+};
+
+struct PlanResult {
+  std::optional<Plan> plan;
+  std::string reason;  // why not, when plan is empty
+};
+
+class PickPlacePlanner {
+ public:
+  PickPlacePlanner(const RobotDescription& robot, PlanParams params = {});
+
+  // The handover is independent of the placement: found once. Empty if the
+  // description leaves no point both arms reach (then plan() says so).
+  const std::optional<Handover>& handover() const { return handover_; }
+  PlanResult plan(const Scene& scene) const;
+
+  // The best approach of `arm` to a point, most downward first; reason on failure.
+  std::optional<Approach> best_approach(ArmSide arm, const Eigen::Vector3d& point_m,
+                                        const std::vector<Eigen::Vector3d>& approaches,
+                                        double table_top_z_m, std::string* reason) const;
+  // Candidate approach directions, most downward first (straight down first).
+  const std::vector<Eigen::Vector3d>& downward_approaches() const { return downward_; }
+  // m, distance from the arm's shoulder (the S1 axis origin at q = 0) to a point.
+  double distance_from_shoulder(ArmSide arm, const Eigen::Vector3d& point_m) const;
+  double arm_reach_m() const { return reach_m_; }  // L1 + L2 + l_eef
+
+ private:
+  std::optional<ArmPose> reach(ArmSide arm, const Eigen::Vector3d& position_m,
+                               const Eigen::Vector3d& approach, const motion::JointVector& seed,
+                               motion::IkResult* why) const;
+  std::optional<Handover> find_handover(std::string* reason) const;
+
+  RobotDescription robot_;
+  PlanParams params_;
+  std::array<motion::ArmKinematics, kArmCount> kinematics_;
+  std::array<motion::AnalyticIk, kArmCount> ik_;
+  std::vector<Eigen::Vector3d> downward_;
+  double reach_m_;
+  double wrist_radius_m_;  // m, the forearm capsule radius: how far the wrist keeps off the table
+  std::optional<Handover> handover_;
+  std::string no_handover_reason_;
+};
+
+}  // namespace ardop::experiments::pick_place

@@ -1,0 +1,231 @@
+// Placement planning of the pick-and-place experiment (pick_place.hpp).
+#include "ardop/experiments/pick_place.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+
+namespace ardop::experiments::pick_place {
+namespace {
+
+using motion::IkResult;
+using motion::IkSolutions;
+using motion::JointVector;
+
+constexpr double kPi = 3.14159265358979323846;
+constexpr double kTiltStep_rad = kPi / 12;  // 15 degrees between candidate tilts
+constexpr int kAzimuthCount = 12;           // every 30 degrees around the vertical
+constexpr double kRadToDeg = 180.0 / kPi;
+
+std::string format_point(const Eigen::Vector3d& p) {
+  char buffer[96];
+  std::snprintf(buffer, sizeof buffer, "(%.3f, %.3f, %.3f) m", p.x(), p.y(), p.z());
+  return buffer;
+}
+
+const char* arm_name(ArmSide arm) {
+  return arm == ArmSide::kLeft ? "left" : "right";
+}
+
+// Tilt of an approach from straight down, rad.
+double tilt_of(const Eigen::Vector3d& approach) {
+  return std::acos(std::clamp(-approach.normalized().z(), -1.0, 1.0));
+}
+
+}  // namespace
+
+PickPlacePlanner::PickPlacePlanner(const RobotDescription& robot, PlanParams params)
+    : robot_(robot),
+      params_(params),
+      kinematics_{motion::ArmKinematics(robot, ArmSide::kLeft),
+                  motion::ArmKinematics(robot, ArmSide::kRight)},
+      ik_{motion::AnalyticIk(kinematics_[0]), motion::AnalyticIk(kinematics_[1])},
+      reach_m_(robot.lengths.L1 + robot.lengths.L2 + robot.lengths.l_eef),
+      wrist_radius_m_(robot.collision.forearm_radius) {
+  downward_.push_back(Eigen::Vector3d(0, 0, -1));
+  for (double tilt = kTiltStep_rad; tilt <= params_.max_tilt_from_down_rad + 1e-9;
+       tilt += kTiltStep_rad) {
+    for (int k = 0; k < kAzimuthCount; ++k) {
+      const double azimuth = 2 * kPi * k / kAzimuthCount;
+      downward_.push_back(Eigen::Vector3d(std::sin(tilt) * std::cos(azimuth),
+                                          std::sin(tilt) * std::sin(azimuth), -std::cos(tilt)));
+    }
+  }
+  handover_ = find_handover(&no_handover_reason_);
+}
+
+double PickPlacePlanner::distance_from_shoulder(ArmSide arm, const Eigen::Vector3d& point_m) const {
+  motion::ArmFrames frames;
+  kinematics_[static_cast<int>(arm)].frames(JointVector::Zero(), frames);
+  return (point_m - frames.base_from_frame[1].translation()).norm();
+}
+
+std::optional<ArmPose> PickPlacePlanner::reach(ArmSide arm, const Eigen::Vector3d& position_m,
+                                               const Eigen::Vector3d& approach,
+                                               const JointVector& seed, IkResult* why) const {
+  const auto& ik = ik_[static_cast<int>(arm)];
+  IkSolutions solutions;
+  *why = ik.solve_approach_all(position_m, approach, seed, solutions);
+  if (*why != IkResult::kOk || solutions.count == 0) return std::nullopt;
+  const auto& kinematics = kinematics_[static_cast<int>(arm)];
+  ArmPose pose{arm, position_m, approach.normalized(), solutions.q[0], 0};
+  const JointVector lo = kinematics.lower_limits(), hi = kinematics.upper_limits();
+  pose.limit_margin_rad = std::min((pose.q - lo).minCoeff(), (hi - pose.q).minCoeff());
+  return pose;
+}
+
+std::optional<Approach> PickPlacePlanner::best_approach(
+    ArmSide arm, const Eigen::Vector3d& point_m, const std::vector<Eigen::Vector3d>& approaches,
+    double table_top_z_m, std::string* reason) const {
+  const auto& kinematics = kinematics_[static_cast<int>(arm)];
+  // A seed in the middle of the joint ranges: the roll of the gripper is its theta5.
+  const JointVector seed = (kinematics.lower_limits() + kinematics.upper_limits()) / 2;
+  const double floor_z = table_top_z_m + wrist_radius_m_ + params_.table_clearance_m;
+  std::optional<Approach> best;
+  double best_tilt = 0;
+  int below_table = 0, unreachable = 0, limits = 0, jumps = 0;
+  for (const auto& direction : approaches) {
+    const Eigen::Vector3d approach = direction.normalized();
+    const double tilt = tilt_of(approach);
+    if (best && tilt > best_tilt + 1e-9) break;  // a more downward approach was found
+    const Eigen::Vector3d wrist = point_m - robot_.lengths.l_eef * approach;
+    const Eigen::Vector3d before = point_m - params_.approach_distance_m * approach;
+    if (wrist.z() < floor_z || before.z() < floor_z - wrist_radius_m_) {
+      ++below_table;
+      continue;
+    }
+    IkResult why = IkResult::kOk;
+    const auto at = reach(arm, point_m, approach, seed, &why);
+    if (!at) {
+      (why == IkResult::kJointLimits ? limits : unreachable) += 1;
+      continue;
+    }
+    const auto pre = reach(arm, before, approach, at->q, &why);
+    if (!pre) {
+      (why == IkResult::kJointLimits ? limits : unreachable) += 1;
+      continue;
+    }
+    if ((pre->q - at->q).cwiseAbs().maxCoeff() > params_.max_branch_jump_rad) {
+      ++jumps;
+      continue;
+    }
+    const double margin = std::min(at->limit_margin_rad, pre->limit_margin_rad);
+    if (!best || margin > std::min(best->at.limit_margin_rad, best->before.limit_margin_rad)) {
+      best = Approach{*at, *pre};
+      best_tilt = tilt;
+    }
+  }
+  if (best) return best;
+  char buffer[400];
+  const double distance = distance_from_shoulder(arm, point_m);
+  if (distance > reach_m_) {
+    std::snprintf(buffer, sizeof buffer,
+                  "%s is %.3f m from the %s shoulder, beyond the arm's reach of %.3f m",
+                  format_point(point_m).c_str(), distance, arm_name(arm), reach_m_);
+  } else if (below_table == static_cast<int>(approaches.size())) {
+    std::snprintf(buffer, sizeof buffer,
+                  "%s: every approach puts the %s wrist below the table (top z = %.3f m)",
+                  format_point(point_m).c_str(), arm_name(arm), table_top_z_m);
+  } else {
+    std::snprintf(buffer, sizeof buffer,
+                  "%s (%.3f m from the %s shoulder): no approach within %.0f deg of straight down "
+                  "reaches it and its pre-pose %.2f m back: %d unreachable, %d outside the joint "
+                  "limits, %d with the wrist below the table, %d changing IK branch",
+                  format_point(point_m).c_str(), distance, arm_name(arm),
+                  params_.max_tilt_from_down_rad * kRadToDeg, params_.approach_distance_m,
+                  unreachable, limits, below_table, jumps);
+  }
+  *reason = buffer;
+  return std::nullopt;
+}
+
+std::optional<Handover> PickPlacePlanner::find_handover(std::string* reason) const {
+  // Each arm comes in from its own side, tilted down, mirrored about the
+  // sagittal plane; the point with the largest joint margin over both arms wins.
+  std::vector<Eigen::Vector3d> left_approaches;
+  for (double tilt = kTiltStep_rad; tilt < kPi / 2 - 1e-9; tilt += kTiltStep_rad) {
+    for (double azimuth_deg = -150; azimuth_deg <= -30 + 1e-9; azimuth_deg += 15) {
+      const double a = azimuth_deg / kRadToDeg;
+      left_approaches.push_back(Eigen::Vector3d(std::sin(tilt) * std::cos(a),
+                                                std::sin(tilt) * std::sin(a), -std::cos(tilt)));
+    }
+  }
+  std::optional<Handover> best;
+  double best_margin = -1;
+  const Eigen::Vector3d& lo = params_.handover_min_m;
+  const Eigen::Vector3d& hi = params_.handover_max_m;
+  const double step = params_.handover_step_m;
+  const double no_table = -1e9;  // the stand is above the table: no floor check here
+  for (double x = lo.x(); x <= hi.x() + 1e-9; x += step) {
+    for (double y = lo.y(); y <= hi.y() + 1e-9; y += step) {
+      for (double z = lo.z(); z <= hi.z() + 1e-9; z += step) {
+        const Eigen::Vector3d point(x, y, z);
+        for (const auto& left_in : left_approaches) {
+          const Eigen::Vector3d right_in(left_in.x(), -left_in.y(), left_in.z());
+          std::string ignored;
+          const auto left = best_approach(ArmSide::kLeft, point, {left_in}, no_table, &ignored);
+          if (!left) continue;
+          const auto right = best_approach(ArmSide::kRight, point, {right_in}, no_table, &ignored);
+          if (!right) continue;
+          const double margin =
+              std::min({left->at.limit_margin_rad, left->before.limit_margin_rad,
+                        right->at.limit_margin_rad, right->before.limit_margin_rad});
+          if (margin > best_margin) {
+            best_margin = margin;
+            best = Handover{point, *left, *right};
+          }
+        }
+      }
+    }
+  }
+  if (!best) {
+    *reason = "no handover point in " + format_point(lo) + " .. " + format_point(hi) +
+              " that both arms reach within their joint limits";
+  }
+  return best;
+}
+
+PlanResult PickPlacePlanner::plan(const Scene& scene) const {
+  PlanResult result;
+  if (!scene.ball_m.allFinite() || !scene.cup_rim_m.allFinite() ||
+      !std::isfinite(scene.ball_radius_m) || !std::isfinite(scene.table_top_z_m)) {
+    result.reason = "a position is not a finite number";
+    return result;
+  }
+  if (scene.ball_m.z() - scene.ball_radius_m < scene.table_top_z_m - 1e-6) {
+    result.reason = "ball " + format_point(scene.ball_m) + ": below the table top";
+    return result;
+  }
+  if (scene.cup_rim_m.z() < scene.table_top_z_m) {
+    result.reason = "cup rim " + format_point(scene.cup_rim_m) + ": below the table top";
+    return result;
+  }
+  if (!handover_) {
+    result.reason = no_handover_reason_;
+    return result;
+  }
+  std::string why;
+  const auto grasp =
+      best_approach(ArmSide::kLeft, scene.ball_m, downward_, scene.table_top_z_m, &why);
+  if (!grasp) {
+    result.reason = "ball out of reach of the left arm: " + why;
+    return result;
+  }
+  // The ball is dropped from just above the rim, higher if that is not reachable.
+  std::optional<Approach> drop;
+  for (double extra_m : {0.0, 0.02, 0.05}) {
+    const Eigen::Vector3d point =
+        scene.cup_rim_m +
+        Eigen::Vector3d(0, 0, scene.ball_radius_m + params_.drop_clearance_m + extra_m);
+    drop = best_approach(ArmSide::kRight, point, downward_, scene.table_top_z_m, &why);
+    if (drop) break;
+  }
+  if (!drop) {
+    result.reason = "cup out of reach of the right arm: " + why;
+    return result;
+  }
+  result.plan = Plan{*grasp, *handover_, *drop};
+  return result;
+}
+
+}  // namespace ardop::experiments::pick_place
