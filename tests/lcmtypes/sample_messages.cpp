@@ -113,6 +113,8 @@ void fill_sample(ardop::heartbeat_t* msg) {
   msg->received = {360000, 12, 7};
   msg->decode_errors = {0, 1, 0};
   msg->dropped = {15, 0, 2};
+  msg->published = {0, 0, 3};
+  msg->kernel_drops = 37;
 }
 
 void fill_sample(ardop::ik_request_t* msg) {

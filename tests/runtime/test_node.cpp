@@ -153,6 +153,55 @@ TEST(Node, HeartbeatReportsCountersIncludingMailboxDrops) {
   EXPECT_DOUBLE_EQ(newest.position[0], 3.0);
 }
 
+TEST(Node, ABurstOfDecodeErrorsIsReportedWholeWithinASecond) {
+  auto node = make_node();
+  node->subscribe<ardop::joint_state_t>("ARDOP_JOINT_STATE", [](const ardop::joint_state_t&) {});
+  const std::string junk = "xx";
+  testing::internal::CaptureStderr();
+  for (int i = 0; i < 6; ++i) node->lcm().publish("ARDOP_JOINT_STATE", junk.data(), junk.size());
+  spin_for(*node, 1.6);
+  const std::string log = testing::internal::GetCapturedStderr();
+  // The first is logged at once, the other five by the once-a-second summary.
+  EXPECT_NE(log.find("dropped 1 malformed or wrong-type message(s) (2 bytes last), 1 since start"),
+            std::string::npos)
+      << log;
+  EXPECT_NE(log.find("dropped 5 malformed or wrong-type message(s) (2 bytes last), 6 since start"),
+            std::string::npos)
+      << log;
+}
+
+TEST(Node, ABurstLargerThanLcmsDefaultQueueIsDeliveredWhole) {
+  auto node = make_node();
+  int delivered = 0;
+  node->subscribe<ardop::joint_state_t>("ARDOP_JOINT_STATE",
+                                        [&](const ardop::joint_state_t&) { ++delivered; });
+  // LCM queues 30 messages per subscription unless told otherwise.
+  for (int i = 0; i < 500; ++i) node->publish("ARDOP_JOINT_STATE", joint_state(i));
+  spin_for(*node, 0.1);
+  EXPECT_EQ(delivered, 500);
+}
+
+TEST(Node, HeartbeatCountsWhatTheProcessPublished) {
+  auto node = make_node();
+  std::vector<ardop::heartbeat_t> beats;
+  node->subscribe<ardop::heartbeat_t>("ARDOP_HEALTH",
+                                      [&](const ardop::heartbeat_t& b) { beats.push_back(b); });
+  for (int i = 0; i < 3; ++i) node->publish("ARDOP_JOINT_STATE", joint_state(i));
+  spin_for(*node, 1.2);
+  ASSERT_GE(beats.size(), 2u);
+  const ardop::heartbeat_t& beat = beats.back();
+  ASSERT_EQ(beat.published.size(), beat.channel.size());
+  bool found = false;
+  for (int i = 0; i < beat.num_channels; ++i) {
+    if (beat.channel[i] != "ARDOP_JOINT_STATE") continue;
+    found = true;
+    EXPECT_EQ(beat.published[i], 3);
+    EXPECT_EQ(beat.received[i], 0);  // published, not subscribed
+  }
+  EXPECT_TRUE(found);
+  EXPECT_EQ(beat.kernel_drops, 0);  // memq:// has no socket to overflow
+}
+
 TEST(Node, PublishesTheRobotDescriptionItLoaded) {
   auto node = make_node();
   std::vector<ardop::robot_description_t> seen;

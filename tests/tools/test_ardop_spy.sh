@@ -80,6 +80,17 @@ grep -qx '  trajectory:' "$work/plan.txt" || fail "nested trajectory not printed
 grep -qx '    joint_names: \["right_s0", "right_s1", "right_s2"\]' "$work/plan.txt" || fail "nested joint names not printed"
 grep -q 'ARDOP_MALFORMED ardop.joint_state_t (.*): malformed' "$work/malformed.txt" || fail "malformed message not reported"
 
+# A spy alone on the bus: the malformed messages it sees are its DEC_ERR, and
+# its own heartbeat (which counts the same messages) adds nothing to SUB_ERR.
+"$spy" --once --duration 2.5 >"$work/alone.txt" 2>/dev/null &
+alone_pid=$!
+sleep 0.5
+"$samples" garbage --channel ARDOP_ALONE --count 6 --fingerprint-of joint_state_t >/dev/null
+wait "$alone_pid" || fail "ardop-spy --once (alone) exited with $?"
+read -r _ _ _ _ msgs dec_err sub_err _ <<<"$(awk '$1 == "ARDOP_ALONE"' "$work/alone.txt")" || fail "no ARDOP_ALONE row"
+{ [ "$msgs" = 6 ] && [ "$dec_err" = 6 ] && [ "$sub_err" = 0 ]; } ||
+  fail "ARDOP_ALONE: $msgs messages, DEC_ERR $dec_err, SUB_ERR $sub_err (expected 6, 6, 0)"
+
 # SIGTERM: the live table stops cleanly with exit code 0.
 "$spy" >/dev/null 2>"$work/term_log.txt" &
 term_pid=$!

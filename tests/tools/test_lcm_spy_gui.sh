@@ -76,8 +76,10 @@ logger_pid=
 setsid xvfb-run -a bash "$src/tools/lcm-java.sh" "$build" logplayer "$work/traffic.lcm" \
   >"$work/player.txt" 2>&1 &
 player_pid=$!
-"$build/bin/ardop-spy" --once --duration 4 >"$work/replayed.txt" 2>/dev/null
+# The Java GUI takes seconds to start on a busy machine: wait for the first
+# replayed message (up to 30 s) instead of a fixed window.
+"$build/bin/ardop-spy" ARDOP_JOINT_STATE --count 1 --duration 30 >"$work/replayed.txt" 2>/dev/null
 kill -0 "$player_pid" 2>/dev/null || fail "the log player exited"
-grep -q '^ARDOP_JOINT_STATE  *ardop.joint_state_t ' "$work/replayed.txt" ||
+grep -q '^[0-9:.]* ARDOP_JOINT_STATE ardop.joint_state_t' "$work/replayed.txt" ||
   fail "the log player did not replay ARDOP_JOINT_STATE"
 echo "PASS: lcm-spy found $found LCM types (catalogue: $type_count) and stayed up; the log player replays"

@@ -2,6 +2,7 @@
 // decoding, heartbeat and description publishing, timers, and the poll loop.
 #include "ardop/runtime/node.hpp"
 
+#include <dirent.h>
 #include <fcntl.h>
 #include <poll.h>
 #include <signal.h>
@@ -11,6 +12,7 @@
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
+#include <set>
 
 #include "ardop/robot_description_t.hpp"
 
@@ -20,7 +22,11 @@ namespace {
 constexpr double kHeartbeatPeriod_s = 1.0;
 constexpr double kDescriptionPeriod_s = 5.0;
 constexpr std::chrono::seconds kDecodeErrorLogInterval{1};
+constexpr double kDecodeErrorReportPeriod_s = 0.25;  // how often pending errors are checked
 constexpr int kMaxMessagesPerWake = 1000;  // bound the drain so timers still run under flood
+constexpr const char* kDefaultLcmUrl = "udpm://239.255.76.67:7667?ttl=0";  // LCM's own default
+constexpr int kReceiveBufferBytes = 4 * 1024 * 1024;
+constexpr int kSubscriptionQueueCapacity = 100000;  // messages, bounded by memory, not time
 
 std::atomic<int> g_signal{0};
 int g_wake_pipe[2] = {-1, -1};
@@ -46,6 +52,18 @@ void install_signal_handlers() {
   signal(SIGPIPE, SIG_IGN);
 }
 
+// A udpm URL without recv_buf_size gets one big enough for the catalogue's
+// traffic (a 30 Hz depth stream is ~18 MB/s; bursts of requests): LCM's default
+// is the kernel's, ~200 KB, and lets requests vanish under load.
+std::string with_receive_buffer(const std::string& url) {
+  const std::string base = url.empty() ? std::string(kDefaultLcmUrl) : url;
+  if (base.rfind("udpm://", 0) != 0 || base.find("recv_buf_size=") != std::string::npos) {
+    return base;
+  }
+  const char separator = base.find('?') == std::string::npos ? '?' : '&';
+  return base + separator + "recv_buf_size=" + std::to_string(kReceiveBufferBytes);
+}
+
 // Starts LCM with its stderr chatter captured, so a failure is explained in
 // one line with the fix instead of LCM's multi-line message.
 std::unique_ptr<lcm::LCM> start_lcm(const std::string& url) {
@@ -65,8 +83,19 @@ std::unique_ptr<lcm::LCM> start_lcm(const std::string& url) {
     while ((n = std::fread(buffer, 1, sizeof buffer, captured)) > 0) chatter.append(buffer, n);
     std::fclose(captured);
   }
-  if (instance->good()) return instance;
-  const std::string shown = url.empty() ? "the default URL (udpm://239.255.76.67:7667)" : url;
+  if (instance->good()) {
+    // LCM warns when the kernel grants less than recv_buf_size (net.core.rmem_max).
+    if (chatter.find("smaller than requested") != std::string::npos ||
+        chatter.find("smaller than reqested") != std::string::npos) {
+      ARDOP_LOG_WARN(
+          "the kernel limits LCM's receive buffer below %d bytes: messages may be lost under "
+          "load (counted as kernel_drops in the heartbeat). Fix: `sudo sysctl -w "
+          "net.core.rmem_max=%d` (tools/ardop-sysctl.conf)",
+          kReceiveBufferBytes, kReceiveBufferBytes);
+    }
+    return instance;
+  }
+  const std::string shown = url;
   if (chatter.find("multicast route") != std::string::npos ||
       chatter.find("No route") != std::string::npos ||
       chatter.find("unreachable") != std::string::npos) {
@@ -93,11 +122,12 @@ Node::Node(const CommandLine& cli) : name_(cli.program()), start_(Clock::now()) 
   set_log_name(name_);
   robot_ = load_robot_description(cli.config_path());
   install_signal_handlers();
-  lcm_ = start_lcm(cli.lcm_url());
+  lcm_ = start_lcm(with_receive_buffer(cli.lcm_url()));
   every(kHeartbeatPeriod_s, [this] { publish_heartbeat(); });
+  every(kDecodeErrorReportPeriod_s, [this] { report_decode_errors(); });
   every(kDescriptionPeriod_s, [this] { publish_description(); });
   ARDOP_LOG_INFO("started: robot description %s, LCM %s", robot_.source_path.c_str(),
-                 cli.lcm_url().empty() ? "default URL" : cli.lcm_url().c_str());
+                 with_receive_buffer(cli.lcm_url()).c_str());
 }
 
 Node::~Node() = default;
@@ -110,15 +140,80 @@ void Node::on_message(const lcm::ReceiveBuffer* buffer, const std::string& chann
   if (subscriber->decode_and_handle(*buffer, channel)) return;
   ++counters.decode_errors;
   ++subscriber->errors_since_log;
+  subscriber->last_error_bytes = buffer->data_size;
+  // The first error of a quiet period is logged at once; the rest of a burst
+  // is summed and reported by report_decode_errors() once a second.
+  if (Clock::now() - subscriber->last_error_log >= kDecodeErrorLogInterval) {
+    node.report_decode_errors();
+  }
+}
+
+void Node::report_decode_errors() {
   const Clock::time_point now = Clock::now();
-  if (now - subscriber->last_error_log >= kDecodeErrorLogInterval) {
-    ARDOP_LOG_WARN(
-        "%s: dropped %lld malformed or wrong-type message(s) (%u bytes last), %lld in all",
-        channel.c_str(), static_cast<long long>(subscriber->errors_since_log), buffer->data_size,
-        static_cast<long long>(counters.decode_errors));
+  for (auto& subscriber : subscribers_) {
+    if (subscriber->errors_since_log == 0) continue;
+    if (now - subscriber->last_error_log < kDecodeErrorLogInterval) continue;  // at most 1 line/s
+    // A pattern subscription logs under its pattern; the heartbeat has the per-channel split.
+    const auto found = counters_.find(subscriber->channel);
+    const int64_t total = found != counters_.end() ? found->second.decode_errors : -1;
+    if (total >= 0) {
+      ARDOP_LOG_WARN(
+          "%s: dropped %lld malformed or wrong-type message(s) (%u bytes last), %lld since start",
+          subscriber->channel.c_str(), static_cast<long long>(subscriber->errors_since_log),
+          subscriber->last_error_bytes, static_cast<long long>(total));
+    } else {
+      ARDOP_LOG_WARN("%s: dropped %lld malformed or wrong-type message(s) (%u bytes last)",
+                     subscriber->channel.c_str(),
+                     static_cast<long long>(subscriber->errors_since_log),
+                     subscriber->last_error_bytes);
+    }
     subscriber->errors_since_log = 0;
     subscriber->last_error_log = now;
   }
+}
+
+void Node::count_published(const std::string& channel) {
+  auto found = counters_.find(channel);
+  if (found == counters_.end()) found = counters_.emplace(channel, ChannelCounters{}).first;
+  ++found->second.published;
+}
+
+int64_t Node::kernel_drops() const {
+  // Our sockets' inodes from /proc/self/fd, then their `drops` column in /proc/net/udp{,6}.
+  std::set<unsigned long> inodes;
+  if (DIR* dir = opendir("/proc/self/fd")) {
+    while (const dirent* entry = readdir(dir)) {
+      char path[300];
+      char target[64] = {0};
+      std::snprintf(path, sizeof path, "/proc/self/fd/%s", entry->d_name);
+      const ssize_t n = readlink(path, target, sizeof target - 1);
+      unsigned long inode = 0;
+      if (n > 0 && std::sscanf(target, "socket:[%lu]", &inode) == 1) inodes.insert(inode);
+    }
+    closedir(dir);
+  }
+  int64_t drops = 0;
+  for (const char* table : {"/proc/net/udp", "/proc/net/udp6"}) {
+    FILE* file = std::fopen(table, "r");
+    if (file == nullptr) continue;
+    char line[512];
+    if (std::fgets(line, sizeof line, file) == nullptr) {  // header
+      std::fclose(file);
+      continue;
+    }
+    while (std::fgets(line, sizeof line, file) != nullptr) {
+      unsigned long inode = 0;
+      long long socket_drops = 0;
+      // sl local rem st tx:rx tr:tm retrnsmt uid timeout inode ref pointer drops
+      if (std::sscanf(line, "%*s %*s %*s %*s %*s %*s %*s %*s %*s %lu %*s %*s %lld", &inode,
+                      &socket_drops) == 2 &&
+          inodes.count(inode) != 0) {
+        drops += socket_drops;
+      }
+    }
+    std::fclose(file);
+  }
+  return drops;
 }
 
 void Node::subscribe_raw(const std::string& channel_regex, RawHandler handler) {
@@ -126,7 +221,11 @@ void Node::subscribe_raw(const std::string& channel_regex, RawHandler handler) {
   subscriber->node = this;
   subscriber->channel = channel_regex;
   subscriber->decode_and_handle = std::move(handler);
-  lcm_->subscribeFunction(channel_regex, &Node::on_message, subscriber.get());
+  lcm::Subscription* subscription =
+      lcm_->subscribeFunction(channel_regex, &Node::on_message, subscriber.get());
+  // LCM's default queue of 30 messages per subscription drops silently when a
+  // burst arrives between two handle() calls; the socket buffer is the limit instead.
+  if (subscription != nullptr) subscription->setQueueCapacity(kSubscriptionQueueCapacity);
   // A plain channel name is listed in the heartbeat from the start; channels
   // matched by a pattern appear as their messages arrive.
   if (channel_regex.find_first_of(".*+?[]()|^$\\") == std::string::npos) counters_[channel_regex];
@@ -169,8 +268,10 @@ void Node::publish_heartbeat() {
     beat.received.push_back(counters.received);
     beat.decode_errors.push_back(counters.decode_errors);
     beat.dropped.push_back(counters.dropped ? counters.dropped() : 0);
+    beat.published.push_back(counters.published);
   }
   beat.num_channels = static_cast<int32_t>(beat.channel.size());
+  beat.kernel_drops = kernel_drops();
   publish(channels::kHealth, beat);
 }
 

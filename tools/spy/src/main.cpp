@@ -123,6 +123,8 @@ class Spy {
   void on_heartbeat(const uint8_t* data, size_t size) {
     ardop::heartbeat_t beat;
     if (beat.decode(data, 0, static_cast<int>(size)) != static_cast<int>(size)) return;
+    // The spy's own heartbeat repeats what DEC_ERR already counts: never add it to SUB_ERR.
+    if (beat.pid == getpid() && beat.process == node_.name()) return;
     std::vector<ReportedCounts> counts;
     for (int32_t i = 0; i < beat.num_channels; ++i) {
       counts.push_back({beat.channel[i], beat.decode_errors[i], beat.dropped[i]});

@@ -98,6 +98,7 @@ class Mailbox {
 struct ChannelCounters {
   int64_t received = 0;
   int64_t decode_errors = 0;
+  int64_t published = 0;             // messages this process sent on the channel
   std::function<int64_t()> dropped;  // from the channel's mailbox, if any
 };
 
@@ -131,6 +132,7 @@ class Node {
   template <class Msg>
   void publish(const std::string& channel, const Msg& msg) {
     lcm_->publish(channel, &msg);
+    count_published(channel);
   }
 
   // Calls fn every period_s seconds on absolute deadlines (missed ones are skipped, not bunched).
@@ -150,7 +152,10 @@ class Node {
   void shut_down();
 
   double uptime_s() const;
-  const std::map<std::string, ChannelCounters>& counters() const { return counters_; }
+  const std::map<std::string, ChannelCounters, std::less<>>& counters() const { return counters_; }
+  // UDP datagrams the kernel dropped on this process's sockets since start
+  // (receive buffer full): the loss LCM itself cannot see.
+  int64_t kernel_drops() const;
 
  private:
   struct Timer {
@@ -163,11 +168,14 @@ class Node {
     std::string channel;
     RawHandler decode_and_handle;  // false: malformed
     Clock::time_point last_error_log{};
-    int64_t errors_since_log = 0;
+    int64_t errors_since_log = 0;  // decode errors not yet reported in a log line
+    uint32_t last_error_bytes = 0;
   };
   static void on_message(const lcm::ReceiveBuffer* buffer, const std::string& channel,
                          Subscriber* subscriber);
 
+  void count_published(const std::string& channel);
+  void report_decode_errors();
   void publish_heartbeat();
   void publish_description();
   void run_due_timers();
@@ -178,7 +186,7 @@ class Node {
   Clock::time_point start_;
   std::vector<Timer> timers_;
   std::vector<std::unique_ptr<Subscriber>> subscribers_;
-  std::map<std::string, ChannelCounters> counters_;
+  std::map<std::string, ChannelCounters, std::less<>> counters_;
   int8_t state_ = heartbeat_t::STATE_STARTING;
   std::string status_text_;
   bool stop_requested_ = false;
