@@ -1,15 +1,19 @@
 # The table-top scene of the paper's Fig. 8b: a table in front of the robot
 # and a box (cube) on it between the start and the goals of the left gripper.
-# Used by bench_motion and tests/motion; the boxes become an OctoMap at
-# octomap_resolution, as the vision process would publish it.
-# Units: m. Frame: base (the neck base O_H0; x forward, y left, z up). The
-# shoulders are `neck` below the origin at y = +-shoulder_half_span.
+# Used by bench_motion and tests/motion; the table and the boxes become an
+# OctoMap at octomap_resolution, as the vision process would publish it.
+# Schema: services/scene/include/ardop/scene/scene.hpp (base frame, metres).
+format_version: 1
 name: tabletop_box
-frame: base
 octomap_resolution: 0.01
+table:
+  top_z: -0.92
+  center: [0.42, 0.0]
+  size: [0.56, 1.20]
+  thickness: 0.03
+  colour: [150, 111, 71]
 boxes:
-  - {name: table_top, center: [0.42, 0.0, -0.935], size: [0.56, 1.20, 0.03]}
-  - {name: cube, center: [0.26, 0.38, -0.87], size: [0.10, 0.10, 0.10]}
+  - {name: cube, center: [0.26, 0.38], size: [0.10, 0.10, 0.10], mass: 0, colour: [60, 160, 80]}
 
 # The planning task: the gripper pointing down (approach = -z) starts to the
 # left of the cube and goes to random points to its right, just above the table.

@@ -4,8 +4,6 @@
 // requests to ardop-motion over the bus, each starting where the previous one
 // ended, and prints what every step achieved. It exits 0 only if every step
 // was planned. The scene (ball, cup, handover point) comes from a scene file.
-#include <yaml-cpp/yaml.h>
-
 #include <array>
 #include <cstdio>
 #include <optional>
@@ -18,6 +16,7 @@
 #include "ardop/plan_response_t.hpp"
 #include "ardop/runtime/node.hpp"
 #include "ardop/runtime/request_client.hpp"
+#include "ardop/scene/scene.hpp"
 
 namespace {
 
@@ -33,13 +32,8 @@ struct Step {
   Vector3 approach;  // unit vector of the gripper's z axis
 };
 
-Vector3 read_vector(const YAML::Node& scene, const std::string& object, const std::string& key,
-                    const std::string& path) {
-  const YAML::Node node = scene[object][key];
-  if (!node.IsSequence() || node.size() != 3) {
-    throw std::runtime_error(path + ": " + object + "." + key + ": missing or not 3 numbers");
-  }
-  return {node[0].as<double>(), node[1].as<double>(), node[2].as<double>()};
+Vector3 to_array(const Eigen::Vector3d& v) {
+  return {v.x(), v.y(), v.z()};
 }
 
 Vector3 raised(Vector3 p, double height) {
@@ -53,21 +47,22 @@ Vector3 backed_off(Vector3 p, const Vector3& approach, double distance) {
   return p;
 }
 
-// The task of the paper's Fig. 11 as end-effector goals, from the scene.
+// The task of the paper's Fig. 11 as end-effector goals, from the scene
+// (read by the one scene loader; heights follow from its table and stand).
 std::vector<Step> load_steps(const std::string& path) {
-  const YAML::Node scene = YAML::LoadFile(path);
-  const YAML::Node lift_node = scene["approach_height"];
-  if (!lift_node.IsDefined()) throw std::runtime_error(path + ": approach_height: missing key");
-  const double lift = lift_node.as<double>();
-  const Vector3 ball = read_vector(scene, "ball", "position", path);
-  const Vector3 ball_approach = read_vector(scene, "ball", "approach", path);
-  const Vector3 rim = read_vector(scene, "cup", "rim", path);
-  const Vector3 cup_approach = read_vector(scene, "cup", "approach", path);
-  const Vector3 handover = read_vector(scene, "handover", "position", path);
-  const Vector3 left_in = read_vector(scene, "handover", "approach_left", path);
-  const Vector3 right_in = read_vector(scene, "handover", "approach_right", path);
-  const double ball_radius = scene["ball"]["radius"].as<double>();
-  const Vector3 release = raised(rim, ball_radius);  // the ball just clears the rim
+  const ardop::scene::Scene scene = ardop::scene::load_scene(path);
+  if (!scene.ball || !scene.cup || !scene.handover) {
+    throw ardop::scene::SceneError(path + ": the demo needs a ball, a cup and a handover stand");
+  }
+  const double lift = scene.approach_height_m;
+  const Vector3 ball = to_array(scene.ball->center);
+  const Vector3 ball_approach = to_array(scene.ball->approach);
+  const Vector3 cup_approach = to_array(scene.cup->approach);
+  const Vector3 handover = to_array(scene.handover_point());
+  const Vector3 left_in = to_array(scene.handover->approach_left);
+  const Vector3 right_in = to_array(scene.handover->approach_right);
+  // The ball just clears the rim.
+  const Vector3 release = raised(to_array(scene.cup->rim_center()), scene.ball->radius);
   using R = ardop::plan_request_t;
   return {
       {"left: over the ball", R::ARM_LEFT, backed_off(ball, ball_approach, lift), ball_approach},

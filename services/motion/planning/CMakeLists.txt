@@ -11,4 +11,4 @@ target_include_directories(ardop_planning PUBLIC include)
 target_include_directories(ardop_planning SYSTEM PRIVATE ${OMPL_INCLUDE_DIR})
 target_include_directories(ardop_planning SYSTEM PUBLIC ${OCTOMAP_INCLUDE_DIRS})
 target_link_libraries(ardop_planning PUBLIC ardop_trajectory ${OCTOMAP_LIBRARIES}
-  PRIVATE ${ARDOP_OMPL_LIBRARY} yaml-cpp)
+  ardop_scene PRIVATE ${ARDOP_OMPL_LIBRARY} yaml-cpp)

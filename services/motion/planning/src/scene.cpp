@@ -1,68 +1,37 @@
-// Scene files: boxes and an optional planning task, and their OctoMap.
+// The planner's scene: the obstacles and task of a scene file, read by the one
+// scene loader (ardop_scene), and their OctoMap.
 #include "ardop/motion/scene.hpp"
 
 #include <octomap/OcTree.h>
-#include <yaml-cpp/yaml.h>
-
-#include <cmath>
 
 namespace ardop::motion {
-namespace {
 
-double scene_number(const YAML::Node& node, const RobotDescription& robot, const std::string& key) {
-  if (!node || !node.IsScalar()) throw DescriptionError(key + ": missing number");
-  return evaluate_expression(node.as<std::string>(), &robot.lengths);
-}
-
-Eigen::Vector3d scene_vector(const YAML::Node& node, const RobotDescription& robot,
-                             const std::string& key) {
-  if (!node || !node.IsSequence() || node.size() != 3) {
-    throw DescriptionError(key + ": needs 3 numbers");
-  }
-  return Eigen::Vector3d(scene_number(node[0], robot, key), scene_number(node[1], robot, key),
-                         scene_number(node[2], robot, key));
-}
-
-}  // namespace
-
-Scene parse_scene(const std::string& yaml_text, const RobotDescription& robot) {
-  YAML::Node root;
-  try {
-    root = YAML::Load(yaml_text);
-  } catch (const YAML::Exception& e) {
-    throw DescriptionError(std::string("scene: ") + e.what());
-  }
+Scene planning_scene(const scene::Scene& loaded) {
   Scene scene;
-  scene.name = root["name"] ? root["name"].as<std::string>() : "";
-  if (root["frame"] && root["frame"].as<std::string>() != "base") {
-    throw DescriptionError("frame: scenes are given in the base frame");
+  scene.name = loaded.name;
+  scene.octomap_resolution_m = loaded.octomap_resolution_m;
+  for (const scene::Box& b : scene::obstacle_boxes(loaded)) {
+    SceneBox box;
+    box.name = b.name;
+    box.box.pose = Eigen::Isometry3d::Identity();
+    box.box.pose.translation() = b.center;
+    box.box.half_size = b.size / 2.0;
+    scene.boxes.push_back(box);
   }
-  scene.octomap_resolution_m =
-      scene_number(root["octomap_resolution"], robot, "octomap_resolution");
-  if (!(scene.octomap_resolution_m > 0.0))
-    throw DescriptionError("octomap_resolution: must be > 0");
-  const YAML::Node boxes = root["boxes"];
-  for (size_t i = 0; boxes && i < boxes.size(); ++i) {
-    const std::string key = "boxes[" + std::to_string(i) + "]";
-    SceneBox b;
-    b.name = boxes[i]["name"] ? boxes[i]["name"].as<std::string>() : key;
-    b.box.pose = Eigen::Isometry3d::Identity();
-    b.box.pose.translation() = scene_vector(boxes[i]["center"], robot, key + ".center");
-    b.box.half_size = scene_vector(boxes[i]["size"], robot, key + ".size") / 2.0;
-    if (b.box.half_size.minCoeff() <= 0.0) throw DescriptionError(key + ".size: must be positive");
-    scene.boxes.push_back(b);
-  }
-  if (const YAML::Node task = root["task"]) {
+  if (loaded.task) {
     scene.has_task = true;
-    const std::string arm = task["arm"] ? task["arm"].as<std::string>() : "";
-    if (arm != "left" && arm != "right") throw DescriptionError("task.arm: left or right");
-    scene.task.arm = arm == "left" ? ArmSide::kLeft : ArmSide::kRight;
-    scene.task.start_position = scene_vector(task["start_position"], robot, "task.start_position");
-    scene.task.goal_min = scene_vector(task["goal_min"], robot, "task.goal_min");
-    scene.task.goal_max = scene_vector(task["goal_max"], robot, "task.goal_max");
-    scene.task.approach = scene_vector(task["approach"], robot, "task.approach").normalized();
+    scene.task.arm = loaded.task->arm == scene::Arm::kLeft ? ArmSide::kLeft : ArmSide::kRight;
+    scene.task.start_position = loaded.task->start_position;
+    scene.task.goal_min = loaded.task->goal_min;
+    scene.task.goal_max = loaded.task->goal_max;
+    scene.task.approach = loaded.task->approach;
   }
   return scene;
+}
+
+Scene parse_scene(const std::string& yaml_text, const RobotDescription& /*robot*/,
+                  const std::string& source) {
+  return planning_scene(scene::parse_scene(yaml_text, source));
 }
 
 void fill_octree(const Scene& scene, octomap::OcTree& tree) {

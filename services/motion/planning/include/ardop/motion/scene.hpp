@@ -1,7 +1,8 @@
-// Test and benchmark scenes (config/scenes/*.yaml): boxes in the base frame
-// that become an OctoMap, as the vision process would publish it, plus an
-// optional planning task (which arm, where the gripper starts, the region of
-// goals). Parsing text and filling a tree only: no file I/O.
+// The planner's view of a scene (config/scenes/*.yaml, read by the one scene
+// loader ardop_scene): its static obstacles as boxes in the base frame that
+// become an OctoMap, as the vision process would publish it, plus an optional
+// planning task (which arm, where the gripper starts, the region of goals).
+// Converting and filling a tree only: no file I/O.
 #pragma once
 
 #include <Eigen/Geometry>
@@ -10,6 +11,7 @@
 
 #include "ardop/description.hpp"
 #include "ardop/motion/collision.hpp"
+#include "ardop/scene/scene.hpp"
 
 namespace octomap {
 class OcTree;
@@ -38,8 +40,13 @@ struct Scene {
   SceneTask task;
 };
 
-// Throws DescriptionError naming the key on a malformed scene.
-Scene parse_scene(const std::string& yaml_text, const RobotDescription& robot);
+// The obstacles (ardop::scene::obstacle_boxes: table, stand, cup, boxes, in
+// that order) and the task of a loaded scene.
+Scene planning_scene(const scene::Scene& scene);
+// parse_scene of ardop_scene, then planning_scene. Throws scene::SceneError
+// naming the file, line and key on a malformed scene.
+Scene parse_scene(const std::string& yaml_text, const RobotDescription& robot,
+                  const std::string& source = "scene");
 
 // Marks occupied every voxel whose centre lies inside a box of the scene.
 void fill_octree(const Scene& scene, octomap::OcTree& tree);
