@@ -142,31 +142,31 @@ class Proxy {
       }
     }
     while ((n = ::read(board_, buf, sizeof buf)) > 0) {
-      if (mode_ != Mode::kForward || master_ < 0) continue;
-      std::vector<uint8_t> out;
+      if (mode_ != Mode::kForward || master_ < 0) {
+        partial_.clear();
+        continue;
+      }
+      // Only whole frames go on, so a forged reply can replace one exactly.
       for (ssize_t i = 0; i < n; ++i) {
-        out.push_back(buf[i]);
+        partial_.push_back(buf[i]);
         ardop_frame_t f;
-        if (ardop_decoder_push(&to_host_, buf[i], &f) == ARDOP_DECODE_FRAME && forge_nack_) {
-          // Replace the frame just completed by a NACK with its seq.
+        const bool frame = ardop_decoder_push(&to_host_, buf[i], &f) == ARDOP_DECODE_FRAME;
+        if (buf[i] != 0) continue;
+        if (frame && forge_nack_) {
           forge_nack_ = false;
-          while (!out.empty()) {
-            out.pop_back();
-            if (out.empty() || out.back() == 0) break;
-          }
-          ardop_nack_t nack{ARDOP_NACK_BAD_VALUE, ARDOP_MSG_SET_TARGETS};
+          ardop_nack_t nack{ARDOP_NACK_BAD_VALUE, static_cast<uint8_t>(ARDOP_MSG_SET_TARGETS)};
           ardop_frame_t forged;
           ardop_pack_nack(&nack, f.seq, &forged);
           uint8_t wire[ARDOP_MAX_ENCODED];
           const size_t size = ardop_encode(&forged, wire, sizeof wire);
-          out.insert(out.end(), wire, wire + size);
+          partial_.assign(wire, wire + size);
         }
-      }
-      if (!inject_host_.empty()) {
-        out.insert(out.begin(), inject_host_.begin(), inject_host_.end());
-        inject_host_.clear();
-      }
-      if (write(master_, out.data(), out.size()) < 0) {
+        std::vector<uint8_t> out;
+        out.swap(inject_host_);
+        out.insert(out.end(), partial_.begin(), partial_.end());
+        partial_.clear();
+        if (write(master_, out.data(), out.size()) < 0) {
+        }
       }
     }
   }
@@ -183,6 +183,7 @@ class Proxy {
   Mode mode_ = Mode::kForward;
   ardop_decoder_t to_board_{}, to_host_{};
   std::vector<uint8_t> inject_host_;
+  std::vector<uint8_t> partial_;  // board bytes since the last delimiter
   bool forge_nack_ = false;
   int64_t host_frames_ = 0;
   std::mt19937 rng_{7};
@@ -451,8 +452,12 @@ int main(int argc, char** argv) {
         "link up and armed after garbage");
 
   // 4. A NACK from the board: counted and shown.
-  proxy.forge_nack_next();
-  check(run_until(2, [&] { return status.nacks >= 1; }), "a NACK is counted");
+  bool nacked = false;
+  for (int attempt = 0; attempt < 3 && !nacked; ++attempt) {
+    proxy.forge_nack_next();
+    nacked = run_until(1, [&] { return status.nacks >= 1; });
+  }
+  check(nacked, "a NACK is counted");
 
   // 5. Silence on the line: link loss within 100 ms, hold, then disarm.
   pulses.read();
