@@ -42,3 +42,5 @@ add_subdirectory(vision)
 add_subdirectory(sim_ode)
 add_subdirectory(tools)
 add_subdirectory(tests)
+
+include(cmake/ArdopInstall.cmake)

@@ -6,7 +6,7 @@ CTEST_ARGS ?=
 JOBS ?= $(shell nproc)
 LOG ?=
 
-.PHONY: all build deps configure test demo spy logplayer-gui bench format flash clean
+.PHONY: all build deps configure test demo spy logplayer-gui bench format flash clean install package
 
 all: build
 
@@ -50,6 +50,17 @@ format:
 
 flash: build
 	bash firmware/flash.sh $(BUILD_DIR)
+
+# Installs under PREFIX (default /usr/local), staged under DESTDIR if set.
+PREFIX ?= /usr/local
+install: configure
+	cmake -S . -B $(BUILD_DIR) -DCMAKE_INSTALL_PREFIX=$(PREFIX)
+	cmake --build $(BUILD_DIR) -j $(JOBS)
+	DESTDIR=$(DESTDIR) cmake --install $(BUILD_DIR)
+
+# A .deb of the whole stack (prefix /usr) in $(BUILD_DIR)/package/.
+package: build
+	cd $(BUILD_DIR) && cpack -G DEB
 
 clean:
 	rm -rf $(BUILD_DIR)
