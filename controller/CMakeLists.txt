@@ -16,3 +16,11 @@ target_link_libraries(ardop_serial_link PUBLIC ardop_controller ardop_protocol a
 add_executable(ardop-controller process/ardop_controller_main.cpp process/controller_params.cpp)
 target_link_libraries(ardop-controller PRIVATE ardop_serial_link ardop_runtime ardop_fw_limits
   yaml-cpp)
+
+# ardop-board-sim (tools/board_sim) is built whenever the firmware simulation is.
+if(TARGET ardop_fw_sim)
+  ardop_bench(controller SOURCES bench/bench_controller.cpp
+    LIBS ardop_serial_link PkgConfig::LCM Threads::Threads)
+  target_compile_definitions(bench_controller PRIVATE ARDOP_BUILD_DIR="${CMAKE_BINARY_DIR}")
+  add_dependencies(bench_controller ardop-controller ardop-board-sim ardop_firmware_115200)
+endif()

@@ -222,6 +222,7 @@ int main(int argc, char** argv) {
       status.period_target_s = timing.period_target_s;
       status.period_mean_s = timing.period_mean_s;
       status.period_max_s = timing.period_max_s;
+      status.period_jitter_p50_us = timing.period_jitter_p50_us;
       status.period_jitter_p99_us = timing.period_jitter_p99_us;
       status.period_jitter_max_us = timing.period_jitter_max_us;
       status.run_time_max_s = timing.run_time_max_us * 1e-6;

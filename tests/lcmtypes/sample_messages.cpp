@@ -74,6 +74,7 @@ void fill_sample(ardop::controller_status_t* msg) {
   msg->period_target_s = 0.01;
   msg->period_mean_s = 0.0100125;
   msg->period_max_s = 0.0142;
+  msg->period_jitter_p50_us = 12.25;
   msg->period_jitter_p99_us = 85.5;
   msg->period_jitter_max_us = 4200.0;
   msg->run_time_max_s = 0.0009;
