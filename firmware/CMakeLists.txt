@@ -71,10 +71,22 @@ find_program(ARDOP_AVR_GCC avr-gcc)
 find_program(ARDOP_AVR_OBJCOPY avr-objcopy)
 find_program(ARDOP_AVR_SIZE avr-size)
 
+# The MCU and its clock come from the board header, never typed here again.
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${ARDOP_FW_DIR}/board/board_mega2560.h)
+file(STRINGS ${ARDOP_FW_DIR}/board/board_mega2560.h ARDOP_FW_MCU_LINE
+  REGEX "^#define ARDOP_BOARD_MCU \"[a-z0-9]+\"")
+string(REGEX REPLACE ".*\"([a-z0-9]+)\".*" "\\1" ARDOP_FW_MCU "${ARDOP_FW_MCU_LINE}")
+file(STRINGS ${ARDOP_FW_DIR}/board/board_mega2560.h ARDOP_FW_F_CPU_LINE
+  REGEX "^#define ARDOP_BOARD_F_CPU_HZ [0-9]+UL")
+string(REGEX REPLACE ".* ([0-9]+UL).*" "\\1" ARDOP_FW_F_CPU "${ARDOP_FW_F_CPU_LINE}")
+if(NOT ARDOP_FW_MCU OR NOT ARDOP_FW_F_CPU)
+  message(FATAL_ERROR "board_mega2560.h: ARDOP_BOARD_MCU or ARDOP_BOARD_F_CPU_HZ not found")
+endif()
+
 # ardop_fw_avr_build(<target> <elf> <hex> <generated include dir> <limits header>)
 function(ardop_fw_avr_build target elf hex generated_dir header)
   set(flags
-    -mmcu=atmega2560 -DF_CPU=16000000UL -std=c99 -Os -g -flto
+    -mmcu=${ARDOP_FW_MCU} -DF_CPU=${ARDOP_FW_F_CPU} -std=c99 -Os -g -flto
     -Wall -Wextra -Wshadow -Werror
     -ffunction-sections -fdata-sections -Wl,--gc-sections
     -I${ARDOP_FW_DIR}/protocol/include -I${ARDOP_FW_DIR}/logic/include
@@ -83,7 +95,7 @@ function(ardop_fw_avr_build target elf hex generated_dir header)
     OUTPUT ${elf} ${hex}
     COMMAND ${ARDOP_AVR_GCC} ${flags} -o ${elf} ${ARDOP_FW_AVR_SOURCES}
     COMMAND ${ARDOP_AVR_OBJCOPY} -O ihex -R .eeprom ${elf} ${hex}
-    COMMAND ${ARDOP_AVR_SIZE} --format=avr --mcu=atmega2560 ${elf}
+    COMMAND ${ARDOP_AVR_SIZE} --format=avr --mcu=${ARDOP_FW_MCU} ${elf}
     DEPENDS ${ARDOP_FW_AVR_SOURCES} ${ARDOP_FW_AVR_HEADERS} ${header}
     COMMENT "Building the ATmega2560 firmware ${elf}"
     VERBATIM)
@@ -107,7 +119,7 @@ endif()
 
 pkg_check_modules(SIMAVR IMPORTED_TARGET simavr)
 if(SIMAVR_FOUND AND TARGET ardop_firmware AND EXISTS ${ARDOP_FW_DIR}/sim/src/simulated_board.cpp)
-  add_library(ardop_fw_sim STATIC sim/src/simulated_board.cpp)
+  add_library(ardop_fw_sim STATIC sim/src/simulated_board.cpp sim/src/host_link.cpp)
   target_include_directories(ardop_fw_sim PUBLIC sim/include)
   target_link_libraries(ardop_fw_sim PUBLIC ardop_protocol PRIVATE PkgConfig::SIMAVR ardop_fw_board
     Threads::Threads)

@@ -43,7 +43,12 @@ void uart_init(void) {
 
 /* One byte in: about 40 cycles, interrupts off throughout (re-enabling them early would
  * let a nested call store the next byte first and swap the two). The servo edge ISR
- * never waits for it: the UART interrupts are masked just before each edge. */
+ * never waits for it: the UART interrupts are masked just before each edge.
+ * Shedding: once a byte is lost (full ring, or a hardware overrun), the rest of its
+ * frame is dropped too, up to and with its 0x00 delimiter, which is stored as soon as
+ * there is room so the decoder counts the damaged frame once and the next frame
+ * arrives whole. Under overload whole frames are lost, not bytes of many frames. */
+static uint8_t g_rx_shedding; /* ISR-only */
 ISR(USART0_RX_vect) {
   uint8_t status = UCSR0A;
   uint8_t byte;
@@ -52,11 +57,22 @@ ISR(USART0_RX_vect) {
    * byte was taken; reading UDR0 then would invent a 0x00 (a frame delimiter). */
   if (!(status & _BV(RXC0))) return;
   byte = UDR0;
-  if (status & _BV(DOR0)) ++g_overruns;
+  if (status & _BV(DOR0)) {
+    ++g_overruns;
+    g_rx_shedding = 1;
+  }
   next = (uint8_t)((g_uart_rx_head + 1u) & (RX_SIZE - 1u));
   if (next == g_uart_rx_tail) {
     ++g_overruns;
+    g_rx_shedding = 1;
     return;
+  }
+  if (g_rx_shedding) {
+    if (byte != 0) {
+      ++g_overruns;
+      return;
+    }
+    g_rx_shedding = 0;
   }
   g_rx[g_uart_rx_head] = byte;
   g_uart_rx_head = next;
@@ -99,6 +115,10 @@ uint8_t uart_write(const uint8_t* data, uint8_t size) {
     sei();
   }
   return written;
+}
+
+uint8_t uart_tx_room(void) {
+  return (uint8_t)((TX_SIZE - 1u) - ((uint8_t)(g_tx_head - g_tx_tail) & (TX_SIZE - 1u)));
 }
 
 /* A single-byte counter read without disabling interrupts: the ISR only increments. */

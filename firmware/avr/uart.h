@@ -17,6 +17,8 @@ static inline bool uart_rx_pending(void) {
 }
 /* Queues bytes for sending; returns how many fitted (the rest are dropped). */
 uint8_t uart_write(const uint8_t* data, uint8_t size);
+/* Bytes uart_write() would take now. */
+uint8_t uart_tx_room(void);
 /* Received bytes lost since the last call (hardware overrun or full ring). */
 uint8_t uart_take_overruns(void);
 /* Interrupt context only: masks (true) or unmasks (false) both UART interrupts, so

@@ -13,15 +13,33 @@
 #define ARDOP_BOARD_TIMER_PRESCALER 8
 #define ARDOP_BOARD_TICKS_PER_US 2
 
-/* Channels 0..11 are the output-compare pins of the four 16-bit timers (edges made by
- * the timer hardware); channels 12..15 are port A pins whose edges the Timer2 compare
- * interrupt writes. Port letter and bit of each channel, and the Arduino pin number. */
+/* The one table of the servo wiring, one row per channel in channel order:
+ * X(channel, port letter, port bit, Arduino pin). Channels 0..11 must sit on the
+ * output-compare pins of the four 16-bit timers (their edges come from the timer
+ * hardware; firmware/avr/servo_timers.c maps each pin to its compare unit and does not
+ * build for a pin without one); channels 12..15 on port ARDOP_BOARD_SW_PORT, whose
+ * edges the Timer2 compare interrupt writes. The simavr harness watches the same pins. */
 #define ARDOP_BOARD_HW_CHANNELS 12
-#define ARDOP_BOARD_SERVO_PORTS "BBBEEEHHHLLLAAAA"
-#define ARDOP_BOARD_SERVO_BITS \
-  { 5, 6, 7, 3, 4, 5, 3, 4, 5, 3, 4, 5, 0, 1, 2, 3 }
-#define ARDOP_BOARD_ARDUINO_PINS \
-  { 11, 12, 13, 5, 2, 3, 6, 7, 8, 46, 45, 44, 22, 23, 24, 25 }
+#define ARDOP_BOARD_SW_PORT A
+#define ARDOP_BOARD_SERVO_PINS(X) ARDOP_BOARD_HW_SERVO_PINS(X) ARDOP_BOARD_SW_SERVO_PINS(X)
+#define ARDOP_BOARD_HW_SERVO_PINS(X) \
+  X(0, B, 5, 11)                     \
+  X(1, B, 6, 12)                     \
+  X(2, B, 7, 13)                     \
+  X(3, E, 3, 5)                      \
+  X(4, E, 4, 2)                      \
+  X(5, E, 5, 3)                      \
+  X(6, H, 3, 6)                      \
+  X(7, H, 4, 7)                      \
+  X(8, H, 5, 8)                      \
+  X(9, L, 3, 46)                     \
+  X(10, L, 4, 45)                    \
+  X(11, L, 5, 44)
+#define ARDOP_BOARD_SW_SERVO_PINS(X) \
+  X(12, A, 0, 22)                    \
+  X(13, A, 1, 23)                    \
+  X(14, A, 2, 24)                    \
+  X(15, A, 3, 25)
 
 /* Battery voltage: 12 V battery through a 30k/10k divider into ADC0 (pin A0),
  * AVcc (5 V) reference. supply_mv = adc * REF_MV * DIVIDER / 1024. */

@@ -92,8 +92,9 @@ int main(int argc, char** argv) {
       slew_ticks.push_back(std::max(1L, static_cast<long>(std::floor(slew))));
     }
     const long watchdog_ms = std::lround(robot.serial.link_watchdog * 1000.0);
-    if (watchdog_ms < 1 || watchdog_ms > 60000) {
-      throw ardop::DescriptionError(robot.source_path + ": serial.link_watchdog: 0.001..60 s");
+    if (watchdog_ms < 1 || watchdog_ms > static_cast<long>(ARDOP_WATCHDOG_MAX_MS)) {
+      throw ardop::DescriptionError(robot.source_path + ": serial.link_watchdog: 0.001.." +
+                                    std::to_string(ARDOP_WATCHDOG_MAX_MS / 1000) + " s");
     }
     if (robot.serial.baud < 2400 || robot.serial.baud > 2000000) {
       throw ardop::DescriptionError(robot.source_path + ": serial.baud: 2400..2000000");

@@ -20,3 +20,8 @@ if(ARDOP_FUZZER)
   ardop_script_test(fuzz_protocol_decoder_brief LABEL firmware TIMEOUT 120
     COMMAND ${ARDOP_FUZZER} -max_total_time=15 -max_len=512 -seed=1)
 endif()
+if(TARGET ardop_fw_sim)
+  ardop_gtest(test_fw_sim_load LABEL firmware
+    SOURCES test_sim_load.cpp
+    LIBS ardop_fw_sim ardop_protocol ardop_fw_limits ardop_fw_board)
+endif()

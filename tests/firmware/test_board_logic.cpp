@@ -273,9 +273,12 @@ TEST_F(Board, LinkWatchdogHoldsTheLastPulses) {
   EXPECT_TRUE(board_.link_timeout);
   EXPECT_EQ(board_.watchdog_trips, 1);
   EXPECT_TRUE(ardop_board_outputs_on(&board_));
+  // Held at the pulse shown when it tripped: the next period repeats it (issue 8: it
+  // used to take one more step first).
+  EXPECT_EQ(board_.next_half_us[0], moving);
   periods(10, true);
-  EXPECT_EQ(board_.shown_half_us[0], moving + kConfig.slew_half_us[0]);
-  // The first frame after the timeout reports it, and clears it; the trip stays counted.
+  EXPECT_EQ(board_.shown_half_us[0], moving);
+  // The first STATUS after the timeout reports it, and clears it; the trip stays counted.
   ardop_frame_t ping;
   ardop_pack_empty(ARDOP_MSG_GET_STATUS, 1, &ping);
   ardop_status_t s = status_of(send(ping).at(0));
@@ -313,4 +316,155 @@ TEST_F(Board, WatchdogSurvivesTheMillisecondCounterWrapping) {
   ardop_status_t s;
   ardop_board_status(&board_, &s);
   EXPECT_TRUE(s.flags & ARDOP_STATUS_RESET_BY_WATCHDOG);
+}
+
+TEST_F(Board, LinkWatchdogOnlyRunsWhileArmed) {
+  // Never armed, never talked to: nothing to protect, nothing tripped or reported.
+  ardop_board_poll(&board_, 250);
+  EXPECT_FALSE(board_.link_timeout);
+  EXPECT_EQ(board_.watchdog_trips, 0);
+  now_ms_ = 250;
+  send(arm(1));  // the ARM frame itself starts the timeout afresh
+  ardop_board_poll(&board_, 250 + ARDOP_LIMITS_WATCHDOG_MS - 1);
+  EXPECT_EQ(board_.watchdog_trips, 0);
+  ardop_board_poll(&board_, 250 + ARDOP_LIMITS_WATCHDOG_MS);
+  EXPECT_EQ(board_.watchdog_trips, 1);
+  // Disarmed again, a silent link trips nothing more.
+  now_ms_ = 1000;
+  send(arm(0));
+  ardop_board_poll(&board_, 5000);
+  EXPECT_EQ(board_.watchdog_trips, 1);
+}
+
+TEST_F(Board, LinkTimeoutIsReportedByTheFirstStatusEvenAfterAPing) {
+  send(arm(1));
+  ardop_board_poll(&board_, ARDOP_LIMITS_WATCHDOG_MS);
+  ASSERT_TRUE(board_.link_timeout);
+  ardop_frame_t ping;
+  ardop_pack_empty(ARDOP_MSG_PING, 9, &ping);
+  EXPECT_EQ(send(ping).at(0).type, ARDOP_MSG_VERSION);  // VERSION has no flags
+  EXPECT_FALSE(board_.link_timeout);                    // the link is back...
+  ardop_frame_t get;
+  ardop_pack_empty(ARDOP_MSG_GET_STATUS, 10, &get);
+  ardop_status_t s = status_of(send(get).at(0));
+  EXPECT_TRUE(s.flags & ARDOP_STATUS_LINK_TIMEOUT);  // ...and the host still learns of it
+  s = status_of(send(get).at(0));
+  EXPECT_FALSE(s.flags & ARDOP_STATUS_LINK_TIMEOUT);
+  EXPECT_EQ(s.watchdog_trips, 1);
+}
+
+TEST_F(Board, AfterAHoldOnlyChannelsGivenATargetMove) {
+  send(targets(3000));
+  send(arm(1));
+  send(targets(4000));
+  periods(3, true);
+  ardop_board_poll(&board_, now_ms_ + ARDOP_LIMITS_WATCHDOG_MS);
+  ASSERT_TRUE(board_.link_timeout);
+  const uint16_t held = board_.shown_half_us[0];
+  // All zeros ("keep"): the held pulses are now the targets, so nothing moves.
+  send(targets(0));
+  periods(5);
+  for (int ch = 0; ch < ARDOP_CHANNEL_COUNT; ++ch) EXPECT_EQ(board_.shown_half_us[ch], held);
+  // A target for channel 3 alone moves channel 3 alone.
+  ardop_set_targets_t msg{};
+  msg.target_half_us[3] = 4000;
+  ardop_frame_t f;
+  ardop_pack_set_targets(&msg, seq_++, &f);
+  send(f);
+  periods(2);
+  for (int ch = 0; ch < ARDOP_CHANNEL_COUNT; ++ch) {
+    if (ch == 3) {
+      EXPECT_EQ(board_.shown_half_us[ch], held + 2 * kConfig.slew_half_us[ch]);
+    } else {
+      EXPECT_EQ(board_.shown_half_us[ch], held) << "channel " << ch;
+    }
+  }
+}
+
+TEST_F(Board, HoldStaysWhereTheOutputsReallyAre) {
+  // The outputs missed the hold by one period (the write window had closed): the hold
+  // follows them instead of stepping back.
+  send(targets(3000));
+  send(arm(1));
+  send(targets(4000));
+  periods(2, true);
+  uint16_t outputs[ARDOP_CHANNEL_COUNT];
+  std::memcpy(outputs, board_.next_half_us, sizeof(outputs));  // written before the trip
+  ardop_board_poll(&board_, now_ms_ + ARDOP_LIMITS_WATCHDOG_MS);
+  ardop_board_period_shows(&board_, outputs);
+  EXPECT_EQ(std::memcmp(board_.next_half_us, outputs, sizeof(outputs)), 0);
+  EXPECT_EQ(std::memcmp(board_.target_half_us, outputs, sizeof(outputs)), 0);
+}
+
+TEST_F(Board, SlewsFromWhatTheOutputsShow) {
+  send(targets(3000));
+  send(arm(1));
+  send(targets(4000));
+  uint16_t outputs[ARDOP_CHANNEL_COUNT];
+  for (auto& o : outputs) o = 3000;  // the last write missed: still the first pulse
+  ardop_board_period_shows(&board_, outputs);
+  EXPECT_EQ(board_.shown_half_us[0], 3000);
+  EXPECT_EQ(board_.next_half_us[0], 3000 + kConfig.slew_half_us[0]);
+}
+
+TEST_F(Board, NarrowingLimitsAroundAnArmedPulseIsRefused) {
+  send(targets(3000));
+  send(arm(1));
+  ardop_set_limits_t limits{2, 3500, 4000};  // excludes the running pulse
+  ardop_frame_t f;
+  ardop_pack_set_limits(&limits, seq_++, &f);
+  ardop_nack_t nack;
+  ASSERT_TRUE(ardop_unpack_nack(&send(f).at(0), &nack));
+  EXPECT_EQ(nack.code, ARDOP_NACK_PULSE_OUTSIDE);
+  EXPECT_EQ(board_.min_half_us[2], kConfig.min_half_us[2]);
+  // Moved inside first, the same range is accepted and the pulse never leaves it.
+  send(targets(3600));
+  periods(20);
+  ASSERT_EQ(board_.shown_half_us[2], 3600);
+  ASSERT_EQ(send(f).at(0).type, ARDOP_MSG_STATUS);
+  send(targets(1000));  // clamped to 3500
+  for (int i = 0; i < 10; ++i) {
+    periods(1);
+    EXPECT_GE(board_.shown_half_us[2], 3500);
+    EXPECT_LE(board_.shown_half_us[2], 4000);
+  }
+  EXPECT_EQ(board_.shown_half_us[2], 3500);
+}
+
+TEST_F(Board, NarrowingLimitsWhileDisarmedMovesTheFirstPulseInside) {
+  send(targets(3000));
+  ardop_set_limits_t limits{2, 3500, 4000};
+  ardop_frame_t f;
+  ardop_pack_set_limits(&limits, seq_++, &f);
+  ASSERT_EQ(send(f).at(0).type, ARDOP_MSG_STATUS);
+  send(arm(1));
+  EXPECT_EQ(board_.shown_half_us[2], 3500);
+  EXPECT_EQ(board_.next_half_us[2], 3500);
+}
+
+TEST_F(Board, OnlyDefinedBoardToHostTypesAreNackedAndEveryNackIsCounted) {
+  ardop_frame_t f;
+  ardop_version_t v{1, 16, 0};
+  ardop_pack_version(&v, seq_++, &f);
+  ardop_nack_t nack;
+  ASSERT_TRUE(ardop_unpack_nack(&send(f).at(0), &nack));
+  EXPECT_EQ(nack.code, ARDOP_NACK_NOT_A_REQUEST);
+  EXPECT_EQ(board_.err_payload, 1);  // err_payload counts every NACK
+  // An undefined type of the board's range, valid CRC: dropped as unknown, no reply.
+  f.type = 0x84;
+  f.len = 0;
+  EXPECT_TRUE(send(f).empty());
+  EXPECT_EQ(board_.decoder.stats.type, 1);
+  EXPECT_EQ(board_.err_payload, 1);
+}
+
+TEST_F(Board, WatchdogTimeoutAboveTheProtocolMaximumIsNacked) {
+  ardop_set_watchdog_t wd{static_cast<uint16_t>(ARDOP_WATCHDOG_MAX_MS), ARDOP_WATCHDOG_HOLD};
+  ardop_frame_t f;
+  ardop_pack_set_watchdog(&wd, seq_++, &f);
+  EXPECT_EQ(send(f).at(0).type, ARDOP_MSG_STATUS);
+  wd.timeout_ms = static_cast<uint16_t>(ARDOP_WATCHDOG_MAX_MS + 1);
+  ardop_pack_set_watchdog(&wd, seq_++, &f);
+  EXPECT_EQ(send(f).at(0).type, ARDOP_MSG_NACK);
+  EXPECT_EQ(board_.watchdog_ms, ARDOP_WATCHDOG_MAX_MS);
 }

@@ -21,8 +21,14 @@ static uint16_t channel_step(const ardop_board_t* board, int ch) {
   return step;
 }
 
+/* Armed, the next pulse steps from the current one towards the target. Disarmed there
+ * are no pulses to slew between: the next (first) pulse is the target itself. */
 static void plan_next(ardop_board_t* board) {
   int ch;
+  if (!board->armed) {
+    memcpy(board->next_half_us, board->target_half_us, sizeof(board->next_half_us));
+    return;
+  }
   for (ch = 0; ch < ARDOP_CHANNEL_COUNT; ++ch) {
     board->next_half_us[ch] =
         step_towards(board->shown_half_us[ch], board->target_half_us[ch], channel_step(board, ch));
@@ -63,10 +69,19 @@ static void nack(ardop_board_t* board, const ardop_frame_t* request, uint8_t cod
   ardop_pack_nack(&msg, request->seq, reply);
 }
 
-static void status_reply(const ardop_board_t* board, uint8_t seq, ardop_frame_t* reply) {
+/* The STATUS that reports a link timeout clears the report: the host sees each one
+ * exactly once, whatever frames (PING, NACKed requests) came in between. */
+static void status_reply(ardop_board_t* board, uint8_t seq, ardop_frame_t* reply) {
   ardop_status_t status;
   ardop_board_status(board, &status);
   ardop_pack_status(&status, seq, reply);
+  board->timeout_unreported = false;
+}
+
+/* HOLD: every target becomes the pulse being shown, so nothing moves any more. */
+static void hold(ardop_board_t* board) {
+  memcpy(board->target_half_us, board->shown_half_us, sizeof(board->target_half_us));
+  plan_next(board);
 }
 
 static void apply_targets(ardop_board_t* board, const ardop_set_targets_t* msg) {
@@ -124,18 +139,31 @@ static NOINLINE void handle_frame(ardop_board_t* board, const ardop_frame_t* fra
         nack(board, frame, ARDOP_NACK_BAD_RANGE, reply);
         return;
       }
+      /* Armed, the pulse can neither jump into a range (the slew limit) nor stay
+       * outside it (the limits): the host moves the channel inside first. */
+      if (board->armed && (board->shown_half_us[ch] < msg.min_half_us ||
+                           board->shown_half_us[ch] > msg.max_half_us ||
+                           board->next_half_us[ch] < msg.min_half_us ||
+                           board->next_half_us[ch] > msg.max_half_us)) {
+        nack(board, frame, ARDOP_NACK_PULSE_OUTSIDE, reply);
+        return;
+      }
       board->min_half_us[ch] = msg.min_half_us;
       board->max_half_us[ch] = msg.max_half_us;
-      /* A narrowed range pulls the target in; the slew limit still applies. */
+      /* The target is pulled in; an armed pulse is inside already and stays so. */
       board->target_half_us[ch] =
           clamp_u16(board->target_half_us[ch], msg.min_half_us, msg.max_half_us);
+      if (!board->armed) {
+        board->shown_half_us[ch] =
+            clamp_u16(board->shown_half_us[ch], msg.min_half_us, msg.max_half_us);
+      }
       plan_next(board);
       break;
     }
     case ARDOP_MSG_SET_WATCHDOG: {
       ardop_set_watchdog_t msg;
       if (!ardop_unpack_set_watchdog(frame, &msg)) break;
-      if (msg.timeout_ms == 0 || msg.timeout_ms > 60000u ||
+      if (msg.timeout_ms == 0 || msg.timeout_ms > ARDOP_WATCHDOG_MAX_MS ||
           (msg.action != ARDOP_WATCHDOG_HOLD && msg.action != ARDOP_WATCHDOG_LIMP)) {
         nack(board, frame, ARDOP_NACK_BAD_VALUE, reply);
         return;
@@ -158,10 +186,12 @@ static NOINLINE void handle_frame(ardop_board_t* board, const ardop_frame_t* fra
         memcpy(board->next_half_us, board->target_half_us, sizeof(board->next_half_us));
       }
       board->armed = msg.armed != 0;
+      plan_next(board);
       break;
     }
     default:
-      /* A board-to-host message sent to the board. */
+      /* A defined board-to-host message sent to the board (the decoder drops
+       * undefined types, counted in err_type, unanswered). */
       nack(board, frame, ARDOP_NACK_NOT_A_REQUEST, reply);
       return;
   }
@@ -170,9 +200,8 @@ static NOINLINE void handle_frame(ardop_board_t* board, const ardop_frame_t* fra
 
 static NOINLINE void accept_frame(ardop_board_t* board, uint32_t now_ms, ardop_frame_t* reply) {
   board->last_frame_ms = now_ms;
-  /* The reply still shows a timeout that this frame ends, so the host learns of it. */
-  handle_frame(board, &board->received, reply);
   board->link_timeout = false;
+  handle_frame(board, &board->received, reply);
 }
 
 bool ardop_board_receive(ardop_board_t* board, uint8_t byte, uint32_t now_ms,
@@ -185,22 +214,37 @@ bool ardop_board_receive(ardop_board_t* board, uint8_t byte, uint32_t now_ms,
 }
 
 void ardop_board_poll(ardop_board_t* board, uint32_t now_ms) {
-  if (board->link_timeout || (uint32_t)(now_ms - board->last_frame_ms) < board->watchdog_ms) {
+  if (!board->armed || board->link_timeout ||
+      (uint32_t)(now_ms - board->last_frame_ms) < board->watchdog_ms) {
     return;
   }
   board->link_timeout = true;
+  board->timeout_unreported = true;
   ++board->watchdog_trips;
   if (board->watchdog_action == ARDOP_WATCHDOG_LIMP) {
     board->armed = false;
+    plan_next(board);
   } else {
-    /* Hold: stop where the pulses are now. */
-    memcpy(board->target_half_us, board->next_half_us, sizeof(board->target_half_us));
+    /* Hold where the pulses are now: the next period repeats this one. */
+    hold(board);
+  }
+}
+
+void ardop_board_period_shows(ardop_board_t* board, const uint16_t* shown_half_us) {
+  if (shown_half_us != board->shown_half_us) {
+    memmove(board->shown_half_us, shown_half_us, sizeof(board->shown_half_us));
+  }
+  if (board->link_timeout && board->armed) {
+    /* Still holding: if the outputs took one more step before the hold reached them,
+     * hold there rather than step back. */
+    hold(board);
+  } else {
+    plan_next(board);
   }
 }
 
 void ardop_board_period(ardop_board_t* board) {
-  memcpy(board->shown_half_us, board->next_half_us, sizeof(board->shown_half_us));
-  plan_next(board);
+  ardop_board_period_shows(board, board->next_half_us);
 }
 
 void ardop_board_count_overrun(ardop_board_t* board, uint16_t bytes) {
@@ -219,7 +263,7 @@ void ardop_board_status(const ardop_board_t* board, ardop_status_t* status) {
   }
   status->flags =
       (uint8_t)((board->armed ? ARDOP_STATUS_ARMED : 0) | (on ? ARDOP_STATUS_OUTPUTS_ON : 0) |
-                (board->link_timeout ? ARDOP_STATUS_LINK_TIMEOUT : 0) |
+                (board->timeout_unreported ? ARDOP_STATUS_LINK_TIMEOUT : 0) |
                 (board->watchdog_action == ARDOP_WATCHDOG_LIMP ? ARDOP_STATUS_WATCHDOG_LIMP : 0) |
                 (board->reset_by_watchdog ? ARDOP_STATUS_RESET_BY_WATCHDOG : 0));
   status->last_nack = board->last_nack;

@@ -92,12 +92,31 @@ namespace {
 std::mutex g_boards_mutex;
 std::map<avr_t*, SimulatedBoard*> g_boards;
 
+std::map<avr_t*, void (*)(avr_t*)> g_core_resets;  // simavr's own reset of each core
+
+SimulatedBoard* board_of(avr_t* avr) {
+  std::lock_guard<std::mutex> lock(g_boards_mutex);
+  auto it = g_boards.find(avr);
+  return it == g_boards.end() ? nullptr : it->second;
+}
+
 // simavr calls this with the cycles the CPU sleeps; we only count them, so a sleeping
 // firmware simulates far faster than real time.
 void sleep_hook(avr_t* avr, avr_cycle_count_t how_long) {
-  std::lock_guard<std::mutex> lock(g_boards_mutex);
-  auto it = g_boards.find(avr);
-  if (it != g_boards.end()) it->second->on_sleep(how_long);
+  if (SimulatedBoard* board = board_of(avr)) board->on_sleep(how_long);
+}
+
+// Every reset (the AVR watchdog's included) goes through avr_reset(), which clears all
+// cycle timers before it calls the core's reset: count it and re-arm ours there.
+void reset_hook(avr_t* avr) {
+  void (*core_reset)(avr_t*) = nullptr;
+  {
+    std::lock_guard<std::mutex> lock(g_boards_mutex);
+    auto it = g_core_resets.find(avr);
+    if (it != g_core_resets.end()) core_reset = it->second;
+  }
+  if (core_reset) core_reset(avr);
+  if (SimulatedBoard* board = board_of(avr)) board->on_reset();
 }
 }  // namespace
 
@@ -126,6 +145,11 @@ SimulatedBoard::SimulatedBoard(const Options& options) : sim_(std::make_unique<S
     g_boards[avr] = this;
   }
   avr->sleep = sleep_hook;
+  {
+    std::lock_guard<std::mutex> lock(g_boards_mutex);
+    g_core_resets[avr] = avr->reset;
+  }
+  avr->reset = reset_hook;
   avr_load_firmware(avr, &firmware);
   avr->frequency = ARDOP_BOARD_F_CPU_HZ;
   avr->vcc = avr->avcc = avr->aref = ARDOP_BOARD_ADC_REF_MV;
@@ -148,8 +172,13 @@ SimulatedBoard::SimulatedBoard(const Options& options) : sim_(std::make_unique<S
   // makes the idle firmware simulate at about real time instead of far faster.
   for (uint8_t extint = 0; extint < 8; ++extint) avr_extint_set_strict_lvl_trig(avr, extint, 0);
 
-  const char* ports = ARDOP_BOARD_SERVO_PORTS;
-  const int bits[kChannelCount] = ARDOP_BOARD_SERVO_BITS;
+#define ARDOP_PIN_PORT(channel, port, bit, arduino_pin) #port[0],
+#define ARDOP_PIN_BIT(channel, port, bit, arduino_pin) bit,
+  const char ports[] = {ARDOP_BOARD_SERVO_PINS(ARDOP_PIN_PORT)};
+  const int bits[] = {ARDOP_BOARD_SERVO_PINS(ARDOP_PIN_BIT)};
+#undef ARDOP_PIN_PORT
+#undef ARDOP_PIN_BIT
+  static_assert(sizeof(bits) / sizeof(bits[0]) == kChannelCount, "one pin per channel");
   for (int ch = 0; ch < kChannelCount; ++ch) {
     sim_->pin_hooks[ch] = PinHook{this, ch};
     avr_irq_t* irq =
@@ -169,6 +198,18 @@ SimulatedBoard::~SimulatedBoard() {
     avr_terminate(sim_->avr);
     std::lock_guard<std::mutex> lock(g_boards_mutex);
     g_boards.erase(sim_->avr);
+    g_core_resets.erase(sim_->avr);
+  }
+}
+
+void SimulatedBoard::on_reset() {
+  ++resets_;
+  // The line keeps delivering bytes through a reset (the firmware drops what arrives
+  // before its UART is set up), and the current run_cycles() slice keeps its end.
+  feeding_ = false;
+  pump_input();
+  if (run_end_cycle_ > cycle()) {
+    avr_cycle_timer_register(sim_->avr, run_end_cycle_ - cycle(), stop_here, nullptr);
   }
 }
 
@@ -274,6 +315,7 @@ std::vector<Pulse> SimulatedBoard::take_pulses(int channel) {
 void SimulatedBoard::run_cycles(uint64_t cycles) {
   avr_t* avr = sim_->avr;
   const uint64_t end = avr->cycle + cycles;
+  run_end_cycle_ = end;
   avr_cycle_timer_register(avr, cycles, stop_here, nullptr);
   while (avr->cycle < end && !stopped()) {
     avr_run(avr);

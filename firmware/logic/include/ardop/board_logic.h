@@ -35,7 +35,8 @@ typedef struct {
   uint16_t next_half_us[ARDOP_CHANNEL_COUNT];  /* pulse for the next period */
   uint16_t step_half_us;                       /* per-command limit of the last SET_TARGETS */
   bool armed;
-  bool link_timeout;
+  bool link_timeout;       /* link watchdog expired and no valid frame since */
+  bool timeout_unreported; /* expired since the last STATUS reply: its LINK_TIMEOUT flag */
   bool reset_by_watchdog;
   uint8_t watchdog_action; /* ardop_watchdog_action_t */
   uint16_t watchdog_ms;
@@ -58,12 +59,18 @@ void ardop_board_init(ardop_board_t* board, const ardop_board_config_t* config,
  * valid frame that needs an answer (every valid request gets one). */
 bool ardop_board_receive(ardop_board_t* board, uint8_t byte, uint32_t now_ms, ardop_frame_t* reply);
 
-/* Checks the link watchdog; call at least once per millisecond. */
+/* Checks the link watchdog; call at least once per millisecond. The watchdog only
+ * runs while the board is armed (a disarmed board makes no pulses to protect). */
 void ardop_board_poll(ardop_board_t* board, uint32_t now_ms);
 
 /* Call once at the start of every servo period: what was `next` is now being shown,
  * and the following period's pulses are stepped towards the targets. */
 void ardop_board_period(ardop_board_t* board);
+/* The same, for a caller whose outputs may not have taken the last `next` (the AVR
+ * writes the timers only in the quiet part of the period): `shown_half_us` is what the
+ * outputs really show in the period that starts now, and the next step is taken from
+ * there, so the slew limit holds between the pulses really sent. */
+void ardop_board_period_shows(ardop_board_t* board, const uint16_t* shown_half_us);
 
 /* Whether pulses are generated at all (armed and not gone limp). */
 bool ardop_board_outputs_on(const ardop_board_t* board);

@@ -16,7 +16,11 @@ extern "C" {
 #endif
 
 #define ARDOP_PROTOCOL_VERSION 1
+/* Servo channels of the board: the one definition of the count for the whole stack
+ * (firmware, simulator, robot description, controller check against it). */
 #define ARDOP_CHANNEL_COUNT 16
+/* Longest link watchdog timeout SET_WATCHDOG (and serial.link_watchdog) accepts, ms. */
+#define ARDOP_WATCHDOG_MAX_MS 60000u
 #define ARDOP_MAX_PAYLOAD 64
 #define ARDOP_HEADER_SIZE 3 /* seq, type, len */
 #define ARDOP_CRC_SIZE 4    /* CRC-32C, little-endian */
@@ -121,7 +125,7 @@ typedef enum {
 
 /* SET_WATCHDOG: link watchdog timeout and what the board does when it expires. */
 typedef struct {
-  uint16_t timeout_ms; /* 1..60000 */
+  uint16_t timeout_ms; /* 1..ARDOP_WATCHDOG_MAX_MS */
   uint8_t action;      /* ardop_watchdog_action_t */
 } ardop_set_watchdog_t;
 
@@ -139,7 +143,7 @@ typedef struct {
 /* STATUS flag bits. */
 #define ARDOP_STATUS_ARMED 0x01u             /* armed by the host */
 #define ARDOP_STATUS_OUTPUTS_ON 0x02u        /* pulses are being generated */
-#define ARDOP_STATUS_LINK_TIMEOUT 0x04u      /* link watchdog expired, no valid frame since */
+#define ARDOP_STATUS_LINK_TIMEOUT 0x04u      /* link watchdog expired since the last STATUS */
 #define ARDOP_STATUS_WATCHDOG_LIMP 0x08u     /* configured action is LIMP (else HOLD) */
 #define ARDOP_STATUS_RESET_BY_WATCHDOG 0x10u /* last reset came from the AVR watchdog */
 
@@ -153,7 +157,7 @@ typedef struct {
   uint16_t err_length;
   uint16_t err_crc;
   uint16_t err_type;
-  uint16_t err_payload;    /* valid frames with a rejected value (NACKed) */
+  uint16_t err_payload;    /* valid frames NACKed (any NACK code) */
   uint16_t err_overrun;    /* received bytes lost (UART or buffer overrun) */
   uint16_t clamped;        /* target values clamped to a channel's limits */
   uint16_t watchdog_trips; /* link watchdog expiries */
@@ -162,10 +166,11 @@ typedef struct {
 
 typedef enum {
   ARDOP_NACK_NONE = 0,
-  ARDOP_NACK_BAD_CHANNEL = 1,  /* channel number >= ARDOP_CHANNEL_COUNT */
-  ARDOP_NACK_BAD_RANGE = 2,    /* limits outside the compiled limits or min > max */
-  ARDOP_NACK_BAD_VALUE = 3,    /* any other field out of its documented range */
-  ARDOP_NACK_NOT_A_REQUEST = 4 /* a board-to-host type sent to the board */
+  ARDOP_NACK_BAD_CHANNEL = 1,   /* channel number >= ARDOP_CHANNEL_COUNT */
+  ARDOP_NACK_BAD_RANGE = 2,     /* limits outside the compiled limits or min > max */
+  ARDOP_NACK_BAD_VALUE = 3,     /* any other field out of its documented range */
+  ARDOP_NACK_NOT_A_REQUEST = 4, /* a defined board-to-host type sent to the board */
+  ARDOP_NACK_PULSE_OUTSIDE = 5  /* SET_LIMITS: the armed channel's pulse is outside the range */
 } ardop_nack_code_t;
 
 typedef struct {

@@ -19,9 +19,12 @@
 #include <string>
 #include <vector>
 
+#include "ardop/protocol.h"
+
 namespace ardop::firmware_sim {
 
-constexpr int kChannelCount = 16;
+// The protocol's channel count: the one constant every part of the stack builds on.
+constexpr int kChannelCount = ARDOP_CHANNEL_COUNT;
 
 struct Pulse {
   uint64_t rise_cycle;    // CPU cycle of the rising edge
@@ -53,6 +56,8 @@ class SimulatedBoard {
   std::vector<uint8_t> read();
   // Bytes written but not yet handed to the AVR's UART.
   size_t pending_input() const { return input_.size(); }
+  // Time of one byte on the line (10 bits at the baud rate the firmware set), cycles.
+  uint64_t byte_cycles() const;
 
   // Simulated time.
   void run_cycles(uint64_t cycles);
@@ -65,6 +70,9 @@ class SimulatedBoard {
   // True once the firmware crashed or stopped (e.g. the AVR watchdog fired in a way
   // simavr does not reset from).
   bool stopped() const;
+  // Resets of the simulated MCU since construction (the AVR watchdog's, for one): a
+  // firmware that keeps its main loop never resets.
+  int resets() const { return resets_; }
 
   // Servo pins: completed pulses since the last call, oldest first (at most the last
   // 4096 per channel are kept).
@@ -98,6 +106,7 @@ class SimulatedBoard {
   void on_uart_xoff() { uart_ready_ = false; }
   void on_pin(int channel, bool high);
   void on_sleep(uint64_t cycles) { sleep_cycles_ += cycles; }
+  void on_reset();
   uint64_t feed_one_byte(uint64_t when);
 
  private:
@@ -108,7 +117,6 @@ class SimulatedBoard {
   };
 
   void pump_input();
-  uint64_t byte_cycles() const;
 
   struct Sim;
   std::unique_ptr<Sim> sim_;
@@ -117,6 +125,8 @@ class SimulatedBoard {
   bool uart_ready_ = true;
   bool feeding_ = false;
   uint64_t sleep_cycles_ = 0;
+  uint64_t run_end_cycle_ = 0;  // end of the current run_cycles() slice
+  int resets_ = 0;
   std::array<PinState, kChannelCount> pins_{};
   PulseCallback pulse_callback_;
   int pty_master_ = -1;
