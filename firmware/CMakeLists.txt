@@ -159,7 +159,7 @@ endif()
 
 if(TARGET ardop_fw_sim)
   ardop_bench(firmware SOURCES bench/bench_firmware.cpp
-    LIBS ardop_fw_sim ardop_protocol ardop_fw_limits)
+    LIBS ardop_fw_sim ardop_protocol ardop_fw_limits ardop_fw_board)
   target_compile_definitions(bench_firmware PRIVATE
     ARDOP_FIRMWARE_ELF="${ARDOP_FIRMWARE_ELF}"
     ARDOP_FIRMWARE_ELF_115200="${CMAKE_CURRENT_BINARY_DIR}/ardop_firmware_115200.elf")

@@ -12,7 +12,7 @@ ardop_gtest(test_fw_limits_header LABEL firmware
 if(TARGET ardop_fw_sim)
   ardop_gtest(test_fw_sim LABEL firmware
     SOURCES test_sim_firmware.cpp
-    LIBS ardop_fw_sim ardop_protocol ardop_fw_limits Threads::Threads)
+    LIBS ardop_fw_sim ardop_protocol ardop_fw_limits ardop_fw_board Threads::Threads)
 endif()
 if(ARDOP_FUZZER)
   # A brief libFuzzer run (15 s); the ten-minute run is `cmake --build build --target

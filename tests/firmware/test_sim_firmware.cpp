@@ -17,14 +17,13 @@
 #include "ardop/protocol.h"
 #include "ardop/simulated_board.hpp"
 #include "ardop_limits.h"
+#include "board_mega2560.h"
 
 namespace {
 
 using ardop::firmware_sim::Pulse;
 using ardop::firmware_sim::SimulatedBoard;
 
-constexpr double kCyclesPerTick = 8.0;  // 16 MHz CPU, 0.5 us timer tick
-constexpr uint64_t kCyclesPerMs = 16000;
 const uint16_t kMin[] = ARDOP_LIMITS_MIN_TICKS;
 const uint16_t kMax[] = ARDOP_LIMITS_MAX_TICKS;
 const uint16_t kSlew[] = ARDOP_LIMITS_SLEW_TICKS;
@@ -35,8 +34,13 @@ constexpr double kBusyToleranceTicks = 1.0;
 
 class Firmware : public ::testing::Test {
  protected:
+  // The clock is the simulated MCU's own (the board header's), never typed here.
+  uint64_t cycles_per_ms() const { return board_.frequency_hz() / 1000; }
+  double cycles_per_us() const { return board_.frequency_hz() / 1e6; }
+  double cycles_per_tick() const { return cycles_per_us() / ARDOP_BOARD_TICKS_PER_US; }
+
   void SetUp() override {
-    board_.run_cycles(20 * kCyclesPerMs);  // boot
+    board_.run_cycles(20 * cycles_per_ms());  // boot
   }
 
   // Sends a frame and runs until its reply has arrived (or 20 ms passed).
@@ -50,7 +54,7 @@ class Firmware : public ::testing::Test {
     board_.write(bytes);
     std::vector<ardop_frame_t> replies;
     for (int i = 0; i < 200 && (replies.empty() || board_.pending_input() > 0); ++i) {
-      board_.run_cycles(kCyclesPerMs / 10);
+      board_.run_cycles(cycles_per_ms() / 10);
       for (uint8_t b : board_.read()) {
         ardop_frame_t f;
         if (ardop_decoder_push(&host_decoder_, b, &f) == ARDOP_DECODE_FRAME) replies.push_back(f);
@@ -127,7 +131,7 @@ TEST_F(Firmware, AnswersPingWithItsVersion) {
 
 TEST_F(Firmware, MakesNoPulsesBeforeArming) {
   set_targets(distinct_targets());
-  board_.run_cycles(100 * kCyclesPerMs);
+  board_.run_cycles(100 * cycles_per_ms());
   for (int ch = 0; ch < ARDOP_CHANNEL_COUNT; ++ch) {
     EXPECT_TRUE(board_.take_pulses(ch).empty()) << "channel " << ch;
     EXPECT_FALSE(board_.pin_high(ch));
@@ -141,17 +145,18 @@ TEST_F(Firmware, PulsesMatchTheCommandWithin500nsAtA20msPeriod) {
   const auto targets = distinct_targets();
   set_targets(targets);
   arm(true);
-  board_.run_cycles(50 * kCyclesPerMs);
+  board_.run_cycles(50 * cycles_per_ms());
   drop_pulses();  // the first period after arming may be partial
-  board_.run_cycles(100 * kCyclesPerMs);
+  board_.run_cycles(100 * cycles_per_ms());
   for (int ch = 0; ch < ARDOP_CHANNEL_COUNT; ++ch) {
     auto pulses = board_.take_pulses(ch);
     ASSERT_GE(pulses.size(), 4u) << "channel " << ch;
     for (size_t i = 0; i < pulses.size(); ++i) {
-      const double width_us = pulses[i].width_cycles / 16.0;
+      const double width_us = pulses[i].width_cycles / cycles_per_us();
       EXPECT_NEAR(width_us, targets[ch] * 0.5, 0.5) << "channel " << ch;
       if (i > 0) {
-        const double period_ms = (pulses[i].rise_cycle - pulses[i - 1].rise_cycle) / 16000.0;
+        const double period_ms =
+            (pulses[i].rise_cycle - pulses[i - 1].rise_cycle) / double(cycles_per_ms());
         EXPECT_NEAR(period_ms, 20.0, 0.1) << "channel " << ch;
       }
     }
@@ -164,13 +169,13 @@ TEST_F(Firmware, PulsesMatchTheCommandWithin500nsAtA20msPeriod) {
 TEST_F(Firmware, ClampsTargetsOutsideTheLimits) {
   set_targets(std::vector<uint16_t>(ARDOP_CHANNEL_COUNT, 60000));
   arm(true);
-  board_.run_cycles(50 * kCyclesPerMs);
+  board_.run_cycles(50 * cycles_per_ms());
   drop_pulses();
-  board_.run_cycles(45 * kCyclesPerMs);
+  board_.run_cycles(45 * cycles_per_ms());
   for (int ch = 0; ch < ARDOP_CHANNEL_COUNT; ++ch) {
     auto pulses = board_.take_pulses(ch);
     ASSERT_FALSE(pulses.empty());
-    EXPECT_NEAR(pulses.back().width_cycles / kCyclesPerTick, kMax[ch], 1.0) << "channel " << ch;
+    EXPECT_NEAR(pulses.back().width_cycles / cycles_per_tick(), kMax[ch], 1.0) << "channel " << ch;
   }
   ardop_status_t s = status();
   EXPECT_EQ(s.clamped, ARDOP_CHANNEL_COUNT);
@@ -179,11 +184,11 @@ TEST_F(Firmware, ClampsTargetsOutsideTheLimits) {
 TEST_F(Firmware, NeverChangesAPulseFasterThanTheSlewLimit) {
   set_targets(std::vector<uint16_t>(ARDOP_CHANNEL_COUNT, 3000));
   arm(true);
-  board_.run_cycles(40 * kCyclesPerMs);
+  board_.run_cycles(40 * cycles_per_ms());
   drop_pulses();
   set_targets(std::vector<uint16_t>(ARDOP_CHANNEL_COUNT, 3500));
   for (int i = 0; i < 6; ++i) {
-    board_.run_cycles(50 * kCyclesPerMs);
+    board_.run_cycles(50 * cycles_per_ms());
     status();  // keeps the link watchdog from holding the pulses
   }
   for (int ch = 0; ch < ARDOP_CHANNEL_COUNT; ++ch) {
@@ -191,7 +196,7 @@ TEST_F(Firmware, NeverChangesAPulseFasterThanTheSlewLimit) {
     ASSERT_GE(pulses.size(), 12u);
     double previous = 3000;
     for (const Pulse& p : pulses) {
-      const double ticks = p.width_cycles / kCyclesPerTick;
+      const double ticks = p.width_cycles / cycles_per_tick();
       EXPECT_LE(std::abs(ticks - previous), kSlew[ch] + 2 * kBusyToleranceTicks)
           << "channel " << ch;
       previous = ticks;
@@ -209,17 +214,17 @@ TEST_F(Firmware, LinkWatchdogStopsThePulsesAfterItsTimeout) {
   set_targets(distinct_targets());
   arm(true);
   for (int i = 0; i < 5; ++i) {
-    board_.run_cycles(20 * kCyclesPerMs);
+    board_.run_cycles(20 * cycles_per_ms());
     status();  // keeps the link alive
   }
   const uint64_t last_frame = board_.cycle();
   drop_pulses();
-  board_.run_cycles(300 * kCyclesPerMs);
+  board_.run_cycles(300 * cycles_per_ms());
   for (int ch = 0; ch < ARDOP_CHANNEL_COUNT; ++ch) {
     auto pulses = board_.take_pulses(ch);
     ASSERT_FALSE(pulses.empty());
     const double last_rise_ms =
-        (pulses.back().rise_cycle - static_cast<double>(last_frame)) / 16000.0;
+        (pulses.back().rise_cycle - static_cast<double>(last_frame)) / double(cycles_per_ms());
     // Pulses continue for the whole timeout (the last one starts less than a period
     // plus the 1 ms tick before it) and stop within one period after it.
     EXPECT_GT(last_rise_ms, ARDOP_LIMITS_WATCHDOG_MS - 20.0 - 1.5) << "channel " << ch;
@@ -235,11 +240,11 @@ TEST_F(Firmware, LinkWatchdogStopsThePulsesAfterItsTimeout) {
 TEST_F(Firmware, LinkWatchdogHoldsThePulsesByDefault) {
   set_targets(std::vector<uint16_t>(ARDOP_CHANNEL_COUNT, 3000));
   arm(true);
-  board_.run_cycles(40 * kCyclesPerMs);
+  board_.run_cycles(40 * cycles_per_ms());
   set_targets(std::vector<uint16_t>(ARDOP_CHANNEL_COUNT, 3400));  // starts a slow move
-  board_.run_cycles((ARDOP_LIMITS_WATCHDOG_MS + 40) * kCyclesPerMs);
+  board_.run_cycles((ARDOP_LIMITS_WATCHDOG_MS + 40) * cycles_per_ms());
   drop_pulses();
-  board_.run_cycles(100 * kCyclesPerMs);
+  board_.run_cycles(100 * cycles_per_ms());
   for (int ch = 0; ch < ARDOP_CHANNEL_COUNT; ++ch) {
     auto pulses = board_.take_pulses(ch);
     ASSERT_GE(pulses.size(), 4u) << "channel " << ch;
@@ -247,7 +252,8 @@ TEST_F(Firmware, LinkWatchdogHoldsThePulsesByDefault) {
     for (const Pulse& p : pulses) {
       EXPECT_NEAR(p.width_cycles, pulses.front().width_cycles, 8) << "channel " << ch;
     }
-    EXPECT_LT(pulses.front().width_cycles / kCyclesPerTick, std::min<uint16_t>(3400, kMax[ch]) - 1);
+    EXPECT_LT(pulses.front().width_cycles / cycles_per_tick(),
+              std::min<uint16_t>(3400, kMax[ch]) - 1);
   }
   ardop_status_t s = status();
   EXPECT_TRUE(s.flags & ARDOP_STATUS_LINK_TIMEOUT);
@@ -279,7 +285,7 @@ TEST_F(Firmware, GarbageAndCorruptedFramesChangeNothingAndAreCounted) {
   junk.insert(junk.end(), {0x30, 0x01, 0x00});
   EXPECT_TRUE(send_raw(junk, false).empty());
   drop_pulses();
-  board_.run_cycles(60 * kCyclesPerMs);
+  board_.run_cycles(60 * cycles_per_ms());
 
   const ardop_status_t after = status();
   EXPECT_EQ(after.frames_ok, before.frames_ok + 1);  // only the GET_STATUS itself
@@ -290,7 +296,7 @@ TEST_F(Firmware, GarbageAndCorruptedFramesChangeNothingAndAreCounted) {
   for (int ch = 0; ch < ARDOP_CHANNEL_COUNT; ++ch) {
     EXPECT_EQ(after.pulse_half_us[ch], targets[ch]);
     for (const Pulse& p : board_.take_pulses(ch)) {
-      EXPECT_NEAR(p.width_cycles / kCyclesPerTick, targets[ch], kBusyToleranceTicks)
+      EXPECT_NEAR(p.width_cycles / cycles_per_tick(), targets[ch], kBusyToleranceTicks)
           << "channel " << ch;
     }
   }
@@ -299,12 +305,12 @@ TEST_F(Firmware, GarbageAndCorruptedFramesChangeNothingAndAreCounted) {
 TEST_F(Firmware, AvrWatchdogResetsAHungFirmwareWhichComesBackDisarmed) {
   set_targets(distinct_targets());
   arm(true);
-  board_.run_cycles(60 * kCyclesPerMs);
+  board_.run_cycles(60 * cycles_per_ms());
   drop_pulses();
   ASSERT_TRUE(board_.hang_cpu());
-  board_.run_cycles(200 * kCyclesPerMs);  // watchdog timeout is 60 ms
+  board_.run_cycles(200 * cycles_per_ms());  // watchdog timeout is 60 ms
   drop_pulses();
-  board_.run_cycles(100 * kCyclesPerMs);
+  board_.run_cycles(100 * cycles_per_ms());
   for (int ch = 0; ch < ARDOP_CHANNEL_COUNT; ++ch) {
     EXPECT_TRUE(board_.take_pulses(ch).empty()) << "channel " << ch;
   }
@@ -312,6 +318,7 @@ TEST_F(Firmware, AvrWatchdogResetsAHungFirmwareWhichComesBackDisarmed) {
   EXPECT_TRUE(s.flags & ARDOP_STATUS_RESET_BY_WATCHDOG);
   EXPECT_FALSE(s.flags & ARDOP_STATUS_ARMED);
   EXPECT_EQ(s.frames_ok, 1u);  // counters restart with the firmware
+  EXPECT_EQ(board_.resets(), 1);
 }
 
 TEST_F(Firmware, PulseCallbackSeesEveryPulseAsItEnds) {
@@ -322,7 +329,7 @@ TEST_F(Firmware, PulseCallbackSeesEveryPulseAsItEnds) {
   });
   set_targets(distinct_targets());
   arm(true);
-  board_.run_cycles(100 * kCyclesPerMs);
+  board_.run_cycles(100 * cycles_per_ms());
   for (int ch = 0; ch < ARDOP_CHANNEL_COUNT; ++ch) {
     EXPECT_EQ(static_cast<size_t>(seen[ch]), board_.take_pulses(ch).size()) << "channel " << ch;
     EXPECT_GE(seen[ch], 4) << "channel " << ch;
@@ -331,7 +338,7 @@ TEST_F(Firmware, PulseCallbackSeesEveryPulseAsItEnds) {
 
 TEST_F(Firmware, ReportsTheSupplyVoltage) {
   board_.set_supply_mv(11500);
-  board_.run_cycles(5 * kCyclesPerMs);
+  board_.run_cycles(5 * cycles_per_ms());
   ardop_status_t s = status();
   EXPECT_NEAR(s.supply_mv, 11500, 40);  // one ADC step is 19.5 mV at the battery
 }

@@ -28,7 +28,7 @@ constexpr int kChannelCount = ARDOP_CHANNEL_COUNT;
 
 struct Pulse {
   uint64_t rise_cycle;    // CPU cycle of the rising edge
-  uint32_t width_cycles;  // high time in CPU cycles (16 per microsecond)
+  uint32_t width_cycles;  // high time in CPU cycles (frequency_hz() / 1e6 per microsecond)
 };
 
 // The firmware built with this tree (build/firmware/ardop_firmware.elf).
