@@ -1,0 +1,8 @@
+# The experiments' pure logic (tools/experiments/) and their programs.
+ardop_gtest(test_arm_design LABEL experiments SOURCES test_arm_design.cpp LIBS ardop_arm_design)
+if(TARGET ardop-arm-design)
+  ardop_script_test(arm_design_tool LABEL experiments
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_arm_design_tool.sh)
+endif()
+ardop_gtest(test_tictactoe LABEL experiments SOURCES test_tictactoe.cpp LIBS ardop_tictactoe)
+ardop_gtest(test_pick_place LABEL experiments SOURCES test_pick_place.cpp LIBS ardop_pick_place)
