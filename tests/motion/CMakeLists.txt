@@ -8,6 +8,9 @@ ardop_gtest(test_motion_iterative_ik LABEL services
   SOURCES test_iterative_ik.cpp LIBS ardop_ik)
 ardop_gtest(test_motion_trajectory LABEL services
   SOURCES test_trajectory.cpp LIBS ardop_trajectory)
+# The controller links ardop_trajectory alone: it must not pull in the IK.
+target_compile_definitions(test_motion_trajectory PRIVATE
+  ARDOP_TRAJECTORY_LINKS="$<TARGET_PROPERTY:ardop_trajectory,INTERFACE_LINK_LIBRARIES>")
 ardop_gtest(test_motion_collision LABEL services
   SOURCES test_collision.cpp LIBS ardop_planning)
 ardop_gtest(test_motion_planning LABEL services
@@ -28,3 +31,5 @@ target_compile_definitions(test_motion_ik_tool PRIVATE ARDOP_IK_TOOL="$<TARGET_F
 add_dependencies(test_motion_ik_tool ardop-ik)
 ardop_gtest(test_motion_service LABEL services
   SOURCES test_motion_service.cpp LIBS ardop_motion_service)
+ardop_gtest(test_motion_cartesian_line LABEL services
+  SOURCES test_cartesian_line.cpp LIBS ardop_planning)

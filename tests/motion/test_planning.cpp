@@ -12,6 +12,7 @@
 #include <sstream>
 
 #include "ardop/motion/analytic_ik.hpp"
+#include "ardop/motion/cartesian_line.hpp"
 #include "ardop/motion/planner.hpp"
 #include "ardop/motion/scene.hpp"
 #include "motion_test_util.hpp"

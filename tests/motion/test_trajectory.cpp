@@ -1,44 +1,26 @@
 // Trajectories by their properties: synchronized moves are as short as the
-// slowest joint allows and, checked densely, never exceed a velocity or
-// acceleration limit; re-timed paths pass their waypoints within the limits;
-// Cartesian lines stay on the line without joint jumps.
+// slowest joint allows; every trajectory, sampled every millisecond with the
+// controller's cubic Hermite interpolation from rest before t = 0 to rest
+// after the end, keeps the description's position, velocity, acceleration and
+// jerk limits; re-timed paths pass their waypoints.
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <limits>
+#include <string>
 
 #include "ardop/motion/trajectory.hpp"
 #include "motion_test_util.hpp"
+#include "trajectory_check.hpp"
 
 namespace ardop::motion {
 namespace {
 
+using test::expect_within_limits;
 using test::random_configuration;
 using test::robot;
 
 constexpr double kRelativeSlack = 1e-9;
-
-// Densely checks the cubic Hermite interpolation of a trajectory against the limits.
-void expect_within_limits(const Trajectory& trajectory, const MotionLimits& limits,
-                          const ArmKinematics& arm) {
-  ASSERT_GE(trajectory.points.size(), 2u);
-  EXPECT_EQ(trajectory.points.front().time_s, 0.0);
-  for (size_t k = 1; k < trajectory.points.size(); ++k) {
-    ASSERT_GT(trajectory.points[k].time_s, trajectory.points[k - 1].time_s);
-  }
-  const double step = 1e-3;
-  for (double t = 0.0; t <= trajectory.duration_s() + step; t += step) {
-    JointVector q, qd, qdd;
-    sample(trajectory, t, q, qd, &qdd);
-    ASSERT_TRUE(arm.within_limits(q, 1e-9)) << "t=" << t;
-    for (int i = 0; i < kArmJointCount; ++i) {
-      ASSERT_LE(std::fabs(qd[i]), limits.max_velocity[i] * (1 + 1e-6)) << "t=" << t << " j" << i;
-      ASSERT_LE(std::fabs(qdd[i]), limits.max_acceleration[i] * (1 + 1e-6)) << "t=" << t;
-    }
-  }
-  EXPECT_LT(trajectory.points.front().velocity.norm(), 1e-12);
-  EXPECT_LT(trajectory.points.back().velocity.norm(), 1e-12);
-}
 
 double shortest_time(double distance, double v, double a) {
   return distance <= v * v / a ? 2 * std::sqrt(distance / a) : distance / v + v / a;
@@ -189,41 +171,94 @@ TEST(SynchronizedMove, RefusesNonFiniteInputAndBadLimits) {
             TrajectoryResult::kInvalidLimits);
 }
 
-TEST(RetimePath, CubicSplinePassesTheWaypointsWithinTheLimits) {
-  const ArmKinematics arm(robot(), ArmSide::kLeft);
-  const MotionLimits limits = arm_motion_limits(arm);
-  std::mt19937_64 rng(3);
-  for (int n = 0; n < 20; ++n) {
-    std::vector<JointVector> path;
-    for (int k = 0; k < 6; ++k) path.push_back(random_configuration(arm, rng, 0.4));
-    Trajectory trajectory;
-    ASSERT_EQ(retime_path(path, limits, RetimeMode::kCubicSpline, trajectory),
-              TrajectoryResult::kOk);
-    ASSERT_EQ(trajectory.points.size(), path.size());
-    for (size_t k = 0; k < path.size(); ++k) {
-      EXPECT_LT((trajectory.points[k].position - path[k]).norm(), 1e-12);
-    }
-    expect_within_limits(trajectory, limits, arm);
+// The spline's points: the waypoints, plus one extra knot after the first and
+// one before the last.
+void expect_spline_passes(const Trajectory& trajectory, const std::vector<JointVector>& path) {
+  ASSERT_EQ(trajectory.points.size(), path.size() + 2);
+  EXPECT_LT((trajectory.points.front().position - path.front()).norm(), 1e-12);
+  EXPECT_LT((trajectory.points.back().position - path.back()).norm(), 1e-12);
+  for (size_t k = 1; k + 1 < path.size(); ++k) {
+    EXPECT_LT((trajectory.points[k + 1].position - path[k]).norm(), 1e-12) << k;
   }
 }
 
-TEST(RetimePath, CubicSplineKeepsAJerkLimit) {
+TEST(RetimePath, CubicSplinePassesTheWaypointsWithinEveryLimitFromRestToRest) {
   const ArmKinematics arm(robot(), ArmSide::kLeft);
-  MotionLimits limits = arm_motion_limits(arm);
-  limits.max_jerk = JointVector::Constant(20.0);  // rad/s^3, a test value
+  const MotionLimits limits = arm_motion_limits(arm);  // the description's jerk limits too
+  ASSERT_GT(limits.max_jerk.minCoeff(), 0.0);
+  std::mt19937_64 rng(3);
+  int timed = 0;
+  for (int n = 0; n < 40; ++n) {
+    std::vector<JointVector> path;
+    const int waypoints = 3 + n % 6;
+    for (int k = 0; k < waypoints; ++k) path.push_back(random_configuration(arm, rng, 0.4));
+    Trajectory trajectory;
+    const TrajectoryResult r = retime_path(path, limits, RetimeMode::kCubicSpline, trajectory);
+    if (r == TrajectoryResult::kJointLimits) continue;  // overshoot: the planner stops instead
+    ASSERT_EQ(r, TrajectoryResult::kOk);
+    ++timed;
+    expect_spline_passes(trajectory, path);
+    expect_within_limits(trajectory, limits, arm);
+  }
+  EXPECT_GT(timed, 30);
+}
+
+TEST(RetimePath, CubicSplineStartsAndEndsWithoutAnAccelerationStep) {
+  const ArmKinematics arm(robot(), ArmSide::kLeft);
+  const MotionLimits limits = arm_motion_limits(arm);
   std::mt19937_64 rng(10);
   std::vector<JointVector> path;
   for (int k = 0; k < 5; ++k) path.push_back(random_configuration(arm, rng, 0.4));
   Trajectory trajectory;
   ASSERT_EQ(retime_path(path, limits, RetimeMode::kCubicSpline, trajectory), TrajectoryResult::kOk);
-  expect_within_limits(trajectory, limits, arm);
-  // The spline is C2: acceleration differences bound the jerk, across knots too.
+  JointVector q, qd, qdd;
+  sample(trajectory, 0.0, q, qd, &qdd);
+  EXPECT_LT(qdd.cwiseAbs().maxCoeff(), 1e-9);
+  sample(trajectory, trajectory.duration_s() - 1e-12, q, qd, &qdd);
+  EXPECT_LT(qdd.cwiseAbs().maxCoeff(), 1e-6);
+  // Across the whole span (knots included), acceleration changes no faster than the jerk limit.
   const double h = 1e-4;
-  for (double t = h; t + h <= trajectory.duration_s(); t += 1e-3) {
-    JointVector q, qd, a0, a1;
-    sample(trajectory, t - h / 2, q, qd, &a0);
-    sample(trajectory, t + h / 2, q, qd, &a1);
-    ASSERT_LE(((a1 - a0) / h).cwiseAbs().maxCoeff(), limits.max_jerk.maxCoeff() * (1 + 1e-6)) << t;
+  for (double t = -h; t <= trajectory.duration_s() + h; t += h) {
+    JointVector a0, a1;
+    sample(trajectory, t, q, qd, &a0);
+    sample(trajectory, t + h, q, qd, &a1);
+    ASSERT_LE(((a1 - a0) / h).cwiseQuotient(limits.max_jerk).cwiseAbs().maxCoeff(), 1 + 1e-6) << t;
+  }
+}
+
+TEST(RetimePath, CubicSplineThatWouldLeaveThePositionLimitsIsRefused) {
+  const ArmKinematics arm(robot(), ArmSide::kLeft);
+  const MotionLimits limits = arm_motion_limits(arm);
+  // Joint 1 rises to its upper limit and barely comes back while joint 0 sweeps
+  // on: the spline still rises through the middle waypoint, past the limit.
+  auto at = [&](int joint, double fraction) {
+    const JointLimits& l = arm.limits()[joint];
+    return l.min_position + fraction * (l.max_position - l.min_position);
+  };
+  JointVector a = JointVector::Zero(), b = JointVector::Zero(), c = JointVector::Zero();
+  for (int i = 0; i < kArmJointCount; ++i) a[i] = b[i] = c[i] = at(i, 0.5);
+  a[0] = at(0, 0.1), b[0] = at(0, 0.5), c[0] = at(0, 0.9);
+  a[1] = at(1, 0.1), b[1] = at(1, 1.0), c[1] = at(1, 0.95);
+  Trajectory trajectory;
+  EXPECT_EQ(retime_path({a, b, c}, limits, RetimeMode::kCubicSpline, trajectory),
+            TrajectoryResult::kJointLimits);
+  EXPECT_TRUE(trajectory.points.empty());
+  EXPECT_EQ(retime_path({a, b, c}, limits, RetimeMode::kStopAtWaypoints, trajectory),
+            TrajectoryResult::kOk);
+  expect_within_limits(trajectory, limits, arm);
+}
+
+TEST(RetimePath, TwoWaypointsAreOneJerkLimitedMoveFromRestToRest) {
+  const ArmKinematics arm(robot(), ArmSide::kRight);
+  const MotionLimits limits = arm_motion_limits(arm, 0.7);
+  std::mt19937_64 rng(12);
+  for (int n = 0; n < 20; ++n) {
+    const JointVector a = random_configuration(arm, rng), b = random_configuration(arm, rng);
+    Trajectory trajectory;
+    ASSERT_EQ(retime_path({a, b}, limits, RetimeMode::kCubicSpline, trajectory),
+              TrajectoryResult::kOk);
+    expect_within_limits(trajectory, limits, arm);
+    EXPECT_LT((trajectory.points.back().position - b).norm(), 1e-12);
   }
 }
 
@@ -234,6 +269,7 @@ TEST(RetimePath, StopAtWaypointsStaysOnThePolyline) {
   std::vector<JointVector> path;
   for (int k = 0; k < 4; ++k) path.push_back(random_configuration(arm, rng));
   Trajectory trajectory;
+  ASSERT_GT(limits.max_jerk.minCoeff(), 0.0);  // each stop-to-stop piece an S-curve
   ASSERT_EQ(retime_path(path, limits, RetimeMode::kStopAtWaypoints, trajectory),
             TrajectoryResult::kOk);
   expect_within_limits(trajectory, limits, arm);
@@ -266,55 +302,11 @@ TEST(RetimePath, RefusesEmptyAndNonFinitePaths) {
   EXPECT_GE(trajectory.points.size(), 2u);
 }
 
-TEST(CartesianLine, StaysOnTheLineWithoutJointJumps) {
-  const ArmKinematics arm(robot(), ArmSide::kLeft);
-  const AnalyticIk ik(arm);
-  JointVector start;
-  start << 0.1, -0.6, -0.7, 0.2, 0.4, 0.1;
-  const Eigen::Isometry3d from = arm.forward(start);
-  Eigen::Isometry3d goal = from;
-  goal.translation() += Eigen::Vector3d(0.0, 0.0, 0.10);  // lift 10 cm
-  CartesianLineParams params;
-  std::vector<JointVector> path;
-  ASSERT_EQ(cartesian_line(ik, start, goal, params, path), TrajectoryResult::kOk);
-  ASSERT_GE(path.size(), 20u);
-  const Eigen::Vector3d direction = (goal.translation() - from.translation()).normalized();
-  for (size_t k = 0; k < path.size(); ++k) {
-    const Eigen::Isometry3d pose = arm.forward(path[k]);
-    const Eigen::Vector3d offset = pose.translation() - from.translation();
-    EXPECT_LT((offset - offset.dot(direction) * direction).norm(), 1e-9);
-    EXPECT_LT(test::orientation_error_rad(pose, from), 1e-9);
-    if (k > 0) {
-      EXPECT_LE((path[k] - path[k - 1]).cwiseAbs().maxCoeff(), params.max_joint_step_rad);
-    }
-  }
-  EXPECT_LT(test::position_error_m(arm.forward(path.back()), goal), 1e-9);
-  const MotionLimits limits = arm_motion_limits(arm);
-  Trajectory trajectory;
-  ASSERT_EQ(retime_path(path, limits, RetimeMode::kCubicSpline, trajectory), TrajectoryResult::kOk);
-  expect_within_limits(trajectory, limits, arm);
-}
-
-TEST(CartesianLine, RefusesUnreachableLinesAndJumps) {
-  const ArmKinematics arm(robot(), ArmSide::kRight);
-  const AnalyticIk ik(arm);
-  JointVector start;
-  start << -0.1, -0.6, -0.7, 0.2, 0.4, 0.1;
-  Eigen::Isometry3d goal = arm.forward(start);
-  goal.translation().x() += 1.0;  // out of reach beyond the first half
-  std::vector<JointVector> path;
-  CartesianLineParams lax;
-  lax.max_joint_step_rad = 10.0;  // no continuity check: the workspace boundary stops it
-  EXPECT_EQ(cartesian_line(ik, start, goal, lax, path), TrajectoryResult::kUnreachable);
-  // With the check, the joints speeding up near the boundary already stop it.
-  const TrajectoryResult r = cartesian_line(ik, start, goal, CartesianLineParams{}, path);
-  EXPECT_TRUE(r == TrajectoryResult::kDiscontinuity || r == TrajectoryResult::kUnreachable);
-  goal = arm.forward(start);
-  goal.translation().z() += 0.05;
-  CartesianLineParams strict;
-  strict.max_step_m = 0.05;
-  strict.max_joint_step_rad = 1e-4;
-  EXPECT_EQ(cartesian_line(ik, start, goal, strict, path), TrajectoryResult::kDiscontinuity);
+TEST(TrajectoryLibrary, NeedsNoInverseKinematics) {
+  // The controller links ardop_trajectory for sample(); the IK is not its business.
+  const std::string links = ARDOP_TRAJECTORY_LINKS;
+  EXPECT_EQ(links.find("ardop_ik"), std::string::npos) << links;
+  EXPECT_NE(links.find("ardop_kinematics"), std::string::npos) << links;
 }
 
 }  // namespace

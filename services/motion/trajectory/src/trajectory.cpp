@@ -1,5 +1,6 @@
-// Synchronized trapezoidal moves, path re-timing (stop-and-go or clamped cubic
-// spline with uniform time scaling) and IK-solved Cartesian lines.
+// Synchronized trapezoidal and S-curve moves, path re-timing (stop-and-go, or a
+// C2 cubic spline at rest with zero acceleration at both ends, uniformly time
+// scaled) and the controller's cubic Hermite interpolation.
 #include "ardop/motion/trajectory.hpp"
 
 #include <algorithm>
@@ -63,6 +64,139 @@ void segment_peaks(const TrajectoryPoint& p0, const TrajectoryPoint& p1, const M
   }
 }
 
+// True if a Hermite segment stays within the position limits (exact: the
+// ends and the zeros of its quadratic velocity), with slack_rad of rounding.
+bool segment_within_positions(const TrajectoryPoint& p0, const TrajectoryPoint& p1,
+                              const MotionLimits& limits, double slack_rad) {
+  const double h = p1.time_s - p0.time_s;
+  const JointVector dq = p1.position - p0.position;
+  const JointVector c2 = (3.0 * dq / h - 2.0 * p0.velocity - p1.velocity) / h;
+  const JointVector c3 = (-2.0 * dq / h + p0.velocity + p1.velocity) / (h * h);
+  for (int i = 0; i < kArmJointCount; ++i) {
+    double lo = std::min(p0.position[i], p1.position[i]);
+    double hi = std::max(p0.position[i], p1.position[i]);
+    // Velocity v0 + 2 c2 tau + 3 c3 tau^2 = 0.
+    const double a = 3.0 * c3[i], b = 2.0 * c2[i], c = p0.velocity[i];
+    double roots[2];
+    int count = 0;
+    if (std::fabs(a) < 1e-300) {
+      if (b != 0.0) roots[count++] = -c / b;
+    } else {
+      const double disc = b * b - 4.0 * a * c;
+      if (disc >= 0.0) {
+        const double r = std::sqrt(disc);
+        roots[count++] = (-b - r) / (2.0 * a);
+        roots[count++] = (-b + r) / (2.0 * a);
+      }
+    }
+    for (int k = 0; k < count; ++k) {
+      const double tau = roots[k];
+      if (!(tau > 0.0 && tau < h)) continue;
+      const double q = p0.position[i] + tau * (p0.velocity[i] + tau * (c2[i] + tau * c3[i]));
+      lo = std::min(lo, q);
+      hi = std::max(hi, q);
+    }
+    if (lo < limits.min_position[i] - slack_rad || hi > limits.max_position[i] + slack_rad) {
+      return false;
+    }
+  }
+  return true;
+}
+
+// Knots, in time, of the spline through path: each waypoint segment takes
+// the rest-to-rest time of its slowest joint (before uniform scaling); the
+// first and the last segment are halved by the extra knots.
+std::vector<double> spline_intervals(const std::vector<JointVector>& path,
+                                     const MotionLimits& limits) {
+  std::vector<double> h;
+  for (size_t k = 0; k + 1 < path.size(); ++k) {
+    double t = 0.0;
+    for (int i = 0; i < kArmJointCount; ++i) {
+      t = std::max(t, rest_to_rest_time(std::fabs(path[k + 1][i] - path[k][i]),
+                                        limits.max_velocity[i], limits.max_acceleration[i]));
+    }
+    t = std::max(t, 1e-6);
+    const bool end_segment = k == 0 || k + 2 == path.size();
+    h.push_back(end_segment ? 0.5 * t : t);
+    if (end_segment) h.push_back(0.5 * t);
+  }
+  return h;
+}
+
+// The C2 cubic spline through path (>= 3 waypoints) with velocity and
+// acceleration zero at both ends, as Hermite points at its knots.
+//
+// Knots y_0 .. y_{K-1} (K = waypoints + 2) at intervals h_k; y_1 and y_{K-2}
+// are the extra knots, free. With the knot accelerations M_k as unknowns, the
+// spline's velocity leaving knot k is (y_{k+1} - y_k) / h_k - h_k (2 M_k +
+// M_{k+1}) / 6 and arriving at k+1 is (y_{k+1} - y_k) / h_k + h_k (M_k + 2
+// M_{k+1}) / 6. Ends: M_0 = M_{K-1} = 0, and zero end velocities give the
+// extra knots y_1 = y_0 + h_0^2 M_1 / 6, y_{K-2} = y_{K-1} + h_{K-2}^2 M_{K-2} / 6.
+// Velocity continuity at knots 1 .. K-2 with those substituted is tridiagonal
+// in M_1 .. M_{K-2} (Thomas algorithm, one right-hand side per joint).
+void zero_end_spline(const std::vector<JointVector>& path, const std::vector<double>& h,
+                     Trajectory& out) {
+  const size_t n_knots = h.size() + 1;
+  std::vector<JointVector> y(n_knots, JointVector::Zero());
+  y.front() = path.front();
+  y.back() = path.back();
+  for (size_t k = 2; k + 2 < n_knots; ++k) y[k] = path[k - 1];
+  const size_t first_extra = 1, last_extra = n_knots - 2;
+  const double alpha = h.front() * h.front() / 6.0, beta = h.back() * h.back() / 6.0;
+  // Row r is knot k = r + 1; unknown column c is M_{c + 1}.
+  const size_t m = n_knots - 2;
+  std::vector<double> lower(m, 0.0), diag(m, 0.0), upper(m, 0.0);
+  std::vector<JointVector> rhs(m, JointVector::Zero());
+  for (size_t r = 0; r < m; ++r) {
+    const size_t k = r + 1;
+    if (k - 1 >= 1) lower[r] = h[k - 1];
+    diag[r] = 2.0 * (h[k - 1] + h[k]);
+    if (k + 1 <= n_knots - 2) upper[r] = h[k];
+    // 6 [(y_{k+1} - y_k) / h_k - (y_k - y_{k-1}) / h_{k-1}]: coefficients of y.
+    const size_t knot[3] = {k - 1, k, k + 1};
+    const double coefficient[3] = {6.0 / h[k - 1], -6.0 * (1.0 / h[k] + 1.0 / h[k - 1]),
+                                   6.0 / h[k]};
+    for (int j = 0; j < 3; ++j) {
+      const size_t at = knot[j];
+      const double c = coefficient[j];
+      if (at == first_extra || at == last_extra) {
+        // y = y_end + gain * M_at: the constant to the right, the gain to the unknown's column.
+        rhs[r] += c * (at == first_extra ? y.front() : y.back());
+        const double gain = -c * (at == first_extra ? alpha : beta);
+        if (at == k) {
+          diag[r] += gain;
+        } else if (at + 1 == k) {
+          lower[r] += gain;
+        } else {
+          upper[r] += gain;
+        }
+      } else {
+        rhs[r] += c * y[at];
+      }
+    }
+  }
+  for (size_t r = 1; r < m; ++r) {  // Thomas algorithm
+    const double w = lower[r] / diag[r - 1];
+    diag[r] -= w * upper[r - 1];
+    rhs[r] -= w * rhs[r - 1];
+  }
+  std::vector<JointVector> moment(n_knots, JointVector::Zero());  // rad/s^2
+  moment[m] = rhs[m - 1] / diag[m - 1];
+  for (size_t r = m - 1; r-- > 0;) moment[r + 1] = (rhs[r] - upper[r] * moment[r + 2]) / diag[r];
+  y[first_extra] = y.front() + alpha * moment[first_extra];
+  y[last_extra] = y.back() + beta * moment[last_extra];
+  out.points.resize(n_knots);
+  double t = 0.0;
+  for (size_t k = 0; k < n_knots; ++k) {
+    JointVector v = JointVector::Zero();
+    if (k + 1 < n_knots) {
+      v = (y[k + 1] - y[k]) / h[k] - h[k] * (2.0 * moment[k] + moment[k + 1]) / 6.0;
+    }
+    out.points[k] = TrajectoryPoint{t, y[k], k == 0 ? JointVector::Zero() : v};
+    if (k + 1 < n_knots) t += h[k];
+  }
+}
+
 }  // namespace
 
 const char* to_string(TrajectoryResult result) {
@@ -91,6 +225,8 @@ MotionLimits arm_motion_limits(const ArmKinematics& arm, double velocity_scale) 
     m.max_velocity[i] = arm.limits()[i].max_velocity * velocity_scale;
     m.max_acceleration[i] = arm.limits()[i].max_acceleration;
     m.max_jerk[i] = arm.limits()[i].max_jerk;
+    m.min_position[i] = arm.limits()[i].min_position;
+    m.max_position[i] = arm.limits()[i].max_position;
   }
   return m;
 }
@@ -359,49 +495,18 @@ TrajectoryResult retime_path(const std::vector<JointVector>& waypoints, const Mo
     return TrajectoryResult::kOk;
   }
 
-  // Clamped cubic spline: knot spacing from each segment's rest-to-rest time,
-  // knot velocities from C2 continuity (tridiagonal), zero at both ends.
-  const size_t n = path.size();
-  std::vector<double> h(n - 1);
-  for (size_t k = 0; k + 1 < n; ++k) {
-    double t = 0.0;
-    for (int i = 0; i < kArmJointCount; ++i) {
-      t = std::max(t, rest_to_rest_time(std::fabs(path[k + 1][i] - path[k][i]),
-                                        limits.max_velocity[i], limits.max_acceleration[i]));
+  const std::vector<double> h = spline_intervals(path, limits);
+  zero_end_spline(path, h, out);
+  constexpr double kPositionSlackRad = 1e-9;
+  for (size_t k = 0; k + 1 < out.points.size(); ++k) {
+    if (!segment_within_positions(out.points[k], out.points[k + 1], limits, kPositionSlackRad)) {
+      out.points.clear();
+      return TrajectoryResult::kJointLimits;
     }
-    h[k] = std::max(t, 1e-6);
-  }
-  std::vector<JointVector> v(n, JointVector::Zero());
-  if (n > 2) {
-    // Row k (1..n-2): h[k] v[k-1] + 2 (h[k-1] + h[k]) v[k] + h[k-1] v[k+1] = rhs[k].
-    const size_t m = n - 2;
-    std::vector<double> diag(m), upper(m), lower(m);
-    std::vector<JointVector> rhs(m);
-    for (size_t r = 0; r < m; ++r) {
-      const size_t k = r + 1;
-      lower[r] = h[k];
-      diag[r] = 2.0 * (h[k - 1] + h[k]);
-      upper[r] = h[k - 1];
-      rhs[r] = 3.0 * (h[k] * (path[k] - path[k - 1]) / h[k - 1] +
-                      h[k - 1] * (path[k + 1] - path[k]) / h[k]);
-    }
-    for (size_t r = 1; r < m; ++r) {  // Thomas algorithm
-      const double w = lower[r] / diag[r - 1];
-      diag[r] -= w * upper[r - 1];
-      rhs[r] -= w * rhs[r - 1];
-    }
-    v[m] = rhs[m - 1] / diag[m - 1];
-    for (size_t r = m - 1; r-- > 0;) v[r + 1] = (rhs[r] - upper[r] * v[r + 2]) / diag[r];
-  }
-  out.points.resize(n);
-  double t = 0.0;
-  for (size_t k = 0; k < n; ++k) {
-    out.points[k] = TrajectoryPoint{t, path[k], v[k]};
-    if (k + 1 < n) t += h[k];
   }
   // Uniform time scaling by s: velocities / s, accelerations / s^2, jerks / s^3.
   double velocity_ratio = 0.0, acceleration_ratio = 0.0, jerk_ratio = 0.0;
-  for (size_t k = 0; k + 1 < n; ++k) {
+  for (size_t k = 0; k + 1 < out.points.size(); ++k) {
     segment_peaks(out.points[k], out.points[k + 1], limits, velocity_ratio, acceleration_ratio,
                   jerk_ratio);
   }
@@ -411,43 +516,6 @@ TrajectoryResult retime_path(const std::vector<JointVector>& waypoints, const Mo
   for (TrajectoryPoint& p : out.points) {
     p.time_s *= scale;
     p.velocity /= scale;
-  }
-  return TrajectoryResult::kOk;
-}
-
-TrajectoryResult cartesian_line(const AnalyticIk& ik, const JointVector& start,
-                                const Eigen::Isometry3d& base_from_goal,
-                                const CartesianLineParams& params,
-                                std::vector<JointVector>& waypoints_out) {
-  waypoints_out.clear();
-  if (!start.allFinite() || !base_from_goal.matrix().allFinite()) {
-    return TrajectoryResult::kNotFinite;
-  }
-  const ArmKinematics& arm = ik.arm();
-  if (!arm.within_limits(start)) return TrajectoryResult::kJointLimits;
-  const Eigen::Isometry3d from = arm.forward(start);
-  const Eigen::Quaterniond q_from(from.linear()), q_to(base_from_goal.linear());
-  const double distance = (base_from_goal.translation() - from.translation()).norm();
-  const double angle = q_from.angularDistance(q_to);
-  const int steps = std::max({1, static_cast<int>(std::ceil(distance / params.max_step_m)),
-                              static_cast<int>(std::ceil(angle / params.max_step_rad))});
-  waypoints_out.push_back(start);
-  JointVector previous = start;
-  for (int k = 1; k <= steps; ++k) {
-    const double s = static_cast<double>(k) / steps;
-    Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
-    pose.translation() = (1.0 - s) * from.translation() + s * base_from_goal.translation();
-    pose.linear() = q_from.slerp(s, q_to).toRotationMatrix();
-    JointVector q;
-    const IkResult r = ik.solve(pose, previous, q);
-    if (r == IkResult::kJointLimits) return TrajectoryResult::kJointLimits;
-    if (r == IkResult::kNotFinite) return TrajectoryResult::kNotFinite;
-    if (r != IkResult::kOk) return TrajectoryResult::kUnreachable;
-    if ((q - previous).cwiseAbs().maxCoeff() > params.max_joint_step_rad) {
-      return TrajectoryResult::kDiscontinuity;
-    }
-    waypoints_out.push_back(q);
-    previous = q;
   }
   return TrajectoryResult::kOk;
 }

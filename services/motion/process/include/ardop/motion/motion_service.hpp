@@ -15,6 +15,7 @@
 #include "ardop/joint_state_t.hpp"
 #include "ardop/joint_trajectory_t.hpp"
 #include "ardop/motion/analytic_ik.hpp"
+#include "ardop/motion/cartesian_line.hpp"
 #include "ardop/motion/planner.hpp"
 #include "ardop/octomap_t.hpp"
 #include "ardop/plan_request_t.hpp"

@@ -5,21 +5,29 @@
 //    checked, in the shortest time along it; jerk-limited (a seven-phase
 //    S-curve) when MotionLimits::max_jerk is set. Time-synchronized: each joint
 //    its own trapezoid of the shortest duration any motion could have.
-//  - retime_path: times a planned joint-space path, either stopping at every
-//    waypoint (stays exactly on the path) or as a clamped cubic spline through
-//    the waypoints, uniformly slowed until no joint exceeds its limits.
-//  - cartesian_line: a straight end-effector line (approach, grasp, lift)
-//    sampled and solved by the closed-form IK, refusing branch flips.
+//  - retime_path: times a planned joint-space path from rest to rest, either
+//    stopping at every waypoint (stays exactly on the path; each piece a
+//    SynchronizedMove) or as a C2 cubic spline through the waypoints with zero
+//    velocity AND zero acceleration at both ends (two extra knots in the first
+//    and last segment make room for the end conditions), uniformly slowed
+//    until no joint exceeds its velocity, acceleration or jerk limit.
 // Output: points (time, positions, velocities) that the controller
 // interpolates with cubic Hermite segments; sample() is that interpolation.
-// No I/O; plan() / sample() style; offline (allocates), not for a control tick.
+// Every emitted trajectory is piecewise cubic with its pieces' ends among the
+// points, so the Hermite interpolation reproduces it exactly: position,
+// velocity, acceleration and jerk stay within the limits at every instant,
+// including the step from rest (before t = 0) into the first point and out of
+// the last (acceleration 0 at both ends; jerk finite everywhere).
+// IK-solved Cartesian lines live in ardop_planning (cartesian_line.hpp): this
+// library needs no IK. No I/O; plan() / sample() style; offline (allocates),
+// except sample(), which neither allocates nor throws.
 #pragma once
 
 #include <Eigen/Geometry>
 #include <array>
+#include <limits>
 #include <vector>
 
-#include "ardop/motion/analytic_ik.hpp"
 #include "ardop/motion/kinematics.hpp"
 
 namespace ardop::motion {
@@ -27,7 +35,7 @@ namespace ardop::motion {
 enum class TrajectoryResult {
   kOk = 0,
   kNotFinite,      // a NaN or infinity in the input
-  kJointLimits,    // a waypoint outside the position limits
+  kJointLimits,    // a waypoint (or a spline between waypoints) outside the position limits
   kInvalidLimits,  // a velocity or acceleration limit that is not positive
   kUnreachable,    // Cartesian line: a sample the IK cannot reach
   kDiscontinuity,  // Cartesian line: a joint would jump (branch flip or singularity)
@@ -42,10 +50,14 @@ struct MotionLimits {
   // rad/s^3; all zero = no jerk limit. arm_motion_limits() takes the
   // description's jerk limits.
   JointVector max_jerk = JointVector::Zero();
+  // rad; the spline must stay within them between the waypoints. Unbounded
+  // unless set; arm_motion_limits() takes the description's.
+  JointVector min_position = JointVector::Constant(-std::numeric_limits<double>::infinity());
+  JointVector max_position = JointVector::Constant(std::numeric_limits<double>::infinity());
 };
 
-// The arm's velocity and acceleration limits from the description; velocity
-// scaled by velocity_scale (0 < scale <= 1).
+// The arm's position, velocity, acceleration and jerk limits from the
+// description; velocity scaled by velocity_scale (0 < scale <= 1).
 MotionLimits arm_motion_limits(const ArmKinematics& arm, double velocity_scale = 1.0);
 
 struct TrajectoryPoint {
@@ -59,8 +71,9 @@ struct Trajectory {
   double duration_s() const { return points.empty() ? 0.0 : points.back().time_s; }
 };
 
-// Cubic Hermite interpolation of the trajectory at t (clamped to its span);
-// acceleration_out may be null.
+// Cubic Hermite interpolation of the trajectory at t: before the first point
+// the first point at rest, after the last the last point at rest
+// (acceleration 0 outside the span); acceleration_out may be null.
 void sample(const Trajectory& trajectory, double t_s, JointVector& position_out,
             JointVector& velocity_out, JointVector* acceleration_out = nullptr);
 
@@ -104,20 +117,11 @@ enum class RetimeMode {
 };
 
 // Times a path from rest to rest; consecutive duplicate waypoints are dropped.
+// Two waypoints are always one SynchronizedMove. kCubicSpline through three or
+// more passes every waypoint (the points hold two extra knots, after the first
+// waypoint and before the last); kJointLimits when the spline would leave the
+// position limits between waypoints.
 TrajectoryResult retime_path(const std::vector<JointVector>& waypoints, const MotionLimits& limits,
                              RetimeMode mode, Trajectory& out);
-
-struct CartesianLineParams {
-  double max_step_m = 0.005;         // m of end-effector travel between IK samples
-  double max_step_rad = 0.05;        // rad of end-effector rotation between samples
-  double max_joint_step_rad = 0.15;  // rad, largest joint change between samples
-};
-
-// Joint waypoints of the straight line from FK(start) to goal (position linear,
-// orientation slerp), each the IK branch closest to the previous one.
-TrajectoryResult cartesian_line(const AnalyticIk& ik, const JointVector& start,
-                                const Eigen::Isometry3d& base_from_goal,
-                                const CartesianLineParams& params,
-                                std::vector<JointVector>& waypoints_out);
 
 }  // namespace ardop::motion
