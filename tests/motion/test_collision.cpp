@@ -7,7 +7,9 @@
 #include <cmath>
 #include <fstream>
 #include <random>
+#include <set>
 #include <sstream>
+#include <tuple>
 
 #include "ardop/motion/collision.hpp"
 #include "ardop/motion/scene.hpp"
@@ -67,57 +69,109 @@ TEST(Distance, CapsuleToBoxMatchesBruteForce) {
       const Eigen::Vector3d local = box.pose.inverse() * p;
       brute = std::min(brute, (local.cwiseAbs() - box.half_size).cwiseMax(0.0).norm());
     }
-    EXPECT_NEAR(distance(c, box), brute - c.radius, 2e-4);
+    EXPECT_NEAR(distance(c, box), brute - c.radius, 2e-4);  // brute force samples the segment
     if (brute > 0) {
       EXPECT_LE(distance(c, box), brute - c.radius + 1e-9);
     }
   }
   // Known pairs: a vertical capsule 0.1 above the top face, and one reaching
-  // 0.02 into it. The answer is a lower bound within 1e-5 of the segment length.
+  // 0.02 into it. The answer is exact (closed form).
   const Box table = axis_box({0, 0, 0}, {1, 1, 0.1});
-  const double above = distance(Capsule{{0, 0, 0.2}, {0, 0, 0.5}, 0.05}, table);
-  EXPECT_LE(above, 0.1);
-  EXPECT_GT(above, 0.1 - 1e-5);
-  const double into = distance(Capsule{{0, 0, 0.08}, {0, 0, 0.5}, 0.05}, table);
-  EXPECT_LE(into, -0.02);
-  EXPECT_GT(into, -0.02 - 1e-5);
+  EXPECT_NEAR(distance(Capsule{{0, 0, 0.2}, {0, 0, 0.5}, 0.05}, table), 0.1, 1e-12);
+  EXPECT_NEAR(distance(Capsule{{0, 0, 0.08}, {0, 0, 0.5}, 0.05}, table), -0.02, 1e-12);
+  // Slanted, closest at an edge: segment (0.7, 0, 0.2)-(0.5, 0, 0.06) nears the
+  // edge x = 0.5, z = 0.05 to 0.01; with radius 0.005, 0.005 of surface distance.
+  EXPECT_NEAR(distance(Capsule{{0.7, 0, 0.2}, {0.5, 0, 0.06}, 0.005}, table), 0.005, 1e-12);
   // An axis through the box: penetration by the full radius at least.
   EXPECT_EQ(distance(Capsule{{0, 0, -0.5}, {0, 0, 0.5}, 0.05}, table), -0.05);
 }
 
-TEST(ObstacleMap, NeverMissesAContactAndIsTightWithinItsSlack) {
-  std::mt19937_64 rng(12);
+// Brute force: the exact distance from the capsule to the nearest voxel cube.
+double brute_force_distance(const Capsule& c, const std::vector<Eigen::Vector3d>& voxels,
+                            double res) {
+  double exact = 1e9;
+  for (const Eigen::Vector3d& v : voxels) {
+    exact = std::min(exact, distance(c, axis_box(v, Eigen::Vector3d::Constant(res))));
+  }
+  return exact;
+}
+
+TEST(ObstacleMap, DecidesContactsExactlyAsBruteForceAtAnyGridCoarsening) {
   const double res = 0.02;
+  std::mt19937_64 rng(12);
   std::vector<Eigen::Vector3d> voxels;
   std::uniform_int_distribution<int> cell(-10, 10);
   for (int k = 0; k < 60; ++k)
     voxels.emplace_back((cell(rng) + 0.5) * res, (cell(rng) + 0.5) * res, (cell(rng) + 0.5) * res);
-  const auto map = ObstacleMap::from_voxels(voxels, res);
-  std::uniform_real_distribution<double> u(-0.4, 0.4);
-  const double margin = 0.01;
-  int contacts = 0, clear = 0;
-  for (int n = 0; n < 2000; ++n) {
-    const Eigen::Vector3d a(u(rng), u(rng), u(rng));
-    const Eigen::Vector3d b = a + 0.2 * Eigen::Vector3d(u(rng), u(rng), u(rng));
-    const Capsule c{a, b, 0.03};
-    double exact = 1e9;
-    for (const Eigen::Vector3d& v : voxels) {
-      exact = std::min(exact, distance(c, axis_box(v, Eigen::Vector3d::Constant(res))));
+  // Full-resolution distance grid, and one coarsened three times over.
+  for (size_t max_cells : {size_t{8'000'000}, size_t{2'000}}) {
+    const auto map = ObstacleMap::from_voxels(voxels, res, max_cells);
+    std::set<std::tuple<double, double, double>> distinct;
+    for (const Eigen::Vector3d& v : voxels) distinct.emplace(v.x(), v.y(), v.z());
+    EXPECT_EQ(map->occupied_count(), distinct.size());
+    std::uniform_real_distribution<double> u(-0.4, 0.4);
+    const double margin = 0.005;
+    int contacts = 0, near_misses = 0;
+    double worst_error = 0.0;
+    for (int n = 0; n < 3000; ++n) {
+      const Eigen::Vector3d a(u(rng), u(rng), u(rng));
+      const Eigen::Vector3d b = a + 0.2 * Eigen::Vector3d(u(rng), u(rng), u(rng));
+      const Capsule c{a, b, 0.03};
+      const double exact = brute_force_distance(c, voxels, res);
+      if (std::fabs(exact - margin) > kObstacleDistanceErrorM) {
+        ASSERT_EQ(map->collides(c, margin), exact < margin)
+            << "exact distance " << exact << ", cell " << map->cell();
+      }
+      contacts += exact < margin;
+      // Clear by less than the old grid's 3 cm slack: refused by a grid-only check.
+      near_misses += exact >= margin && exact < margin + 0.03;
+      const double measured = map->capsule_distance(c, 0.1);
+      if (exact < 0.1) worst_error = std::max(worst_error, std::fabs(measured - exact));
     }
-    const bool hit = map->collides(c, margin);
-    if (exact < margin) {
-      EXPECT_TRUE(hit) << "missed contact at exact distance " << exact;
-      ++contacts;
-    }
-    const double length = (b - a).norm();
-    const double spacing = length / std::max(1.0, std::ceil(length / map->cell()));
-    if (exact > margin + map->slack() + spacing / 2 + res * std::sqrt(3.0) / 2 + 1e-6) {
-      EXPECT_FALSE(hit) << "false contact at exact distance " << exact;
-      ++clear;
-    }
+    EXPECT_GT(contacts, 50);
+    EXPECT_GT(near_misses, 50);
+    EXPECT_LE(worst_error, kObstacleDistanceErrorM);
   }
-  EXPECT_GT(contacts, 50);
-  EXPECT_GT(clear, 50);
+}
+
+TEST(ObstacleMap, AGoal25mmClearOfABoxIsFree) {
+  // The case: 25 mm from a 1 cm map of a box, margin 5 mm.
+  std::vector<Eigen::Vector3d> voxels;
+  const double res = 0.01;
+  for (int x = 0; x < 10; ++x)
+    for (int y = 0; y < 10; ++y)
+      for (int z = 0; z < 10; ++z)
+        voxels.emplace_back((x + 0.5) * res, (y + 0.5) * res, (z + 0.5) * res);
+  const auto map = ObstacleMap::from_voxels(voxels, res);
+  const double radius = 0.035;
+  // A vertical capsule beside the box's +x face, its surface 25 mm away.
+  const double x = 0.10 + 0.025 + radius;
+  const Capsule beside{{x, 0.05, 0.0}, {x, 0.05, 0.1}, radius};
+  EXPECT_FALSE(map->collides(beside, 0.005));
+  EXPECT_NEAR(map->capsule_distance(beside, 0.1), 0.025, 1e-9);
+  const Capsule closer{{x - 0.021, 0.05, 0.0}, {x - 0.021, 0.05, 0.1}, radius};
+  EXPECT_TRUE(map->collides(closer, 0.005));  // 4 mm away
+}
+
+TEST(ObstacleMap, AllowedContactIgnoresOnlyItsVoxelsForItsLinks) {
+  const double res = 0.01;
+  // A "table" slab and a "ball" voxel block on it.
+  std::vector<Eigen::Vector3d> voxels;
+  for (int x = -10; x < 10; ++x)
+    for (int y = -10; y < 10; ++y) voxels.emplace_back((x + 0.5) * res, (y + 0.5) * res, -0.005);
+  const auto map = ObstacleMap::from_voxels(voxels, res);
+  const Capsule gripper{{0.0, 0.0, 0.005}, {0.0, 0.0, 0.10}, 0.01};  // resting on the slab
+  ASSERT_TRUE(map->collides(gripper, 0.005, kLinkGripper));
+  std::vector<AllowedContact> allowed{
+      {"table under the ball",
+       Eigen::AlignedBox3d(Eigen::Vector3d(-0.05, -0.05, -0.02), Eigen::Vector3d(0.05, 0.05, 0.0)),
+       kLinkGripper}};
+  EXPECT_FALSE(map->collides(gripper, 0.005, kLinkGripper, &allowed));
+  // Another link is not allowed there.
+  EXPECT_TRUE(map->collides(gripper, 0.005, kLinkForearm, &allowed));
+  // Outside the box the table is still avoided by the gripper too.
+  const Capsule beside{{0.08, 0.0, 0.005}, {0.08, 0.0, 0.10}, 0.01};
+  EXPECT_TRUE(map->collides(beside, 0.005, kLinkGripper, &allowed));
 }
 
 TEST(ObstacleMap, OctreeOfTheSceneHasItsBoxes) {
@@ -211,6 +265,48 @@ TEST(CollisionChecker, OctomapObstacleAtTheGripperIsFound) {
   const auto far = ObstacleMap::from_voxels({tip + Eigen::Vector3d(0.3, 0.0, 0.0)}, 0.01);
   checker.set_obstacles(far);
   EXPECT_EQ(checker.check(JointVector::Zero(), 0.0), Contact::kNone);
+}
+
+TEST(CollisionChecker, RefusalsNameTheLinkWhatItTouchesAndByHowMuch) {
+  CollisionChecker checker(robot(), body(), ArmSide::kLeft);
+  const Eigen::Isometry3d ee = checker.arm().forward(JointVector::Zero());
+  // A voxel 40 mm beyond the fingertips along the gripper axis: 20 mm beyond
+  // the gripper capsule's cap, i.e. 15 mm short of a 35 mm margin.
+  const double res = 0.01;
+  const Eigen::Vector3d axis = ee.linear().col(2);
+  const Eigen::Vector3d tip = ee.translation() + body().gripper_extension * axis;
+  const Eigen::Vector3d voxel = tip + (body().gripper_radius + 0.02 + res / 2) * axis;
+  checker.set_obstacles(ObstacleMap::from_voxels({voxel}, res));
+  const ContactReport report = checker.explain(JointVector::Zero(), 0.035);
+  ASSERT_EQ(report.contact, Contact::kObstacle);
+  EXPECT_EQ(report.link, 3);  // the gripper
+  EXPECT_GT(report.distance_m, 0.0);
+  EXPECT_LE(report.distance_m, 0.02 + 1e-9);
+  const std::string line = describe(report);
+  EXPECT_NE(line.find("gripper"), std::string::npos) << line;
+  EXPECT_NE(line.find("OctoMap voxel"), std::string::npos) << line;
+  EXPECT_NE(line.find("mm inside the 35.0 mm margin"), std::string::npos) << line;
+  EXPECT_EQ(checker.explain(JointVector::Zero(), 0.001).contact, Contact::kNone);
+}
+
+TEST(CollisionChecker, BodyContactIsNamedAfterTheDescription) {
+  const CollisionChecker checker(robot(), body(), ArmSide::kLeft);
+  JointVector q = JointVector::Zero();
+  q[0] = M_PI / 2;  // the pose of ArmSwungInwardAtShoulderHeightHitsTheBody
+  q[1] = M_PI / 2;
+  const ContactReport report = checker.explain(q, 0.0);
+  ASSERT_EQ(report.contact, Contact::kBody);
+  EXPECT_LT(report.distance_m, 0.0);
+  bool named = false;
+  for (const std::string& name : body().body_box_names) {
+    named |= report.what == "the body part '" + name + "'";
+  }
+  for (const std::string& name : body().body_capsule_names) {
+    named |= report.what == "the body part '" + name + "'";
+  }
+  named |= report.what == "the head '" + body().head_box_name + "'";
+  EXPECT_TRUE(named) << report.what;
+  EXPECT_NE(describe(report).find("overlaps"), std::string::npos) << describe(report);
 }
 
 TEST(CollisionChecker, OutOfLimitOrNonFiniteIsRefused) {

@@ -1,12 +1,15 @@
-// Capsule/box distances, the robot's collision shapes, the OctoMap distance
-// grid and the per-configuration collision check used by the planner.
+// Capsule/box distances, the robot's collision shapes, the OctoMap occupancy
+// and distance grids with the exact narrow phase, and the per-configuration
+// collision check used by the planner.
 #include "ardop/motion/collision.hpp"
 
 #include <octomap/OcTree.h>
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
+#include <stdexcept>
 
 namespace ardop::motion {
 namespace {
@@ -101,34 +104,52 @@ double distance(const Capsule& c, const Box& box) {
 
 double capsule_box_distance(const Eigen::Vector3d& a, const Eigen::Vector3d& b, double radius,
                             const Eigen::Vector3d& half_size) {
-  // The distance from a point moving along the segment to the box is convex in
-  // the segment parameter: golden-section search for its minimum. The search
-  // stops at a bracket of 1e-5; the distance is Lipschitz in the parameter with
-  // the segment length, so subtracting length * bracket keeps it a lower bound.
-  auto f = [&](double s) { return point_box_distance(a + s * (b - a), half_size); };
-  const double golden = (std::sqrt(5.0) - 1.0) / 2.0;
-  const double bracket = 1e-5;
-  double lo = 0.0, hi = 1.0;
-  double x1 = hi - golden * (hi - lo), x2 = lo + golden * (hi - lo);
-  double f1 = f(x1), f2 = f(x2);
-  while (hi - lo > bracket) {
-    if (f1 <= f2) {
-      hi = x2;
-      x2 = x1;
-      f2 = f1;
-      x1 = hi - golden * (hi - lo);
-      f1 = f(x1);
-    } else {
-      lo = x1;
-      x1 = x2;
-      f1 = f2;
-      x2 = lo + golden * (hi - lo);
-      f2 = f(x2);
+  // Squared distance from a + s (b - a) to the box: per axis 0 inside the
+  // slab, else the square of the overshoot; quadratic in s between the (at
+  // most six) parameters where the point crosses a slab face. Minimised on
+  // each piece; the function is convex, so the least piece minimum is exact.
+  const Eigen::Vector3d d = b - a;
+  double breaks[8];
+  int count = 0;
+  breaks[count++] = 0.0;
+  breaks[count++] = 1.0;
+  for (int i = 0; i < 3; ++i) {
+    if (d[i] == 0.0) continue;
+    for (double face : {-half_size[i], half_size[i]}) {
+      const double s = (face - a[i]) / d[i];
+      if (s > 0.0 && s < 1.0) breaks[count++] = s;
     }
   }
-  const double best = std::min({f1, f2, f(0.0), f(1.0)});
-  if (best == 0.0) return -radius;
-  return std::max(0.0, best - (b - a).norm() * bracket) - radius;
+  for (int k = 1; k < count; ++k) {  // insertion sort of at most 8
+    for (int j = k; j > 0 && breaks[j] < breaks[j - 1]; --j) std::swap(breaks[j], breaks[j - 1]);
+  }
+  double best = std::numeric_limits<double>::infinity();
+  for (int k = 0; k + 1 < count; ++k) {
+    const double s0 = breaks[k], s1 = breaks[k + 1];
+    const double mid = 0.5 * (s0 + s1);
+    // A s^2 + B s + C over the axes outside their slab at mid.
+    double qa = 0.0, qb = 0.0, qc = 0.0;
+    for (int i = 0; i < 3; ++i) {
+      const double x = a[i] + mid * d[i];
+      double offset;
+      if (x > half_size[i]) {
+        offset = a[i] - half_size[i];
+      } else if (x < -half_size[i]) {
+        offset = a[i] + half_size[i];
+      } else {
+        continue;
+      }
+      qa += d[i] * d[i];
+      qb += 2.0 * d[i] * offset;
+      qc += offset * offset;
+    }
+    double s = s0;
+    if (qa > 0.0) s = std::clamp(-qb / (2.0 * qa), s0, s1);
+    const double value = std::max(0.0, (qa * s + qb) * s + qc);
+    best = std::min(best, value);
+  }
+  if (count < 2 || !std::isfinite(best)) best = point_box_distance(a, half_size);
+  return std::sqrt(best) - radius;
 }
 
 RobotBody robot_body(const RobotDescription& robot) {
@@ -139,11 +160,16 @@ RobotBody robot_body(const RobotDescription& robot) {
   body.forearm_radius = shapes.forearm_radius;
   body.gripper_radius = shapes.gripper_radius;
   body.gripper_extension = shapes.gripper_extension;
-  for (const BoxShape& shape : shapes.body_boxes) body.body_boxes.push_back(box_from(shape));
+  for (const BoxShape& shape : shapes.body_boxes) {
+    body.body_boxes.push_back(box_from(shape));
+    body.body_box_names.push_back(shape.name);
+  }
   for (const CapsuleShape& shape : shapes.body_capsules) {
     body.body_capsules.push_back(Capsule{shape.a, shape.b, shape.radius});
+    body.body_capsule_names.push_back(shape.name);
   }
   body.head_box = box_from(shapes.head_box);
+  body.head_box_name = shapes.head_box.name;
   return body;
 }
 
@@ -206,47 +232,73 @@ std::shared_ptr<ObstacleMap> ObstacleMap::from_voxels(const std::vector<Eigen::V
                                                       double resolution_m, size_t max_cells) {
   auto map = std::make_shared<ObstacleMap>();
   map->resolution_ = resolution_m;
-  map->occupied_count_ = centres.size();
   if (centres.empty()) return map;
-  // Grid over the occupied region padded by `pad`: beyond it, nothing is nearer than pad.
-  const double pad = 0.25;  // m; larger than any capsule radius + margin the planner uses
+  // Grid over the occupied region padded by `pad`: beyond it, nothing is
+  // nearer than pad - cell. The planner's per-point queries need at most the
+  // largest capsule radius + margin + padding + sample spacing (< 10 cm).
+  const double pad = 0.12;  // m
+  const int pad_voxels = static_cast<int>(std::ceil(pad / resolution_m));
   Eigen::Vector3d lo = centres.front(), hi = centres.front();
   for (const Eigen::Vector3d& c : centres) {
     lo = lo.cwiseMin(c);
     hi = hi.cwiseMax(c);
   }
-  lo.array() -= pad;
-  hi.array() += pad;
-  double cell = resolution_m;
-  auto cells_for = [&](double s) {
-    const Eigen::Vector3d n = ((hi - lo) / s).array().ceil() + 1.0;
-    return n;
+  // The occupancy grid: voxel centres of the map, the padding in whole voxels.
+  const Eigen::Vector3i span = ((hi - lo) / resolution_m).array().round().cast<int>();
+  map->voxels_ = span.array() + 1 + 2 * pad_voxels;
+  const double voxel_count = map->voxels_.cast<double>().prod();
+  constexpr double kMaxOccupancyCells = 64e6;
+  if (voxel_count > kMaxOccupancyCells) {
+    throw std::length_error("obstacle map of " + std::to_string(voxel_count) +
+                            " voxels over its occupied region: crop it to the workspace");
+  }
+  map->voxel_origin_ = lo - Eigen::Vector3d::Constant(pad_voxels * resolution_m);
+  map->occupancy_.assign(static_cast<size_t>(voxel_count), 0);
+  const double inverse_resolution = 1.0 / resolution_m;
+  for (const Eigen::Vector3d& c : centres) {
+    const Eigen::Vector3i i =
+        ((c - map->voxel_origin_) * inverse_resolution).array().round().cast<int>();
+    unsigned char& cell =
+        map->occupancy_[(static_cast<size_t>(i.z()) * map->voxels_.y() + i.y()) * map->voxels_.x() +
+                        i.x()];
+    map->occupied_count_ += cell == 0;
+    cell = 1;
+  }
+  // The distance grid: blocks of coarsening^3 voxels, occupied if any voxel is.
+  int k = 1;
+  auto cells_for = [&](int factor) {
+    return ((map->voxels_.array() + factor - 1) / factor).cast<double>().prod();
   };
-  while (cells_for(cell).prod() > static_cast<double>(max_cells)) cell *= 1.25;
-  const Eigen::Vector3d n = cells_for(cell);
-  map->size_ = n.cast<int>();
-  map->origin_ = lo;
-  map->cell_ = cell;
-  map->inverse_cell_ = 1.0 / cell;
-  map->outside_clearance_ = pad - cell;
-  // A query point is at most cell*sqrt(3)/2 from its cell centre, and an
-  // occupied voxel extends resolution*sqrt(3)/2 around its centre.
-  map->slack_ = (cell + resolution_m) * std::sqrt(3.0) / 2.0;
+  while (cells_for(k) > static_cast<double>(max_cells)) ++k;
+  map->coarsening_ = k;
+  map->size_ = (map->voxels_.array() + k - 1) / k;
+  map->cell_ = k * resolution_m;
+  map->inverse_cell_ = 1.0 / map->cell_;
+  map->origin_ = map->voxel_origin_ + Eigen::Vector3d::Constant(0.5 * (k - 1) * resolution_m);
+  map->outside_clearance_ = pad - map->cell_;
+  // A query point is within cell*sqrt(3)/2 of its cell centre, and an occupied
+  // block extends cell*sqrt(3)/2 around its centre.
+  map->slack_ = map->cell_ * std::sqrt(3.0);
   const int nx = map->size_.x(), ny = map->size_.y(), nz = map->size_.z();
   const double inf = 1e20;
   std::vector<double> grid(static_cast<size_t>(nx) * ny * nz, inf);
   auto index = [&](int x, int y, int z) { return (static_cast<size_t>(z) * ny + y) * nx + x; };
-  for (const Eigen::Vector3d& c : centres) {
-    const Eigen::Vector3i i = ((c - lo) / cell).array().round().cast<int>();
-    grid[index(i.x(), i.y(), i.z())] = 0.0;
+  for (int z = 0; z < map->voxels_.z(); ++z) {
+    for (int y = 0; y < map->voxels_.y(); ++y) {
+      for (int x = 0; x < map->voxels_.x(); ++x) {
+        if (map->occupied(x, y, z)) grid[index(x / k, y / k, z / k)] = 0.0;
+      }
+    }
   }
   // Separable squared Euclidean distance transform, in cells.
   const int longest = std::max({nx, ny, nz});
-  std::vector<double> f(longest), d(longest), z(longest + 1);
+  std::vector<double> f(longest), d(longest), zs(longest + 1);
   std::vector<int> v(longest);
   for (int axis = 0; axis < 3; ++axis) {
     const int len = map->size_[axis];
     const int a1 = (axis + 1) % 3, a2 = (axis + 2) % 3;
+    const size_t stride =
+        axis == 0 ? 1 : (axis == 1 ? static_cast<size_t>(nx) : static_cast<size_t>(nx) * ny);
     f.resize(len);
     d.resize(len);
     for (int u = 0; u < map->size_[a1]; ++u) {
@@ -254,26 +306,28 @@ std::shared_ptr<ObstacleMap> ObstacleMap::from_voxels(const std::vector<Eigen::V
         Eigen::Vector3i p;
         p[a1] = u;
         p[a2] = w;
+        p[axis] = 0;
+        const size_t base = index(p.x(), p.y(), p.z());
+        bool any = false;
         for (int s = 0; s < len; ++s) {
-          p[axis] = s;
-          f[s] = grid[index(p.x(), p.y(), p.z())];
+          f[s] = grid[base + s * stride];
+          any = any || f[s] < inf;
         }
-        distance_transform_1d(f, d, v, z);
-        for (int s = 0; s < len; ++s) {
-          p[axis] = s;
-          grid[index(p.x(), p.y(), p.z())] = d[s];
-        }
+        if (!any) continue;  // a line with nothing near stays infinite
+        distance_transform_1d(f, d, v, zs);
+        for (int s = 0; s < len; ++s) grid[base + s * stride] = d[s];
       }
     }
   }
   map->distance_.resize(grid.size());
-  for (size_t k = 0; k < grid.size(); ++k) {
-    map->distance_[k] = static_cast<float>(std::sqrt(grid[k]) * cell);
+  for (size_t n = 0; n < grid.size(); ++n) {
+    map->distance_[n] = grid[n] >= inf ? std::numeric_limits<float>::infinity()
+                                       : static_cast<float>(std::sqrt(grid[n]) * map->cell_);
   }
   return map;
 }
 
-double ObstacleMap::grid_distance(const Eigen::Vector3d& p) const {
+double ObstacleMap::grid_distance(const Eigen::Vector3d& p, double* to_cell_centre_m) const {
   if (distance_.empty()) return std::numeric_limits<double>::infinity();
   // Nearest cell centre; the +0.5 floor is exact for the non-negative range used.
   const Eigen::Vector3d g = (p - origin_) * inverse_cell_;
@@ -282,6 +336,9 @@ double ObstacleMap::grid_distance(const Eigen::Vector3d& p) const {
   const int z = static_cast<int>(std::floor(g.z() + 0.5));
   if (x < 0 || y < 0 || z < 0 || x >= size_.x() || y >= size_.y() || z >= size_.z()) {
     return std::numeric_limits<double>::infinity();
+  }
+  if (to_cell_centre_m) {
+    *to_cell_centre_m = (g - Eigen::Vector3d(x, y, z)).norm() * cell_;
   }
   return distance_[(static_cast<size_t>(z) * size_.y() + y) * size_.x() + x];
 }
@@ -293,23 +350,113 @@ double ObstacleMap::clearance_lower_bound(const Eigen::Vector3d& p) const {
   return d - slack_ - 1e-6;
 }
 
-bool ObstacleMap::collides(const Capsule& capsule, double margin_m) const {
-  if (distance_.empty()) return false;
+template <class Visit>
+void ObstacleMap::for_voxels_near(const Eigen::Vector3d& a, const Eigen::Vector3d& b,
+                                  double reach_m, Visit&& visit) const {
+  const Eigen::Vector3d lo = (a.cwiseMin(b).array() - reach_m).matrix();
+  const Eigen::Vector3d hi = (a.cwiseMax(b).array() + reach_m).matrix();
+  Eigen::Vector3i first, last;
+  for (int i = 0; i < 3; ++i) {
+    first[i] = std::max(0, static_cast<int>(std::ceil((lo[i] - voxel_origin_[i]) / resolution_)));
+    last[i] = std::min(voxels_[i] - 1,
+                       static_cast<int>(std::floor((hi[i] - voxel_origin_[i]) / resolution_)));
+  }
+  for (int z = first.z(); z <= last.z(); ++z) {
+    for (int y = first.y(); y <= last.y(); ++y) {
+      const size_t row = (static_cast<size_t>(z) * voxels_.y() + y) * voxels_.x();
+      for (int x = first.x(); x <= last.x(); ++x) {
+        if (!occupancy_[row + x]) continue;
+        if (!visit(voxel_origin_ + Eigen::Vector3d(x, y, z) * resolution_)) return;
+      }
+    }
+  }
+}
+
+namespace {
+
+bool allowed_for(const std::vector<AllowedContact>* allowed, unsigned link_bit,
+                 const Eigen::Vector3d& centre) {
+  if (!allowed || link_bit == 0) return false;
+  for (const AllowedContact& region : *allowed) {
+    if ((region.links & link_bit) && region.box.contains(centre)) return true;
+  }
+  return false;
+}
+
+}  // namespace
+
+double ObstacleMap::capsule_distance(const Capsule& capsule, double max_m,
+                                     Eigen::Vector3d* nearest_centre_out, unsigned link_bit,
+                                     const std::vector<AllowedContact>* allowed) const {
+  double best = max_m;
+  if (occupancy_.empty()) return best;
+  const double half = 0.5 * resolution_;
+  const Eigen::Vector3d half_size = Eigen::Vector3d::Constant(half);
+  const double half_diagonal = half * std::sqrt(3.0);
+  for_voxels_near(
+      capsule.a, capsule.b, max_m + capsule.radius + half, [&](const Eigen::Vector3d& centre) {
+        if (allowed_for(allowed, link_bit, centre)) return true;
+        // Cheap bound first: the voxel lies within half_diagonal of its centre.
+        const double axis_to_centre = segment_distance(capsule.a, capsule.b, centre, centre);
+        if (axis_to_centre - half_diagonal - capsule.radius >= best) return true;
+        const double d =
+            capsule_box_distance(capsule.a - centre, capsule.b - centre, capsule.radius, half_size);
+        if (d < best) {
+          best = d;
+          if (nearest_centre_out) *nearest_centre_out = centre;
+        }
+        return true;
+      });
+  return best;
+}
+
+bool ObstacleMap::collides(const Capsule& capsule, double margin_m, unsigned link_bit,
+                           const std::vector<AllowedContact>* allowed) const {
+  if (occupancy_.empty()) return false;
   const double length = (capsule.b - capsule.a).norm();
-  // Broad phase: the whole capsule lies within its bounding sphere.
-  if (clearance_lower_bound(0.5 * (capsule.a + capsule.b)) >
-      0.5 * length + capsule.radius + margin_m) {
+  const double needed_surface = capsule.radius + margin_m;
+  // Broad phase 1: the whole capsule lies within its bounding sphere.
+  if (clearance_lower_bound(0.5 * (capsule.a + capsule.b)) > 0.5 * length + needed_surface) {
     return false;
   }
+  // Broad phase 2: points along the axis, each covering half the spacing around it.
   const int samples = std::max(1, static_cast<int>(std::ceil(length / cell_)));
   const double half_spacing = length / samples / 2.0;
-  const double needed = capsule.radius + margin_m + half_spacing;
+  const bool may_skip_allowed = !allowed || allowed->empty() || link_bit == 0;
+  bool maybe = false;
   for (int k = 0; k <= samples; ++k) {
     const Eigen::Vector3d p =
         capsule.a + (capsule.b - capsule.a) * (static_cast<double>(k) / samples);
-    if (clearance_lower_bound(p) <= needed) return true;
+    double to_centre = 0.0;
+    const double d = grid_distance(p, &to_centre);
+    if (!std::isfinite(d)) {
+      if (outside_clearance_ > needed_surface + half_spacing) continue;
+      maybe = true;
+      break;
+    }
+    // A sure contact: the grid is exact at voxel centres when not coarsened,
+    // and a voxel's cube is no farther than its centre.
+    if (may_skip_allowed && coarsening_ == 1 && d + to_centre < needed_surface) return true;
+    if (d - slack_ - 1e-6 <= needed_surface + half_spacing) maybe = true;
   }
-  return false;
+  if (!maybe) return false;
+  // Narrow phase: the exact distance to every voxel nearby.
+  bool hit = false;
+  const double half = 0.5 * resolution_;
+  const Eigen::Vector3d half_size = Eigen::Vector3d::Constant(half);
+  const double half_diagonal = half * std::sqrt(3.0);
+  for_voxels_near(capsule.a, capsule.b, needed_surface + half, [&](const Eigen::Vector3d& centre) {
+    const double axis_to_centre = segment_distance(capsule.a, capsule.b, centre, centre);
+    if (axis_to_centre - half_diagonal >= needed_surface) return true;
+    if (allowed_for(allowed, link_bit, centre)) return true;
+    if (capsule_box_distance(capsule.a - centre, capsule.b - centre, capsule.radius, half_size) <
+        margin_m) {
+      hit = true;
+      return false;
+    }
+    return true;
+  });
+  return hit;
 }
 
 const char* to_string(Contact contact) {
@@ -394,11 +541,104 @@ Contact CollisionChecker::check(const JointVector& q, double margin_m) const {
     }
   }
   if (obstacles_) {
-    for (const Capsule& mine : c) {
-      if (obstacles_->collides(mine, margin_m)) return Contact::kObstacle;
+    for (int k = 0; k < kArmCapsuleCount; ++k) {
+      if (obstacles_->collides(c[k], margin_m, 1u << k, &allowed_)) return Contact::kObstacle;
     }
   }
   return Contact::kNone;
+}
+
+ContactReport CollisionChecker::explain(const JointVector& q, double margin_m) const {
+  ContactReport report;
+  report.margin_m = margin_m;
+  report.contact = check(q, margin_m);
+  if (report.contact == Contact::kNone) return report;
+  if (report.contact == Contact::kJointLimits) {
+    report.what = "the joint limits";
+    return report;
+  }
+  const std::array<Capsule, kArmCapsuleCount> c = arm_capsules(arm_, body_, q);
+  // The deepest pair of the kind check() found.
+  report.distance_m = std::numeric_limits<double>::infinity();
+  auto consider = [&](int link, double d, const std::string& what) {
+    if (d < report.distance_m) {
+      report.distance_m = d;
+      report.link = link;
+      report.what = what;
+    }
+  };
+  switch (report.contact) {
+    case Contact::kSelf:
+      consider(0, distance(c[0], c[2]), std::string("the ") + arm_link_name(2));
+      consider(0, distance(c[0], c[3]), std::string("the ") + arm_link_name(3));
+      consider(1, distance(c[1], c[3]), std::string("the ") + arm_link_name(3));
+      break;
+    case Contact::kBody:
+      for (int k = 1; k < kArmCapsuleCount; ++k) {
+        for (size_t i = 0; i < body_.body_boxes.size(); ++i) {
+          const std::string name = i < body_.body_box_names.size() ? body_.body_box_names[i] : "";
+          consider(k, distance(c[k], body_.body_boxes[i]), "the body part '" + name + "'");
+        }
+        consider(k, distance(c[k], head_box_in_base_), "the head '" + body_.head_box_name + "'");
+        for (size_t i = 0; i < body_.body_capsules.size(); ++i) {
+          const std::string name =
+              i < body_.body_capsule_names.size() ? body_.body_capsule_names[i] : "";
+          consider(k, distance(c[k], body_.body_capsules[i]), "the body part '" + name + "'");
+        }
+      }
+      break;
+    case Contact::kOtherArm:
+      for (int k = 0; k < kArmCapsuleCount; ++k) {
+        for (int j = 0; j < kArmCapsuleCount; ++j) {
+          consider(k, distance(c[k], other_capsules_[j]),
+                   std::string("the other arm's ") + arm_link_name(j));
+        }
+      }
+      break;
+    case Contact::kObstacle:
+      for (int k = 0; k < kArmCapsuleCount; ++k) {
+        Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+        const double d = obstacles_->capsule_distance(c[k], margin_m, &centre, 1u << k, &allowed_);
+        char where[96];
+        std::snprintf(where, sizeof where, "an OctoMap voxel at (%.3f, %.3f, %.3f) m", centre.x(),
+                      centre.y(), centre.z());
+        if (d < margin_m) consider(k, d, where);
+      }
+      break;
+    default:
+      break;
+  }
+  return report;
+}
+
+const char* arm_link_name(int capsule_index) {
+  switch (capsule_index) {
+    case 0:
+      return "shoulder bracket";
+    case 1:
+      return "upper arm";
+    case 2:
+      return "forearm";
+    case 3:
+      return "gripper";
+  }
+  return "link";
+}
+
+std::string describe(const ContactReport& report) {
+  if (report.contact == Contact::kNone) return "no contact";
+  if (report.contact == Contact::kJointLimits) return "outside the joint limits";
+  char line[320];
+  const double d_mm = report.distance_m * 1e3, margin_mm = report.margin_m * 1e3;
+  const std::string link = std::string("the ") + arm_link_name(report.link);
+  if (report.distance_m < 0.0) {
+    std::snprintf(line, sizeof line, "%s overlaps %s (%.1f mm deep; margin %.1f mm)", link.c_str(),
+                  report.what.c_str(), -d_mm, margin_mm);
+  } else {
+    std::snprintf(line, sizeof line, "%s is %.1f mm from %s, %.1f mm inside the %.1f mm margin",
+                  link.c_str(), d_mm, report.what.c_str(), margin_mm - d_mm, margin_mm);
+  }
+  return line;
 }
 
 }  // namespace ardop::motion

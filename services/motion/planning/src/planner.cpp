@@ -12,6 +12,7 @@
 #include <ompl/geometric/PathSimplifier.h>
 #include <ompl/geometric/planners/rrt/RRTConnect.h>
 #include <ompl/util/Console.h>
+#include <ompl/util/RandomNumbers.h>
 
 #include <chrono>
 #include <cmath>
@@ -93,6 +94,12 @@ MotionPlanner::MotionPlanner(const RobotDescription& robot, const RobotBody& bod
                              PlannerParams params)
     : params_(params) {
   ompl::msg::setLogLevel(ompl::msg::LOG_NONE);
+  // OMPL takes a seed once per process, before its first random number.
+  static const bool seeded = [seed = params.random_seed] {
+    if (seed != 0) ompl::RNG::setSeed(seed);
+    return true;
+  }();
+  (void)seeded;
   const Lengths& l = robot.lengths;
   const double radius = std::max(
       {body.shoulder_radius, body.upper_arm_radius, body.forearm_radius, body.gripper_radius});
@@ -137,6 +144,14 @@ CollisionChecker& MotionPlanner::prepare(ArmSide side, const RobotState& state,
   world.head_tilt_rad = state.head_tilt_rad;
   c.set_world(world);
   c.set_obstacles(avoid_obstacles ? obstacles_ : nullptr);
+  c.set_allowed_contacts({});
+  return c;
+}
+
+CollisionChecker& MotionPlanner::prepare(ArmSide side, const RobotState& state,
+                                         const PlanOptions& options) {
+  CollisionChecker& c = prepare(side, state, options.avoid_obstacles);
+  c.set_allowed_contacts(options.allowed_contacts);
   return c;
 }
 
@@ -181,7 +196,7 @@ PlanResult MotionPlanner::time_checked_path(ArmSide side, const RobotState& stat
     out.message = "empty path";
     return PlanResult::kInvalidRequest;
   }
-  const CollisionChecker& c = prepare(side, state, options.avoid_obstacles);
+  const CollisionChecker& c = prepare(side, state, options);
   for (size_t k = 0; k < path.size(); ++k) {
     const int steps = k == 0 ? 0
                              : static_cast<int>(std::ceil((path[k] - path[k - 1]).norm() /
@@ -193,15 +208,152 @@ PlanResult MotionPlanner::time_checked_path(ArmSide side, const RobotState& stat
       const Contact contact = c.check(q, params_.margin_m);
       if (contact != Contact::kNone) {
         out.contact = contact;
-        out.message = std::string("the path touches ") + to_string(contact) + " at waypoint " +
-                      std::to_string(k);
+        out.contact_report = c.explain(q, params_.margin_m);
+        out.message = "the path touches " + std::string(to_string(contact)) + " at waypoint " +
+                      std::to_string(k) + ": " + describe(out.contact_report);
         return k == 0 ? PlanResult::kStartInCollision : PlanResult::kNoPath;
       }
     }
   }
   const double scale = options.velocity_scale > 0.0 ? std::min(1.0, options.velocity_scale) : 1.0;
+  return finish(c, path, scale, t0, out);
+}
+
+PlanResult MotionPlanner::read_options(const PlanOptions& options, double& budget_s, double& scale,
+                                       PlanOutput& out) const {
+  budget_s = options.time_budget_s > 0.0 ? options.time_budget_s : params_.default_time_budget_s;
+  scale = options.velocity_scale > 0.0 ? std::min(1.0, options.velocity_scale) : 1.0;
+  if (!std::isfinite(budget_s) || !std::isfinite(scale)) {
+    out.message = "time budget or velocity scale not finite";
+    return PlanResult::kNotFinite;
+  }
+  for (const AllowedContact& region : options.allowed_contacts) {
+    if (!region.box.min().allFinite() || !region.box.max().allFinite()) {
+      out.message = "allowed contact '" + region.name + "': box not finite";
+      return PlanResult::kNotFinite;
+    }
+    if (region.box.isEmpty() || (region.links & ~static_cast<unsigned>(kAllArmLinks)) != 0 ||
+        region.links == 0) {
+      out.message = "allowed contact '" + region.name +
+                    "': needs min <= max and links among the four arm links";
+      return PlanResult::kInvalidRequest;
+    }
+  }
+  return PlanResult::kOk;
+}
+
+PlanResult MotionPlanner::check_endpoints(const CollisionChecker& c, const JointVector& start,
+                                          const std::vector<JointVector>& goals,
+                                          std::vector<JointVector>& free_goals,
+                                          PlanOutput& out) const {
+  if (goals.empty()) {
+    out.message = "no goal configuration";
+    return PlanResult::kInvalidRequest;
+  }
+  if (!start.allFinite()) {
+    out.message = "start not finite";
+    return PlanResult::kNotFinite;
+  }
+  if (!c.arm().within_limits(start, 1e-9)) {
+    out.message = "start outside the joint limits";
+    return PlanResult::kJointLimits;
+  }
+  out.contact = c.check(start, params_.margin_m);
+  if (out.contact != Contact::kNone) {
+    out.contact_report = c.explain(start, params_.margin_m);
+    out.message = "start touches " + std::string(to_string(out.contact)) + ": " +
+                  describe(out.contact_report);
+    return PlanResult::kStartInCollision;
+  }
+  const JointVector* touching_goal = nullptr;
+  bool goal_in_limits = false;
+  for (const JointVector& g : goals) {
+    if (!g.allFinite()) {
+      out.message = "goal not finite";
+      return PlanResult::kNotFinite;
+    }
+    if (!c.arm().within_limits(g, 1e-9)) continue;
+    goal_in_limits = true;
+    if (c.check(g, params_.margin_m) == Contact::kNone) {
+      free_goals.push_back(g);
+    } else if (!touching_goal) {
+      touching_goal = &g;
+    }
+  }
+  if (!goal_in_limits) {
+    out.message = "goal outside the joint limits";
+    return PlanResult::kJointLimits;
+  }
+  if (free_goals.empty()) {
+    out.contact_report = c.explain(*touching_goal, params_.margin_m);
+    out.contact = out.contact_report.contact;
+    out.message = std::string("every goal configuration touches something; ") +
+                  (goals.size() > 1 ? "the first: " : "") + describe(out.contact_report);
+    return PlanResult::kGoalInCollision;
+  }
+  return PlanResult::kOk;
+}
+
+bool MotionPlanner::direct_path(ArmPlanning& arm, const JointVector& start,
+                                const std::vector<JointVector>& goals,
+                                std::vector<JointVector>& path) const {
+  ob::ScopedState<> s_start(arm.space);
+  from_joints(start, s_start.get());
+  for (const JointVector& g : goals) {
+    ob::ScopedState<> s_goal(arm.space);
+    from_joints(g, s_goal.get());
+    if (arm.si->checkMotion(s_start.get(), s_goal.get())) {
+      path = {start, g};
+      return true;
+    }
+  }
+  return false;
+}
+
+PlanResult MotionPlanner::search_path(ArmPlanning& arm, const JointVector& start,
+                                      const std::vector<JointVector>& goals, double budget_s,
+                                      Clock::time_point t0, std::vector<JointVector>& path,
+                                      PlanOutput& out) const {
+  auto pdef = std::make_shared<ob::ProblemDefinition>(arm.si);
+  ob::ScopedState<> s_start(arm.space);
+  from_joints(start, s_start.get());
+  pdef->addStartState(s_start);
+  auto goal_states = std::make_shared<ob::GoalStates>(arm.si);
+  for (const JointVector& g : goals) {
+    ob::ScopedState<> s_goal(arm.space);
+    from_joints(g, s_goal.get());
+    goal_states->addState(s_goal);
+  }
+  pdef->setGoal(goal_states);
+  auto planner = std::make_shared<og::RRTConnect>(arm.si);
+  planner->setProblemDefinition(pdef);
+  planner->setup();
+  const double remaining = budget_s - seconds_since(t0);
+  const ob::PlannerStatus status =
+      remaining > 0.0 ? planner->solve(ob::timedPlannerTerminationCondition(remaining))
+                      : ob::PlannerStatus(ob::PlannerStatus::TIMEOUT);
+  if (status != ob::PlannerStatus::EXACT_SOLUTION) {
+    out.message = "no path found within the time budget of " + std::to_string(budget_s) + " s";
+    return PlanResult::kTimeout;
+  }
+  og::PathGeometric& solution = *pdef->getSolutionPath()->as<og::PathGeometric>();
+  og::PathSimplifier simplifier(arm.si);
+  simplifier.reduceVertices(solution);
+  simplifier.shortcutPath(solution);
+  if (seconds_since(t0) < budget_s) {
+    simplifier.smoothBSpline(solution, static_cast<unsigned>(params_.smoothing_steps));
+  }
+  for (size_t k = 0; k < solution.getStateCount(); ++k) {
+    path.push_back(to_joints(solution.getState(k)));
+  }
+  return PlanResult::kOk;
+}
+
+PlanResult MotionPlanner::finish(const CollisionChecker& c, const std::vector<JointVector>& path,
+                                 double scale, Clock::time_point t0, PlanOutput& out) const {
   if (!time_path(c, path, scale, out)) {
     out.message = "could not time the path";
+    out.planning_time_s = seconds_since(t0);
     return PlanResult::kNoPath;
   }
   out.path = path;
@@ -217,120 +369,28 @@ PlanResult MotionPlanner::plan(ArmSide side, const RobotState& state, const Join
                                PlanOutput& out) {
   const auto t0 = Clock::now();
   out = PlanOutput{};
-  const double budget_s =
-      options.time_budget_s > 0.0 ? options.time_budget_s : params_.default_time_budget_s;
-  const double scale = options.velocity_scale > 0.0 ? std::min(1.0, options.velocity_scale) : 1.0;
-  if (!std::isfinite(budget_s) || !std::isfinite(scale)) {
-    out.message = "time budget or velocity scale not finite";
-    return PlanResult::kNotFinite;
-  }
-  if (goals.empty()) {
-    out.message = "no goal configuration";
-    return PlanResult::kInvalidRequest;
-  }
+  double budget_s = 0.0, scale = 1.0;
+  PlanResult result = read_options(options, budget_s, scale, out);
+  if (result != PlanResult::kOk) return result;
   ArmPlanning& arm = *arms_[static_cast<int>(side)];
-  CollisionChecker& c = prepare(side, state, options.avoid_obstacles);
-  if (!start.allFinite()) {
-    out.message = "start not finite";
-    return PlanResult::kNotFinite;
-  }
-  if (!c.arm().within_limits(start, 1e-9)) {
-    out.message = "start outside the joint limits";
-    return PlanResult::kJointLimits;
-  }
-  out.contact = c.check(start, params_.margin_m);
-  if (out.contact != Contact::kNone) {
-    out.message = std::string("start touches ") + to_string(out.contact);
-    return PlanResult::kStartInCollision;
-  }
+  const CollisionChecker& c = prepare(side, state, options);
   std::vector<JointVector> free_goals;
-  Contact goal_contact = Contact::kNone;
-  bool goal_in_limits = false;
-  for (const JointVector& g : goals) {
-    if (!g.allFinite()) {
-      out.message = "goal not finite";
-      return PlanResult::kNotFinite;
-    }
-    if (!c.arm().within_limits(g, 1e-9)) continue;
-    goal_in_limits = true;
-    const Contact contact = c.check(g, params_.margin_m);
-    if (contact == Contact::kNone) {
-      free_goals.push_back(g);
-    } else if (goal_contact == Contact::kNone) {
-      goal_contact = contact;
-    }
-  }
-  if (!goal_in_limits) {
-    out.message = "goal outside the joint limits";
-    return PlanResult::kJointLimits;
-  }
-  if (free_goals.empty()) {
-    out.contact = goal_contact;
-    out.message = std::string("every goal configuration touches ") + to_string(goal_contact);
-    return PlanResult::kGoalInCollision;
-  }
+  result = check_endpoints(c, start, goals, free_goals, out);
+  if (result != PlanResult::kOk) return result;
 
+  // Padded margins everywhere except near these endpoints (see planner.hpp).
   arm.endpoints = free_goals;
   arm.endpoints.push_back(start);
   std::vector<JointVector> path;
   // The straight joint-space line first: most requests need no search.
-  ob::ScopedState<> s_start(arm.space);
-  from_joints(start, s_start.get());
-  for (const JointVector& g : free_goals) {
-    ob::ScopedState<> s_goal(arm.space);
-    from_joints(g, s_goal.get());
-    if (arm.si->checkMotion(s_start.get(), s_goal.get())) {
-      path = {start, g};
-      out.direct = true;
-      break;
-    }
-  }
-  if (path.empty()) {
-    auto pdef = std::make_shared<ob::ProblemDefinition>(arm.si);
-    pdef->addStartState(s_start);
-    auto goal_states = std::make_shared<ob::GoalStates>(arm.si);
-    for (const JointVector& g : free_goals) {
-      ob::ScopedState<> s_goal(arm.space);
-      from_joints(g, s_goal.get());
-      goal_states->addState(s_goal);
-    }
-    pdef->setGoal(goal_states);
-    auto planner = std::make_shared<og::RRTConnect>(arm.si);
-    planner->setProblemDefinition(pdef);
-    planner->setup();
-    const double remaining = budget_s - seconds_since(t0);
-    const ob::PlannerStatus status =
-        remaining > 0.0 ? planner->solve(ob::timedPlannerTerminationCondition(remaining))
-                        : ob::PlannerStatus(ob::PlannerStatus::TIMEOUT);
-    if (status != ob::PlannerStatus::EXACT_SOLUTION) {
-      arm.endpoints.clear();
-      out.planning_time_s = seconds_since(t0);
-      out.message = "no path found within the time budget of " + std::to_string(budget_s) + " s";
-      return PlanResult::kTimeout;
-    }
-    og::PathGeometric& solution = *pdef->getSolutionPath()->as<og::PathGeometric>();
-    og::PathSimplifier simplifier(arm.si);
-    simplifier.reduceVertices(solution);
-    simplifier.shortcutPath(solution);
-    if (seconds_since(t0) < budget_s) {
-      simplifier.smoothBSpline(solution, static_cast<unsigned>(params_.smoothing_steps));
-    }
-    for (size_t k = 0; k < solution.getStateCount(); ++k) {
-      path.push_back(to_joints(solution.getState(k)));
-    }
-  }
+  out.direct = direct_path(arm, start, free_goals, path);
+  if (!out.direct) result = search_path(arm, start, free_goals, budget_s, t0, path, out);
   arm.endpoints.clear();
-
-  if (!time_path(c, path, scale, out)) {
-    out.message = "could not time the path";
-    return PlanResult::kNoPath;
+  if (result != PlanResult::kOk) {
+    out.planning_time_s = seconds_since(t0);
+    return result;
   }
-  out.path = path;
-  out.goal = path.back();
-  out.path_length_rad = path_length(path);
-  out.straight_line_rad = (path.back() - start).norm();
-  out.planning_time_s = seconds_since(t0);
-  return PlanResult::kOk;
+  return finish(c, path, scale, t0, out);
 }
 
 }  // namespace ardop::motion

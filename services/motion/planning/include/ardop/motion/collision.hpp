@@ -4,11 +4,20 @@
 //
 // Geometry: the capsule axes are the DH frame origins of ArmKinematics (so the
 // lengths come from the robot description); radii and body boxes come from
-// the `collision` section of the same description (robot_body). Obstacles: the occupied
-// leaves of an octomap::OcTree, turned once per map into an ObstacleMap (a
-// Euclidean distance grid); a capsule collides when it comes within margin of
-// an occupied voxel. The grid answer is conservative by at most
-// (cell + resolution) * sqrt(3) / 2 + cell / 2: never a missed contact.
+// the `collision` section of the same description (robot_body). Obstacles: the
+// occupied leaves of an octomap::OcTree, turned once per map into an
+// ObstacleMap: an occupancy grid at the map's resolution plus a Euclidean
+// distance grid over it. A capsule collides when its surface comes within the
+// margin of an occupied voxel's cube. The distance grid is only the broad
+// phase (a conservative bound); wherever it cannot prove clearance the exact
+// capsule-to-cube distance of every nearby voxel decides (closed form, error
+// below kObstacleDistanceErrorM, i.e. floating-point rounding). So neither a
+// contact is missed nor a free pose refused because of the grid.
+// Allowed contacts (like MoveIt's allowed-collision matrix): per request,
+// boxes of the map (e.g. the object being grasped and the table under it)
+// whose voxels chosen links of the planned arm may touch; everything else is
+// still avoided. Refusals are explained by ContactReport: which link touches
+// what, where, and how far inside the margin.
 // No I/O: maps come in as values.
 #pragma once
 
@@ -40,7 +49,8 @@ struct Box {
 // Closest distance between the surfaces (negative: penetration depth bound).
 double distance(const Capsule& c1, const Capsule& c2);
 double distance(const Capsule& c, const Box& box);
-// The same with the segment a-b already in the box frame (a lower bound within 1e-5 of it).
+// The same with the segment a-b already in the box frame (exact: the squared
+// distance along the segment is piecewise quadratic and minimised piecewise).
 double capsule_box_distance(const Eigen::Vector3d& a, const Eigen::Vector3d& b, double radius,
                             const Eigen::Vector3d& half_size);
 // Distance between two segments (m).
@@ -48,6 +58,10 @@ double segment_distance(const Eigen::Vector3d& p1, const Eigen::Vector3d& q1,
                         const Eigen::Vector3d& p2, const Eigen::Vector3d& q2);
 
 // Collision shapes of the robot's body, in the base frame or a head frame.
+// Largest error of ObstacleMap's capsule distances (m): floating-point
+// rounding of the closed-form segment-to-cube distance; tested against brute force.
+constexpr double kObstacleDistanceErrorM = 1e-9;
+
 struct RobotBody {
   double shoulder_radius = 0.0;    // m, S0 bracket, O_A0 to DH origin 1
   double upper_arm_radius = 0.0;   // m, DH origin 1 to 2 (L1)
@@ -57,6 +71,9 @@ struct RobotBody {
   std::vector<Box> body_boxes;     // fixed in the base frame
   std::vector<Capsule> body_capsules;
   Box head_box;  // in DH frame H2 (moves with pan/tilt)
+  // Names of the above as in the description (for refusal messages).
+  std::vector<std::string> body_box_names, body_capsule_names;
+  std::string head_box_name;
 };
 
 // The collision shapes of the description's `collision` section (validated when it was loaded).
@@ -70,43 +87,86 @@ Eigen::AlignedBox3d workspace_bounds(const RobotDescription& robot, const RobotB
 
 // The four capsules of one arm at q: shoulder bracket, upper arm, forearm, gripper.
 constexpr int kArmCapsuleCount = 4;
+// Bits naming those capsules (index k is bit 1 << k), e.g. for allowed contacts.
+enum ArmLinkBit : unsigned {
+  kLinkShoulder = 1u << 0,
+  kLinkUpperArm = 1u << 1,
+  kLinkForearm = 1u << 2,
+  kLinkGripper = 1u << 3,
+  kAllArmLinks = 0xfu,
+};
+const char* arm_link_name(int capsule_index);
+
+// A region of the map that some links of the planned arm may touch: the
+// occupied voxels whose centres lie inside `box` are ignored for the links in
+// `links` (ArmLinkBit); every other link still avoids them.
+struct AllowedContact {
+  std::string name;         // for messages, e.g. "ball and the table under it"
+  Eigen::AlignedBox3d box;  // m, base frame
+  unsigned links = kLinkGripper;
+};
 std::array<Capsule, kArmCapsuleCount> arm_capsules(const ArmKinematics& arm, const RobotBody& body,
                                                    const JointVector& q);
 
-// Occupied voxels of an OcTree as a distance grid over the region they occupy.
+// Occupied voxels of an OcTree: an occupancy grid at the map's resolution
+// (exact narrow phase) and a distance grid over it (broad phase).
 class ObstacleMap {
  public:
-  // Leaves coarser than the resolution are expanded; the grid cell is the
-  // tree's resolution, coarsened if the region would exceed max_cells.
+  // Leaves coarser than the resolution are expanded. The distance grid's cell
+  // is the tree's resolution, coarsened by whole factors if the region would
+  // exceed max_cells; the occupancy grid stays at the resolution (throws
+  // std::length_error if that would exceed 64 M cells: crop the map).
   // Voxels outside `crop` (if given, e.g. workspace_bounds()) are ignored.
   static std::shared_ptr<ObstacleMap> from_octree(const octomap::OcTree& tree,
                                                   const Eigen::AlignedBox3d* crop = nullptr,
                                                   size_t max_cells = 8'000'000);
-  // Directly from voxel centres (m) of the given resolution.
+  // Directly from voxel centres (m) of the given resolution (snapped to one grid).
   static std::shared_ptr<ObstacleMap> from_voxels(const std::vector<Eigen::Vector3d>& centres,
                                                   double resolution_m,
                                                   size_t max_cells = 8'000'000);
 
-  // True if the capsule comes within margin_m of an occupied voxel (conservative).
-  bool collides(const Capsule& capsule, double margin_m) const;
+  // True if the capsule's surface comes closer than margin_m to an occupied
+  // voxel's cube (exact to kObstacleDistanceErrorM), ignoring the voxels that
+  // `allowed` lets the link `link_bit` touch.
+  bool collides(const Capsule& capsule, double margin_m, unsigned link_bit = 0,
+                const std::vector<AllowedContact>* allowed = nullptr) const;
+  // Exact distance from the capsule's surface to the nearest occupied voxel
+  // cube (negative, -radius, when the axis enters a voxel), or max_m if none
+  // is nearer than max_m; nearest_centre_out (if given) is that voxel's centre.
+  double capsule_distance(const Capsule& capsule, double max_m,
+                          Eigen::Vector3d* nearest_centre_out = nullptr, unsigned link_bit = 0,
+                          const std::vector<AllowedContact>* allowed = nullptr) const;
   // Conservative lower bound of the distance from p to the nearest occupied voxel (m).
   double clearance_lower_bound(const Eigen::Vector3d& p) const;
 
   size_t occupied_count() const { return occupied_count_; }
   double resolution() const { return resolution_; }
-  double cell() const { return cell_; }
-  double slack() const { return slack_; }
+  double cell() const { return cell_; }    // m, of the distance grid
+  double slack() const { return slack_; }  // m, the distance grid's worst underestimate
 
  private:
-  double grid_distance(const Eigen::Vector3d& p) const;
-  Eigen::Vector3d origin_;  // m, centre of cell (0, 0, 0)
+  double grid_distance(const Eigen::Vector3d& p, double* to_cell_centre_m = nullptr) const;
+  bool occupied(int x, int y, int z) const {
+    return occupancy_[(static_cast<size_t>(z) * voxels_.y() + y) * voxels_.x() + x] != 0;
+  }
+  // Calls visit(centre) for every occupied voxel whose centre lies within
+  // reach_m (per axis) of the segment's bounding box; stops when it returns false.
+  template <class Visit>
+  void for_voxels_near(const Eigen::Vector3d& a, const Eigen::Vector3d& b, double reach_m,
+                       Visit&& visit) const;
+
+  Eigen::Vector3d voxel_origin_;  // m, centre of voxel (0, 0, 0) of the occupancy grid
+  Eigen::Vector3i voxels_ = Eigen::Vector3i::Zero();
+  std::vector<unsigned char> occupancy_;  // 1 = occupied, x fastest
+  Eigen::Vector3d origin_;                // m, centre of distance cell (0, 0, 0)
   Eigen::Vector3i size_ = Eigen::Vector3i::Zero();
+  int coarsening_ = 1;              // distance cell / resolution
   double resolution_ = 0.0;         // m, voxel size of the source map
-  double cell_ = 0.0;               // m, grid cell
+  double cell_ = 0.0;               // m, distance grid cell
   double inverse_cell_ = 0.0;       // 1/m
-  double slack_ = 0.0;              // m, worst-case underestimate added to every query
+  double slack_ = 0.0;              // m, worst-case underestimate of the distance grid
   double outside_clearance_ = 0.0;  // m, free distance guaranteed outside the grid
-  std::vector<float> distance_;     // m, cell centre to the nearest occupied voxel centre
+  std::vector<float> distance_;     // m, cell centre to the nearest occupied (coarse) cell centre
   size_t occupied_count_ = 0;
 };
 
@@ -128,6 +188,18 @@ enum class Contact {
 
 const char* to_string(Contact contact);
 
+// What a configuration touches, for refusal messages.
+struct ContactReport {
+  Contact contact = Contact::kNone;
+  int link = -1;            // capsule of the planned arm (0..3, arm_link_name), -1 if none
+  std::string what;         // e.g. "the body part 'upper_base'", "an OctoMap voxel at (..) m"
+  double distance_m = 0.0;  // m, surface distance (negative: overlap of the axis)
+  double margin_m = 0.0;    // m, the margin it had to keep
+};
+// One human line, e.g. "the gripper is 2.1 mm from an OctoMap voxel at
+// (0.310, 0.220, -0.805) m, 2.9 mm inside the 5.0 mm margin".
+std::string describe(const ContactReport& report);
+
 class CollisionChecker {
  public:
   CollisionChecker(const RobotDescription& robot, const RobotBody& body, ArmSide side);
@@ -138,9 +210,14 @@ class CollisionChecker {
     obstacles_ = std::move(obstacles);
   }
   const std::shared_ptr<const ObstacleMap>& obstacles() const { return obstacles_; }
+  // Regions of the map some links may touch (empty: none).
+  void set_allowed_contacts(std::vector<AllowedContact> allowed) { allowed_ = std::move(allowed); }
+  const std::vector<AllowedContact>& allowed_contacts() const { return allowed_; }
 
   // First contact of the planned arm at q within margin_m, or kNone.
   Contact check(const JointVector& q, double margin_m) const;
+  // The same contact, explained (slower: for refusals only).
+  ContactReport explain(const JointVector& q, double margin_m) const;
   bool valid(const JointVector& q, double margin_m) const {
     return check(q, margin_m) == Contact::kNone;
   }
@@ -160,6 +237,7 @@ class CollisionChecker {
   Box head_box_in_base_;
   Eigen::Isometry3d head_from_base_ = Eigen::Isometry3d::Identity();
   std::shared_ptr<const ObstacleMap> obstacles_;
+  std::vector<AllowedContact> allowed_;
 };
 
 }  // namespace ardop::motion

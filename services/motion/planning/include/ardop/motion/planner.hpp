@@ -9,10 +9,16 @@
 // sqrt(6) * reach / 2). Near the start and the goals (within
 // endpoint_ramp_rad) the plain margin applies, so a start touching the
 // padding (e.g. just after a grasp) is not refused.
-// Every plan respects its time budget and says why it failed. Offline code
+// Allowed contacts (PlanOptions::allowed_contacts) apply to every check of the
+// plan: start, goals, search, smoothing and timing.
+// Every plan respects its time budget and says why it failed, naming what the
+// start or goal touches and by how much. OMPL's random numbers are seeded
+// once per process (PlannerParams::random_seed), so a process answering the
+// same requests in the same order plans the same paths. Offline code
 // (allocates, may take milliseconds); no I/O.
 #pragma once
 
+#include <chrono>
 #include <memory>
 #include <string>
 #include <vector>
@@ -41,12 +47,18 @@ struct PlannerParams {
   double motion_step_rad = 0.01;       // rad, joint-space spacing of edge checks
   double endpoint_ramp_rad = 0.2;      // rad, around start and goals only margin_m applies
   int smoothing_steps = 3;             // B-spline smoothing passes
+  // OMPL's global seed, set by the first MotionPlanner of the process (OMPL
+  // allows it only once, before any random number is drawn); 0 = OMPL's own.
+  unsigned random_seed = 1;
 };
 
 struct PlanOptions {
   double time_budget_s = 0.0;   // s; 0 = default_time_budget_s
   double velocity_scale = 1.0;  // 0 < scale <= 1 of the joint velocity limits
   bool avoid_obstacles = true;  // check the OctoMap (self and body always)
+  // Regions of the OctoMap some links may touch (e.g. the grasped object and
+  // the table under it); everything else is still avoided.
+  std::vector<AllowedContact> allowed_contacts;
 };
 
 struct PlanOutput {
@@ -59,6 +71,7 @@ struct PlanOutput {
   bool direct = false;                     // the straight joint-space line was free
   bool spline = false;                     // timed as a spline (else stopping at waypoints)
   Contact contact = Contact::kNone;        // what the start or goal touches when refused
+  ContactReport contact_report;            // the same, explained
   std::string message;                     // one human line when not kOk
 };
 
@@ -94,13 +107,35 @@ class MotionPlanner {
 
   // The checker of one arm with the world of the last plan (margins as in params).
   const CollisionChecker& checker(ArmSide side) const;
-  // Prepares the checker of `side` for `state` and returns it.
+  // Prepares the checker of `side` for `state` (the map if avoid_obstacles,
+  // no allowed contacts) and returns it.
   CollisionChecker& prepare(ArmSide side, const RobotState& state, bool avoid_obstacles);
+  // The same with the map and allowed contacts of `options`.
+  CollisionChecker& prepare(ArmSide side, const RobotState& state, const PlanOptions& options);
   const PlannerParams& params() const { return params_; }
   double padding_m() const { return padding_m_; }
 
  private:
   struct ArmPlanning;
+  using Clock = std::chrono::steady_clock;
+  // The budget and velocity scale of a request, or why they are refused.
+  PlanResult read_options(const PlanOptions& options, double& budget_s, double& scale,
+                          PlanOutput& out) const;
+  // Checks start and goals; the goals within the limits and collision-free.
+  PlanResult check_endpoints(const CollisionChecker& c, const JointVector& start,
+                             const std::vector<JointVector>& goals,
+                             std::vector<JointVector>& free_goals, PlanOutput& out) const;
+  // The straight joint-space line to the first goal it reaches free, if any.
+  bool direct_path(ArmPlanning& arm, const JointVector& start,
+                   const std::vector<JointVector>& goals, std::vector<JointVector>& path) const;
+  // RRT-Connect, shortcutting and smoothing within what is left of the budget.
+  PlanResult search_path(ArmPlanning& arm, const JointVector& start,
+                         const std::vector<JointVector>& goals, double budget_s,
+                         Clock::time_point t0, std::vector<JointVector>& path,
+                         PlanOutput& out) const;
+  // Times the path and fills the output.
+  PlanResult finish(const CollisionChecker& c, const std::vector<JointVector>& path, double scale,
+                    Clock::time_point t0, PlanOutput& out) const;
   // Times a checked path into out.trajectory (spline if it verifies, else stop-and-go).
   bool time_path(const CollisionChecker& c, const std::vector<JointVector>& path,
                  double velocity_scale, PlanOutput& out) const;
