@@ -10,6 +10,7 @@
 #include <random>
 
 #include "ardop/experiments/pick_place.hpp"
+#include "ardop/scene/scene.hpp"
 
 namespace {
 
@@ -17,10 +18,15 @@ using namespace ardop;
 using namespace ardop::experiments::pick_place;
 using motion::ArmKinematics;
 
-constexpr double kTableTopZ_m =
-    -0.81;  // the default scene's table (config/scenes/pick_and_place.yaml)
-constexpr double kBallRadius_m = 0.03;
-constexpr double kCupHeight_m = 0.06;
+// The default scene of the experiment: table height, ball and cup sizes.
+const scene::Scene& default_scene() {
+  static const scene::Scene s =
+      scene::load_scene(std::string(ARDOP_SOURCE_DIR) + "/config/scenes/pick_and_place.yaml");
+  return s;
+}
+const double kTableTopZ_m = default_scene().table->top_z;
+const double kBallRadius_m = default_scene().ball->radius;
+const double kCupHeight_m = default_scene().cup->height;
 
 const RobotDescription& robot() {
   static const RobotDescription r = load_robot_description(ARDOP_ROBOT_DESCRIPTION);
@@ -79,13 +85,25 @@ TEST(PickPlace, HandoverIsReachedByBothArmsFromTheirOwnSides) {
   EXPECT_GT(h.right.at.approach.y(), 0);
 }
 
-TEST(PickPlace, PapersDefaultSceneIsPlannedStraightDown) {
-  const Scene scene{{0.35, 0.25, -0.78}, kBallRadius_m, {0.35, -0.25, -0.75}, kTableTopZ_m};
+TEST(PickPlace, DefaultScenePlacementIsPlanned) {
+  const auto& s = default_scene();
+  const Scene scene{s.ball->center, s.ball->radius, s.cup->rim_center(), s.table->top_z};
   const PlanResult result = planner().plan(scene);
   ASSERT_TRUE(result.plan) << result.reason;
   expect_approach(result.plan->grasp, "grasp", kTableTopZ_m);
   expect_approach(result.plan->drop, "drop", kTableTopZ_m);
-  EXPECT_EQ(result.plan->grasp.at.approach, Eigen::Vector3d(0, 0, -1));
+  EXPECT_EQ(result.plan->grasp.at.approach.isApprox(Eigen::Vector3d(0, 0, -1)),
+            straight_down_reachable(ArmSide::kLeft, s.ball->center));
+}
+
+TEST(PickPlace, DefaultScenesHandoverStandIsReachedByBothArms) {
+  std::string why;
+  const auto h = planner().handover_at(default_scene().handover_point(), &why);
+  ASSERT_TRUE(h) << why;
+  expect_approach(h->left, "stand left", kTableTopZ_m);
+  expect_approach(h->right, "stand right", kTableTopZ_m);
+  EXPECT_FALSE(planner().handover_at(Eigen::Vector3d(1.5, 0, -0.5), &why));
+  EXPECT_NE(why.find("no pair of side approaches"), std::string::npos) << why;
 }
 
 TEST(PickPlace, RandomPlacementsGiveReachedPlansOrReasons) {

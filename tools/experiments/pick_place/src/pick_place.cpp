@@ -139,42 +139,54 @@ std::optional<Approach> PickPlacePlanner::best_approach(
   return std::nullopt;
 }
 
-std::optional<Handover> PickPlacePlanner::find_handover(std::string* reason) const {
+std::optional<Handover> PickPlacePlanner::handover_at(const Eigen::Vector3d& point,
+                                                      std::string* reason) const {
   // Each arm comes in from its own side, tilted down, mirrored about the
-  // sagittal plane; the point with the largest joint margin over both arms wins.
-  std::vector<Eigen::Vector3d> left_approaches;
+  // sagittal plane; the pair with the largest joint margin over both arms wins.
+  std::optional<Handover> best;
+  double best_margin = -1;
+  const double no_table = -1e9;  // the stand holds the ball above the table: no floor check
   for (double tilt = kTiltStep_rad; tilt < kPi / 2 - 1e-9; tilt += kTiltStep_rad) {
     for (double azimuth_deg = -150; azimuth_deg <= -30 + 1e-9; azimuth_deg += 15) {
       const double a = azimuth_deg / kRadToDeg;
-      left_approaches.push_back(Eigen::Vector3d(std::sin(tilt) * std::cos(a),
-                                                std::sin(tilt) * std::sin(a), -std::cos(tilt)));
+      const Eigen::Vector3d left_in(std::sin(tilt) * std::cos(a), std::sin(tilt) * std::sin(a),
+                                    -std::cos(tilt));
+      const Eigen::Vector3d right_in(left_in.x(), -left_in.y(), left_in.z());
+      std::string ignored;
+      const auto left = best_approach(ArmSide::kLeft, point, {left_in}, no_table, &ignored);
+      if (!left) continue;
+      const auto right = best_approach(ArmSide::kRight, point, {right_in}, no_table, &ignored);
+      if (!right) continue;
+      const double margin = std::min({left->at.limit_margin_rad, left->before.limit_margin_rad,
+                                      right->at.limit_margin_rad, right->before.limit_margin_rad});
+      if (margin > best_margin) {
+        best_margin = margin;
+        best = Handover{point, *left, *right};
+      }
     }
   }
+  if (!best) {
+    *reason = "handover " + format_point(point) +
+              ": no pair of side approaches that both arms reach within their joint limits";
+  }
+  return best;
+}
+
+std::optional<Handover> PickPlacePlanner::find_handover(std::string* reason) const {
   std::optional<Handover> best;
-  double best_margin = -1;
+  auto margin_of = [](const Handover& h) {
+    return std::min({h.left.at.limit_margin_rad, h.left.before.limit_margin_rad,
+                     h.right.at.limit_margin_rad, h.right.before.limit_margin_rad});
+  };
   const Eigen::Vector3d& lo = params_.handover_min_m;
   const Eigen::Vector3d& hi = params_.handover_max_m;
   const double step = params_.handover_step_m;
-  const double no_table = -1e9;  // the stand is above the table: no floor check here
   for (double x = lo.x(); x <= hi.x() + 1e-9; x += step) {
     for (double y = lo.y(); y <= hi.y() + 1e-9; y += step) {
       for (double z = lo.z(); z <= hi.z() + 1e-9; z += step) {
-        const Eigen::Vector3d point(x, y, z);
-        for (const auto& left_in : left_approaches) {
-          const Eigen::Vector3d right_in(left_in.x(), -left_in.y(), left_in.z());
-          std::string ignored;
-          const auto left = best_approach(ArmSide::kLeft, point, {left_in}, no_table, &ignored);
-          if (!left) continue;
-          const auto right = best_approach(ArmSide::kRight, point, {right_in}, no_table, &ignored);
-          if (!right) continue;
-          const double margin =
-              std::min({left->at.limit_margin_rad, left->before.limit_margin_rad,
-                        right->at.limit_margin_rad, right->before.limit_margin_rad});
-          if (margin > best_margin) {
-            best_margin = margin;
-            best = Handover{point, *left, *right};
-          }
-        }
+        std::string ignored;
+        const auto candidate = handover_at(Eigen::Vector3d(x, y, z), &ignored);
+        if (candidate && (!best || margin_of(*candidate) > margin_of(*best))) best = candidate;
       }
     }
   }

@@ -86,6 +86,9 @@ class PickPlacePlanner {
   // description leaves no point both arms reach (then plan() says so).
   const std::optional<Handover>& handover() const { return handover_; }
   PlanResult plan(const Scene& scene) const;
+  // Approaches of both arms to a given handover point (e.g. a scene's stand),
+  // the largest joint margin over both arms; reason on failure.
+  std::optional<Handover> handover_at(const Eigen::Vector3d& point_m, std::string* reason) const;
 
   // The best approach of `arm` to a point, most downward first; reason on failure.
   std::optional<Approach> best_approach(ArmSide arm, const Eigen::Vector3d& point_m,
