@@ -1,0 +1,216 @@
+// ardop-replay LOG: the log-replay regression check of one process. It reads
+// a recorded LCM log (lcm::LogFile), sends the messages of the --inputs
+// channels to the bus in the log's order, waits after each for the answers
+// the log recorded after it on the --outputs channels, and compares every
+// answer field by field (decoded from the message catalogue) with the recorded
+// one, within --tolerance. It prints the channel, log time, message number and
+// field of the first difference with both values, the number of differing
+// messages per channel, and exits 0 only if everything agreed.
+//
+// Run it on an isolated bus (tools/netns-run) with a fresh instance of the
+// process under test; it refuses to send motion commands (ARDOP_TRAJECTORY,
+// ARDOP_JOINT_TARGET, ARDOP_ARM) unless --allow-motion-commands is given.
+//
+//   ardop-replay tests/data/motion_session.lcm
+//     --inputs ARDOP_JOINT_STATE,ARDOP_IK_REQUEST,ARDOP_PLAN_REQUEST
+//     --outputs ARDOP_IK_RESPONSE,ARDOP_PLAN_RESPONSE --tolerance utime=ignore
+#include <cstdio>
+#include <lcm/lcm-cpp.hpp>
+#include <map>
+#include <set>
+
+#include "ardop/replay/compare.hpp"
+#include "ardop/runtime/node.hpp"
+#include "ardop/spy/catalogue.hpp"
+
+namespace {
+
+using namespace ardop;
+using ardop::runtime::Node;
+
+std::vector<std::string> split(const std::string& text) {
+  std::vector<std::string> items;
+  size_t start = 0;
+  while (start <= text.size()) {
+    size_t comma = text.find(',', start);
+    if (comma == std::string::npos) comma = text.size();
+    if (comma > start) items.push_back(text.substr(start, comma - start));
+    start = comma + 1;
+  }
+  return items;
+}
+
+std::vector<replay::Event> read_log(const std::string& path) {
+  lcm::LogFile log(path, "r");
+  if (!log.good()) throw runtime::StartupError(path + ": cannot open the LCM log");
+  std::vector<replay::Event> events;
+  for (const lcm::LogEvent* e = log.readNextEvent(); e != nullptr; e = log.readNextEvent()) {
+    const auto* bytes = static_cast<const uint8_t*>(e->data);
+    events.push_back({e->channel, e->timestamp, std::vector<uint8_t>(bytes, bytes + e->datalen)});
+  }
+  return events;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  runtime::CommandLine cli("ardop-replay",
+                           "Feeds a log's input channels to the running process under test and "
+                           "compares what it publishes with the log.");
+  cli.set_positional_usage("LOG", 1, 1);
+  std::string inputs_text, outputs_text, tolerance_text;
+  double default_abs = 0;
+  double timeout_s = 10;
+  double settle_s = 0.5;
+  bool allow_motion = false;
+  cli.add_option("--inputs", &inputs_text, "channels to send, in log order (a,b,...)");
+  cli.add_option("--outputs", &outputs_text, "channels to compare (a,b,...)");
+  cli.add_option("--tolerance", &tolerance_text, "FIELD=ignore|NUMBER,... per field");
+  cli.add_option("--default-tolerance", &default_abs, "absolute tolerance of every other number");
+  cli.add_option("--timeout", &timeout_s, "s to wait for the answers to one input");
+  cli.add_option("--settle", &settle_s, "s to wait for unexpected extra answers at the end");
+  cli.add_flag("--allow-motion-commands", &allow_motion,
+               "also send ARDOP_TRAJECTORY, ARDOP_JOINT_TARGET and ARDOP_ARM");
+  return runtime::run_process(cli, argc, argv, [&](Node& node) {
+    const auto inputs = split(inputs_text), outputs = split(outputs_text);
+    if (inputs.empty() || outputs.empty()) {
+      throw runtime::StartupError("--inputs and --outputs must each name at least one channel");
+    }
+    for (const auto& channel : inputs) {
+      if (!allow_motion &&
+          (channel == runtime::channels::kTrajectory ||
+           channel == runtime::channels::kJointTarget || channel == runtime::channels::kArm)) {
+        throw runtime::StartupError("--inputs " + channel +
+                                    " would move a robot on this bus; pass "
+                                    "--allow-motion-commands on an isolated bus only");
+      }
+    }
+    const replay::Tolerances tolerances = replay::Tolerances::parse(tolerance_text, default_abs);
+    const spy::Schema schema = spy::parse_schema(spy::embedded_catalogue());
+    const std::string path = cli.positional()[0];
+    const replay::Schedule schedule = replay::make_schedule(read_log(path), inputs, outputs);
+    if (schedule.inputs.empty()) throw runtime::StartupError(path + ": no message on the inputs");
+    const int64_t log_start_us = schedule.inputs.front().log_utime;
+    size_t expected_total = 0;
+    for (const auto& [channel, events] : schedule.outputs) expected_total += events.size();
+    std::printf("%s: %zu inputs, %zu recorded outputs; tolerances: %s\n", path.c_str(),
+                schedule.inputs.size(), expected_total, tolerances.describe().c_str());
+
+    std::map<std::string, std::vector<std::vector<uint8_t>>> received;
+    for (const auto& channel : outputs) {
+      received[channel];
+      node.subscribe_raw("^" + channel + "$",
+                         [&received](const lcm::ReceiveBuffer& buffer, const std::string& ch) {
+                           const auto* bytes = static_cast<const uint8_t*>(buffer.data);
+                           received[ch].emplace_back(bytes, bytes + buffer.data_size);
+                           return true;
+                         });
+    }
+    node.set_state(heartbeat_t::STATE_RUNNING, "replaying " + path);
+
+    std::map<std::string, size_t> compared, differing;
+    bool first_reported = false;
+    int failures = 0;
+    auto report = [&](const std::string& line) {
+      if (!first_reported) {
+        std::printf("first difference: %s\n", line.c_str());
+        first_reported = true;
+      }
+      ++failures;
+    };
+    // Compares every answer that arrived and has a recorded counterpart.
+    auto compare_new = [&] {
+      for (auto& [channel, messages] : received) {
+        const auto& recorded = schedule.outputs.count(channel) != 0 ? schedule.outputs.at(channel)
+                                                                    : std::vector<replay::Event>{};
+        for (size_t& i = compared[channel]; i < messages.size() && i < recorded.size(); ++i) {
+          const replay::Event& old = recorded[i];
+          char where[160];
+          std::snprintf(where, sizeof where, "%s message %zu (log time %.3f s)", channel.c_str(),
+                        i + 1, (old.log_utime - log_start_us) * 1e-6);
+          spy::DecodedMessage a, b;
+          const auto sa = spy::decode_message(schema, old.data.data(), old.data.size(), &a);
+          const auto sb = spy::decode_message(schema, messages[i].data(), messages[i].size(), &b);
+          if (sa != spy::DecodeStatus::kOk || sb != spy::DecodeStatus::kOk) {
+            ++differing[channel];
+            report(std::string(where) + ": cannot decode (recorded: " + spy::to_string(sa) +
+                   ", replayed: " + spy::to_string(sb) + ")");
+            continue;
+          }
+          if (a.type != b.type) {
+            ++differing[channel];
+            report(std::string(where) + ": type " + a.type->full_name + " became " +
+                   b.type->full_name);
+            continue;
+          }
+          if (const auto d = replay::first_difference(a.value, b.value, tolerances)) {
+            ++differing[channel];
+            char tolerance[48] = "";
+            if (d->tolerance > 0)
+              std::snprintf(tolerance, sizeof tolerance, " (tolerance %g)", d->tolerance);
+            report(std::string(where) + ", " + a.type->full_name + " field " +
+                   (d->field.empty() ? "(whole)" : d->field) + ": recorded " + d->recorded +
+                   ", replayed " + d->replayed + tolerance);
+          }
+        }
+      }
+    };
+
+    for (const replay::Step& step : schedule.steps) {
+      const replay::Event& input = schedule.inputs[step.input];
+      node.lcm().publish(input.channel, input.data.data(),
+                         static_cast<unsigned>(input.data.size()));
+      const auto deadline = Node::Clock::now() + std::chrono::duration_cast<Node::Clock::duration>(
+                                                     std::chrono::duration<double>(timeout_s));
+      auto answered = [&] {
+        for (const auto& [channel, count] : step.outputs_done) {
+          if (received[channel].size() < count) return false;
+        }
+        return true;
+      };
+      // Drain once even when nothing is expected, so answers stay in order.
+      node.spin_once(0.0);
+      while (!answered() && Node::Clock::now() < deadline && node.spin_once(0.01)) {
+      }
+      if (node.stopping()) return 1;
+      if (!answered()) {
+        for (const auto& [channel, count] : step.outputs_done) {
+          if (received[channel].size() >= count) continue;
+          const replay::Event& missing = schedule.outputs.at(channel)[received[channel].size()];
+          char line[200];
+          std::snprintf(line, sizeof line,
+                        "%s message %zu (log time %.3f s): no answer within %.1f s of input %zu "
+                        "(%s)",
+                        channel.c_str(), received[channel].size() + 1,
+                        (missing.log_utime - log_start_us) * 1e-6, timeout_s, step.input + 1,
+                        input.channel.c_str());
+          report(line);
+          ++differing[channel];
+          break;
+        }
+        break;  // the process under test is stuck or dead: later answers mean nothing
+      }
+      compare_new();
+    }
+    const auto settle_until =
+        Node::Clock::now() +
+        std::chrono::duration_cast<Node::Clock::duration>(std::chrono::duration<double>(settle_s));
+    while (Node::Clock::now() < settle_until && node.spin_once(0.02)) {
+    }
+    compare_new();
+    for (const auto& [channel, messages] : received) {
+      const size_t recorded =
+          schedule.outputs.count(channel) ? schedule.outputs.at(channel).size() : 0;
+      if (messages.size() > recorded) {
+        report(channel + ": " + std::to_string(messages.size()) + " messages published, " +
+               std::to_string(recorded) + " recorded");
+      }
+      std::printf("%s: %zu recorded, %zu replayed, %zu differ\n", channel.c_str(), recorded,
+                  messages.size(), differing[channel]);
+    }
+    std::printf("replay: %s\n", failures == 0
+                                    ? "all outputs agree with the log"
+                                    : (std::to_string(failures) + " difference(s)").c_str());
+    return failures == 0 ? 0 : 1;
+  });
+}
