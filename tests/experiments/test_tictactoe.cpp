@@ -4,6 +4,7 @@
 // the simulated opponents behave as specified.
 #include <gtest/gtest.h>
 
+#include <cstdio>
 #include <functional>
 
 #include "ardop/experiments/tictactoe.hpp"
@@ -71,6 +72,8 @@ void explore(const Board& board, Mark turn, Tally& tally) {
 TEST(TicTacToe, PerfectXNeverLosesAgainstAnyOpponentLineWhenXStarts) {
   Tally tally;
   explore(Board(), Mark::kX, tally);
+  std::printf("X first: %ld opponent lines, X wins %ld, draws %ld, O wins %ld\n", tally.games,
+              tally.x_wins, tally.draws, tally.o_wins);
   EXPECT_EQ(tally.o_wins, 0);
   EXPECT_GT(tally.games, 0);
   EXPECT_GT(tally.x_wins, tally.draws);  // most O lines are mistakes X punishes
@@ -79,6 +82,8 @@ TEST(TicTacToe, PerfectXNeverLosesAgainstAnyOpponentLineWhenXStarts) {
 TEST(TicTacToe, PerfectXNeverLosesAgainstAnyOpponentLineWhenOStarts) {
   Tally tally;
   explore(Board(), Mark::kO, tally);
+  std::printf("O first: %ld opponent lines, X wins %ld, draws %ld, O wins %ld\n", tally.games,
+              tally.x_wins, tally.draws, tally.o_wins);
   EXPECT_EQ(tally.o_wins, 0);
   EXPECT_GT(tally.x_wins, 0);
   EXPECT_GT(tally.draws, 0);
