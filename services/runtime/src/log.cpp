@@ -9,6 +9,8 @@
 #include <cstring>
 #include <ctime>
 
+#include "ardop/runtime/clock.hpp"
+
 namespace ardop::runtime {
 namespace {
 
@@ -45,14 +47,12 @@ void set_log_level(LogLevel level) {
 }
 
 int64_t now_utime() {
-  return std::chrono::duration_cast<std::chrono::microseconds>(
-             std::chrono::system_clock::now().time_since_epoch())
-      .count();
+  return runtime_clock().now_utime();
 }
 
 void vlog(LogLevel level, const char* format, va_list args) {
   if (level < g_level) return;
-  const int64_t utime = now_utime();
+  const int64_t utime = wall_utime();  // log stamps stay wall time under --sim-time
   const std::time_t seconds = static_cast<std::time_t>(utime / 1000000);
   std::tm tm{};
   gmtime_r(&seconds, &tm);
