@@ -130,6 +130,31 @@ dynamics:
   stall_torque_kgcm: 35        # per motor; S1 has two (stall_torque_motors)
   efficiency: 0.7              # eta
   worst_case_factor: 1.75      # torque margin of the worst-case analysis
+  # The paper names no servo speed. 0.17 s per 60 degrees at no load is the
+  # datasheet speed of the common 35 kg·cm hobby servos at 6-7 V; the simulator
+  # moves every servo at most this fast (the trajectory limits above stay well below).
+  servo_no_load_speed: pi/3/0.17   # rad/s
+  # A hobby servo's controller drives at full speed until close to its target,
+  # then proportionally: speed = gain x error. 30/s puts the proportional band at
+  # about 12 degrees, the few-degree settling of such servos under load.
+  servo_position_gain: 30          # 1/s
+  # The paper does not weigh the Kinect on the pan-tilt head; a Kinect v1 without
+  # its stand weighs about 0.44 kg (the head servos carry it in the simulator).
+  kinect_mass: 0.44                # kg
+
+# The parallel gripper (paper Fig. 5: a servo opening two fingers), for the
+# simulator. The paper gives no dimensions; these fit its objects: fully open
+# (the gripper joint's upper position limit) the fingers stand 9 cm apart, enough
+# for the 7 cm O token and the 6 cm ball; 0 = closed. The finger pads are centred
+# on the end-effector frame origin (the grasp point) and reach gripper_extension
+# beyond it; the fingers move along the end-effector frame's y axis.
+gripper:
+  mass: 0.1               # kg, servo (64 g) and fingers; counts towards payload_mass
+  open_gap: 0.09          # m between the finger pads at the upper position limit
+  finger_length: 0.06     # m along the approach axis
+  finger_width: 0.03      # m
+  finger_thickness: 0.01  # m
+  horn_radius: 0.02       # m, servo horn to finger: finger force = torque / radius
 
 # Kinect v1 colour and depth (registered), 640x480. Intrinsics are the
 # well-known factory values; the real robot's calibration replaces them.

@@ -48,6 +48,8 @@ TEST(Description, LoadsTheShippedFile) {
   EXPECT_EQ(robot.joints.size(), 16u);
   EXPECT_EQ(robot.joints[robot.arm(ardop::ArmSide::kLeft).joint_ids[0]].name, "left_s0");
   EXPECT_EQ(robot.joints[robot.arm(ardop::ArmSide::kRight).gripper_id].name, "right_grip");
+  EXPECT_NEAR(robot.dynamics.servo_no_load_speed, M_PI / 3 / 0.17, 1e-12);
+  EXPECT_DOUBLE_EQ(robot.gripper.open_gap, 0.09);
 }
 
 TEST(Description, DhTablesFollowTable1) {

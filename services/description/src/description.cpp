@@ -355,6 +355,18 @@ RobotDescription parse_robot_description(const std::string& yaml_text,
   d.stall_torque_kgcm = reader.positive(dyn, "dynamics", "stall_torque_kgcm");
   d.efficiency = reader.positive(dyn, "dynamics", "efficiency");
   d.worst_case_factor = reader.positive(dyn, "dynamics", "worst_case_factor");
+  d.servo_no_load_speed = reader.positive(dyn, "dynamics", "servo_no_load_speed");
+  d.servo_position_gain = reader.positive(dyn, "dynamics", "servo_position_gain");
+  d.kinect_mass = reader.positive(dyn, "dynamics", "kinect_mass");
+
+  const YAML::Node grip = reader.child(top, "", "gripper");
+  GripperDescription& g = robot.gripper;
+  g.mass = reader.positive(grip, "gripper", "mass");
+  g.open_gap = reader.positive(grip, "gripper", "open_gap", &l);
+  g.finger_length = reader.positive(grip, "gripper", "finger_length", &l);
+  g.finger_width = reader.positive(grip, "gripper", "finger_width", &l);
+  g.finger_thickness = reader.positive(grip, "gripper", "finger_thickness", &l);
+  g.horn_radius = reader.positive(grip, "gripper", "horn_radius", &l);
 
   const YAML::Node cam = reader.child(top, "", "camera");
   CameraDescription& c = robot.camera;

@@ -97,7 +97,20 @@ struct Dynamics {
   double stall_torque_kgcm;     // kg·cm per motor
   double efficiency;            // 1
   double worst_case_factor;     // 1
+  double servo_no_load_speed;   // rad/s, fastest servo motion (simulator)
+  double servo_position_gain;   // 1/s, servo speed per rad of error near the target
+  double kinect_mass;           // kg, the camera on the pan-tilt head
   double stall_torque_nm() const { return stall_torque_kgcm * kNewtonMetresPerKgCm; }  // per motor
+};
+
+// The parallel gripper (simulator): fingers move along the end-effector y axis.
+struct GripperDescription {
+  double mass;              // kg, servo and fingers
+  double open_gap;          // m between the pads at the gripper joint's upper limit
+  double finger_length;     // m along the approach axis
+  double finger_width;      // m
+  double finger_thickness;  // m
+  double horn_radius;       // m, finger force = servo torque / horn_radius
 };
 
 struct CameraDescription {
@@ -152,6 +165,7 @@ struct RobotDescription {
   std::array<int, kHeadJointCount> head_joint_ids;
   std::vector<JointDescription> joints;  // in servo channel order
   Dynamics dynamics;
+  GripperDescription gripper;
   CameraDescription camera;
   CollisionDescription collision;
   SerialDescription serial;
