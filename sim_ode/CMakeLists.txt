@@ -6,3 +6,16 @@ add_library(ardop_sim_physics physics/src/world.cpp)
 target_include_directories(ardop_sim_physics PUBLIC physics/include)
 target_link_libraries(ardop_sim_physics PUBLIC ardop_description Eigen3::Eigen
   PRIVATE ardop_kinematics PkgConfig::ODE)
+
+# ardop_sim_board: the board on the pty, by firmware/logic or by the real firmware in simavr.
+set(sim_board_sources board/src/logic_board.cpp board/src/pty_port.cpp)
+if(TARGET ardop_fw_sim)
+  list(APPEND sim_board_sources board/src/firmware_board.cpp)
+endif()
+add_library(ardop_sim_board ${sim_board_sources})
+target_include_directories(ardop_sim_board PUBLIC board/include)
+target_link_libraries(ardop_sim_board PRIVATE ardop_fw_logic ardop_fw_limits)
+if(TARGET ardop_fw_sim)
+  target_link_libraries(ardop_sim_board PRIVATE ardop_fw_sim)
+  target_compile_definitions(ardop_sim_board PUBLIC ARDOP_SIM_HAVE_FIRMWARE=1)
+endif()
