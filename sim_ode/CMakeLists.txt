@@ -19,3 +19,8 @@ if(TARGET ardop_fw_sim)
   target_link_libraries(ardop_sim_board PRIVATE ardop_fw_sim)
   target_compile_definitions(ardop_sim_board PUBLIC ARDOP_SIM_HAVE_FIRMWARE=1)
 endif()
+
+# ardop_sim_render: the Kinect's depth and colour by ray casting, and its noise model.
+add_library(ardop_sim_render render/src/renderer.cpp)
+target_include_directories(ardop_sim_render PUBLIC render/include)
+target_link_libraries(ardop_sim_render PUBLIC ardop_sim_physics ardop_description Eigen3::Eigen)

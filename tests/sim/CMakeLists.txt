@@ -3,3 +3,5 @@ ardop_gtest(test_sim_world LABEL sim SOURCES test_world.cpp
   LIBS ardop_sim_physics ardop_kinematics ardop_description)
 ardop_gtest(test_sim_board LABEL sim SOURCES test_board_link.cpp
   LIBS ardop_sim_board ardop_protocol ardop_fw_limits)
+ardop_gtest(test_sim_renderer LABEL sim SOURCES test_renderer.cpp
+  LIBS ardop_sim_render ardop_description)

@@ -1,0 +1,252 @@
+// Ray caster of the simulated Kinect. Rays are d = ((u - cx)/fx, (v - cy)/fy, 1)
+// in the optical frame, so the ray parameter t of a hit is its depth z.
+#include "ardop/sim/renderer.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace ardop::sim {
+namespace {
+
+constexpr double kNear_m = 0.02;  // closer hits are ignored (inside the camera body)
+// Background of the colour image where no primitive is hit (a dim room).
+constexpr uint8_t kBackground[3] = {48, 48, 56};
+
+struct Intrinsics {
+  int width, height;
+  double fx, fy, cx, cy;
+};
+
+// Nearest hit t > kNear_m of the local ray o + t d with the primitive, and the
+// local surface normal there. False if none.
+bool intersect(const RenderPrimitive& p, const Eigen::Vector3d& o, const Eigen::Vector3d& d,
+               double* t_out, Eigen::Vector3d* n_out) {
+  double best = std::numeric_limits<double>::infinity();
+  Eigen::Vector3d normal;
+  auto sphere_at = [&](const Eigen::Vector3d& centre, double r) {
+    const Eigen::Vector3d oc = o - centre;
+    const double a = d.squaredNorm(), b = oc.dot(d), c = oc.squaredNorm() - r * r;
+    const double disc = b * b - a * c;
+    if (disc < 0) return;
+    const double t = (-b - std::sqrt(disc)) / a;
+    if (t > kNear_m && t < best) {
+      best = t;
+      normal = (oc + t * d) / r;
+    }
+  };
+  auto cylinder_side = [&](double r, double half) {
+    const double a = d.x() * d.x() + d.y() * d.y();
+    if (a < 1e-18) return;
+    const double b = o.x() * d.x() + o.y() * d.y(), c = o.x() * o.x() + o.y() * o.y() - r * r;
+    const double disc = b * b - a * c;
+    if (disc < 0) return;
+    const double t = (-b - std::sqrt(disc)) / a;
+    if (t > kNear_m && t < best) {
+      const Eigen::Vector3d hit = o + t * d;
+      if (std::fabs(hit.z()) <= half) {
+        best = t;
+        normal = Eigen::Vector3d(hit.x() / r, hit.y() / r, 0.0);
+      }
+    }
+  };
+  switch (p.shape) {
+    case ShapeKind::kSphere:
+      sphere_at(Eigen::Vector3d::Zero(), p.size.x());
+      break;
+    case ShapeKind::kBox: {
+      const Eigen::Vector3d half = 0.5 * p.size;
+      double t_near = -std::numeric_limits<double>::infinity();
+      double t_far = std::numeric_limits<double>::infinity();
+      int axis = -1;
+      double sign = 1.0;
+      for (int k = 0; k < 3; ++k) {
+        if (std::fabs(d[k]) < 1e-15) {
+          if (std::fabs(o[k]) > half[k]) return false;
+          continue;
+        }
+        double t1 = (-half[k] - o[k]) / d[k], t2 = (half[k] - o[k]) / d[k];
+        double s = -1.0;
+        if (t1 > t2) {
+          std::swap(t1, t2);
+          s = 1.0;
+        }
+        if (t1 > t_near) {
+          t_near = t1;
+          axis = k;
+          sign = s;
+        }
+        t_far = std::min(t_far, t2);
+      }
+      if (axis >= 0 && t_near <= t_far && t_near > kNear_m) {
+        best = t_near;
+        normal = Eigen::Vector3d::Zero();
+        normal[axis] = sign;
+      }
+      break;
+    }
+    case ShapeKind::kCylinder: {
+      const double r = p.size.x(), half = 0.5 * p.size.y();
+      cylinder_side(r, half);
+      if (std::fabs(d.z()) > 1e-15) {
+        for (double cap : {-half, half}) {
+          const double t = (cap - o.z()) / d.z();
+          if (t > kNear_m && t < best) {
+            const Eigen::Vector3d hit = o + t * d;
+            if (hit.x() * hit.x() + hit.y() * hit.y() <= r * r) {
+              best = t;
+              normal = Eigen::Vector3d(0, 0, cap > 0 ? 1.0 : -1.0);
+            }
+          }
+        }
+      }
+      break;
+    }
+    case ShapeKind::kCapsule: {
+      const double r = p.size.x(), half = 0.5 * p.size.y();
+      cylinder_side(r, half);
+      sphere_at(Eigen::Vector3d(0, 0, half), r);
+      sphere_at(Eigen::Vector3d(0, 0, -half), r);
+      break;
+    }
+    case ShapeKind::kCup:
+      break;  // the world hands cups over as their parts
+  }
+  if (!std::isfinite(best)) return false;
+  *t_out = best;
+  *n_out = normal;
+  return true;
+}
+
+double bounding_radius(const RenderPrimitive& p) {
+  switch (p.shape) {
+    case ShapeKind::kSphere:
+      return p.size.x();
+    case ShapeKind::kBox:
+      return 0.5 * p.size.norm();
+    case ShapeKind::kCylinder:
+      return std::hypot(p.size.x(), 0.5 * p.size.y());
+    case ShapeKind::kCapsule:
+      return p.size.x() + 0.5 * p.size.y();
+    case ShapeKind::kCup:
+      return 0.0;
+  }
+  return 0.0;
+}
+
+// Casts every pixel; z_m is +inf where nothing is hit, cos_incidence in [0, 1].
+void cast(const std::vector<RenderPrimitive>& primitives,
+          const Eigen::Isometry3d& base_from_optical, const Intrinsics& in, bool skip_camera_body,
+          std::vector<float>* z_m, std::vector<float>* cos_incidence, std::vector<uint8_t>* rgb) {
+  const size_t n = static_cast<size_t>(in.width) * in.height;
+  z_m->assign(n, std::numeric_limits<float>::infinity());
+  cos_incidence->assign(n, 0.0f);
+  rgb->resize(3 * n);
+  for (size_t i = 0; i < n; ++i) std::copy(kBackground, kBackground + 3, rgb->begin() + 3 * i);
+  const Eigen::Isometry3d optical_from_base = base_from_optical.inverse();
+  for (const RenderPrimitive& p : primitives) {
+    if (skip_camera_body && p.camera_body) continue;
+    const Eigen::Isometry3d T = optical_from_base * p.pose;  // primitive in the optical frame
+    const Eigen::Vector3d c = T.translation();
+    const double R = bounding_radius(p);
+    if (c.z() + R < kNear_m) continue;  // behind the camera
+    int u0 = 0, u1 = in.width - 1, v0 = 0, v1 = in.height - 1;
+    if (c.z() - R > kNear_m) {
+      // Any point of the bounding sphere has x/z between the corner ratios.
+      const double zn = c.z() - R, zf = c.z() + R;
+      const double xmin = std::min((c.x() - R) / zn, (c.x() - R) / zf);
+      const double xmax = std::max((c.x() + R) / zn, (c.x() + R) / zf);
+      const double ymin = std::min((c.y() - R) / zn, (c.y() - R) / zf);
+      const double ymax = std::max((c.y() + R) / zn, (c.y() + R) / zf);
+      u0 = std::max(u0, static_cast<int>(std::floor(in.cx + in.fx * xmin)));
+      u1 = std::min(u1, static_cast<int>(std::ceil(in.cx + in.fx * xmax)));
+      v0 = std::max(v0, static_cast<int>(std::floor(in.cy + in.fy * ymin)));
+      v1 = std::min(v1, static_cast<int>(std::ceil(in.cy + in.fy * ymax)));
+      if (u0 > u1 || v0 > v1) continue;
+    }
+    const Eigen::Matrix3d Rt = T.linear().transpose();
+    const Eigen::Vector3d o = -(Rt * c);  // camera centre in the primitive's frame
+    const Eigen::Vector3d du = Rt.col(0) / in.fx, dv = Rt.col(1) / in.fy;
+    const Eigen::Vector3d d0 = Rt * Eigen::Vector3d(-in.cx / in.fx, -in.cy / in.fy, 1.0);
+    for (int v = v0; v <= v1; ++v) {
+      const Eigen::Vector3d row = d0 + v * dv;
+      for (int u = u0; u <= u1; ++u) {
+        const Eigen::Vector3d d = row + u * du;
+        double t;
+        Eigen::Vector3d normal;
+        const size_t i = static_cast<size_t>(v) * in.width + u;
+        if (!intersect(p, o, d, &t, &normal) || t >= (*z_m)[i]) continue;
+        (*z_m)[i] = static_cast<float>(t);
+        const double cos_in = std::fabs(normal.dot(d)) / d.norm();
+        (*cos_incidence)[i] = static_cast<float>(cos_in);
+        // Headlight shading: surfaces facing the camera are brightest.
+        const double shade = 0.35 + 0.65 * cos_in;
+        for (int k = 0; k < 3; ++k) {
+          (*rgb)[3 * i + k] = static_cast<uint8_t>(std::lround(p.color_rgb[k] * shade));
+        }
+      }
+    }
+  }
+}
+
+}  // namespace
+
+double KinectV1Noise::sigma_m(double z_m, double theta_rad) const {
+  const double dz = z_m - 0.4;
+  const double grazing = M_PI / 2 - theta_rad;
+  double sigma = sigma_at_0_4m_m + sigma_quadratic_m * dz * dz;
+  if (grazing > 1e-3) {
+    sigma += grazing_term_m / std::sqrt(std::max(z_m, 1e-3)) * theta_rad * theta_rad /
+             (grazing * grazing);
+  }
+  return sigma;
+}
+
+double KinectV1Noise::quantise_m(double z_m, double fx_px) const {
+  const double fb = fx_px * baseline_m;  // px·m
+  const double disparity = fb / z_m;
+  const double stepped =
+      std::max(disparity_step_px, std::round(disparity / disparity_step_px) * disparity_step_px);
+  return fb / stepped;
+}
+
+Renderer::Renderer(const CameraDescription& camera, uint64_t seed) : camera_(camera), rng_(seed) {}
+
+void Renderer::render(const std::vector<RenderPrimitive>& primitives,
+                      const Eigen::Isometry3d& base_from_optical, Frame* frame) {
+  const Intrinsics in{camera_.width, camera_.height, camera_.fx,
+                      camera_.fy,    camera_.cx,     camera_.cy};
+  frame->width = in.width;
+  frame->height = in.height;
+  cast(primitives, base_from_optical, in, true, &z_m_, &cos_incidence_, &frame->rgb);
+  frame->depth_mm.assign(z_m_.size(), 0);
+  std::normal_distribution<double> unit(0.0, 1.0);
+  for (size_t i = 0; i < z_m_.size(); ++i) {
+    double z = z_m_[i];
+    if (!std::isfinite(z)) continue;
+    if (noise_.enabled) {
+      const double theta = std::acos(std::clamp<double>(cos_incidence_[i], 0.0, 1.0));
+      if (theta > noise_.max_incidence_rad) continue;
+      z = noise_.quantise_m(z + noise_.sigma_m(z, theta) * unit(rng_), camera_.fx);
+    }
+    if (z < camera_.depth_min || z > camera_.depth_max) continue;
+    frame->depth_mm[i] = static_cast<uint16_t>(std::lround(z * 1000.0));
+  }
+}
+
+void Renderer::render_view(const std::vector<RenderPrimitive>& primitives,
+                           const Eigen::Isometry3d& base_from_optical, int width, int height,
+                           double f_px, bool skip_camera_body, Frame* frame) {
+  const Intrinsics in{width, height, f_px, f_px, 0.5 * (width - 1), 0.5 * (height - 1)};
+  std::vector<float> z, cos_in;
+  frame->width = width;
+  frame->height = height;
+  cast(primitives, base_from_optical, in, skip_camera_body, &z, &cos_in, &frame->rgb);
+  frame->depth_mm.assign(z.size(), 0);
+  for (size_t i = 0; i < z.size(); ++i) {
+    if (std::isfinite(z[i]))
+      frame->depth_mm[i] = static_cast<uint16_t>(std::min(65535.0, z[i] * 1000.0));
+  }
+}
+
+}  // namespace ardop::sim
