@@ -263,6 +263,28 @@ void fill_sample(ardop::sim_clock_t* msg) {
   msg->real_time_factor = 7.25;
 }
 
+void fill_sample(ardop::sim_command_t* msg) {
+  msg->utime = kSampleUtime + 19;
+  msg->action = ardop::sim_command_t::ACTION_PLACE;
+  msg->name = "o_token_3";
+  msg->shape = ardop::sim_command_t::SHAPE_CYLINDER;
+  msg->size[0] = 0.035;
+  msg->size[1] = 0.005;
+  msg->size[2] = 0.0;
+  msg->mass = 0.01;
+  msg->color_rgb[0] = 30;
+  msg->color_rgb[1] = 90;
+  msg->color_rgb[2] = 200;
+  msg->friction = 0.8;
+  msg->position[0] = 0.4;
+  msg->position[1] = -0.05;
+  msg->position[2] = -0.8;
+  msg->orientation[0] = 1.0;
+  msg->orientation[1] = 0.0;
+  msg->orientation[2] = 0.0;
+  msg->orientation[3] = 0.0;
+}
+
 void fill_sample(ardop::sim_sync_t* msg) {
   msg->utime = kSampleUtime + 18;
   msg->process = "ardop-controller";

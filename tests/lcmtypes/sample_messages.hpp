@@ -33,6 +33,7 @@ void fill_sample(ardop::plan_request_t* msg);
 void fill_sample(ardop::plan_response_t* msg);
 void fill_sample(ardop::robot_description_t* msg);
 void fill_sample(ardop::sim_clock_t* msg);
+void fill_sample(ardop::sim_command_t* msg);
 void fill_sample(ardop::sim_ground_truth_t* msg);
 void fill_sample(ardop::sim_sync_t* msg);
 
