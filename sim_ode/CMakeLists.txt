@@ -2,9 +2,9 @@
 #   ardop_sim_physics  the world: robot from the description, servos, objects, grasp (ODE)
 pkg_check_modules(ODE REQUIRED IMPORTED_TARGET ode)
 
-add_library(ardop_sim_physics physics/src/world.cpp)
+add_library(ardop_sim_physics physics/src/world.cpp physics/src/scene_objects.cpp)
 target_include_directories(ardop_sim_physics PUBLIC physics/include)
-target_link_libraries(ardop_sim_physics PUBLIC ardop_description Eigen3::Eigen
+target_link_libraries(ardop_sim_physics PUBLIC ardop_description ardop_scene Eigen3::Eigen
   PRIVATE ardop_kinematics PkgConfig::ODE)
 
 # ardop_sim_board: the board on the pty, by firmware/logic or by the real firmware in simavr.

@@ -8,6 +8,7 @@
 
 #include "ardop/arm_statics.hpp"
 #include "ardop/motion/kinematics.hpp"
+#include "ardop/sim/scene_objects.hpp"
 #include "ardop/sim/world.hpp"
 
 namespace {
@@ -295,6 +296,71 @@ TEST(World, SameInputsGiveBitIdenticalStates) {
   const std::vector<double> a = simulate(), b = simulate();
   ASSERT_EQ(a.size(), b.size());
   for (size_t i = 0; i < a.size(); ++i) EXPECT_EQ(a[i], b[i]) << "value " << i;
+}
+
+}  // namespace
+
+namespace {
+
+TEST(SceneObjects, EveryShippedSceneSettlesWithoutObjectsFlyingOff) {
+  for (const char* file : {"pick_and_place.yaml", "tictactoe.yaml", "localization.yaml",
+                           "tabletop_box.yaml"}) {
+    SCOPED_TRACE(file);
+    const ardop::scene::Scene scene =
+        ardop::scene::load_scene(std::string(ARDOP_SOURCE_DIR) + "/config/scenes/" + file);
+    World world(robot());
+    power_all(world);
+    const std::vector<ObjectSpec> objects = ardop::sim::scene_objects(scene);
+    ASSERT_FALSE(objects.empty());
+    for (const ObjectSpec& spec : objects) {
+      ASSERT_EQ(world.add_object(spec), ardop::sim::ObjectResult::kOk) << spec.name;
+    }
+    run(world, 0.5);
+    for (const ObjectSpec& spec : objects) {
+      const double moved = (world.object_pose(spec.name).translation() - spec.pose.translation()).norm();
+      EXPECT_LT(moved, 0.005) << spec.name;
+    }
+  }
+}
+
+TEST(SceneObjects, HeldTokenHangsUntilGraspedThenMovesWithTheGripper) {
+  World world(robot());
+  power_all(world);
+  const ArmSide side = ArmSide::kLeft;
+  const auto& arm = robot().arm(side);
+  world.set_target_rad(arm.joint_ids[1], -1.2);
+  world.set_target_rad(arm.gripper_id, grip_angle_for_gap(arm, 0.05));
+  run(world, 1.0);
+  const Eigen::Isometry3d eef = world.arm_frame(side, 6);
+  ObjectSpec token;
+  token.name = "x_token";
+  token.shape = ShapeKind::kBox;
+  token.size = Eigen::Vector3d(0.03, 0.03, 0.005);
+  token.mass_kg = 0.01;
+  token.held = true;
+  token.pose = eef;  // square face across the finger gap (y6)
+  ASSERT_EQ(world.add_object(token), ardop::sim::ObjectResult::kOk);
+  run(world, 0.3);
+  EXPECT_LT((world.object_pose("x_token").translation() - eef.translation()).norm(), 1e-9);
+  world.set_target_rad(arm.gripper_id, 0.0);
+  run(world, 0.3);
+  ASSERT_EQ(world.grasped_object(side), "x_token");
+  world.set_target_rad(arm.joint_ids[1], -0.6);
+  run(world, 1.0);
+  const Eigen::Vector3d now = world.arm_frame(side, 6).translation();
+  EXPECT_LT((world.object_pose("x_token").translation() - now).norm(), 0.01);
+  EXPECT_GT((now - eef.translation()).norm(), 0.1);
+}
+
+TEST(SceneObjects, CommandLineObjectsAreParsedAndBadOnesNamed) {
+  const ObjectSpec spec = ardop::sim::parse_object_argument("ball,sphere,0.3,0.2,-0.7,0.03,0,0,0.05,230,90,20");
+  EXPECT_EQ(spec.name, "ball");
+  EXPECT_EQ(spec.shape, ShapeKind::kSphere);
+  EXPECT_DOUBLE_EQ(spec.pose.translation().y(), 0.2);
+  EXPECT_EQ(spec.color_rgb[0], 230);
+  EXPECT_THROW(ardop::sim::parse_object_argument("ball,blob,0,0,0,1,1,1,1"), std::invalid_argument);
+  EXPECT_THROW(ardop::sim::parse_object_argument("ball,box,0,0,x,1,1,1,1"), std::invalid_argument);
+  EXPECT_THROW(ardop::sim::parse_object_argument("ball,box,0,0"), std::invalid_argument);
 }
 
 }  // namespace

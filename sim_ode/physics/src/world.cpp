@@ -266,10 +266,14 @@ struct World::Impl {
       const GeomInfo* finger = k == 0 ? ia : ib;
       const GeomInfo* other = k == 0 ? ib : ia;
       if (finger->role == Role::kFinger && other->object != nullptr &&
-          other->object->body != nullptr) {
+          other->object->body != nullptr) {  // a held (kinematic) object counts: it has a body
         arms[finger->arm].touching[finger->finger] = other->object;
       }
     }
+    // A held object (kinematic) only gets contacts with movable bodies.
+    const bool a_moves = ba != nullptr && !dBodyIsKinematic(ba);
+    const bool b_moves = bb != nullptr && !dBodyIsKinematic(bb);
+    if (!a_moves && !b_moves) return;
     const double mu_a = ia->object != nullptr ? ia->object->spec.friction : 1.0;
     const double mu_b = ib->object != nullptr ? ib->object->spec.friction : 1.0;
     for (int i = 0; i < n; ++i) {
@@ -591,6 +595,10 @@ void World::step() {
           target_gap < gap - kSqueezeMargin_m) {
         arm.grasped = arm.touching[0];
         arm.grasp_gap_m = gap;
+        if (dBodyIsKinematic(arm.grasped->body)) {
+          dBodySetDynamic(arm.grasped->body);  // the human lets go once the gripper holds it
+          arm.grasped->spec.held = false;
+        }
         arm.weld = dJointCreateFixed(w.world, nullptr);
         dJointAttach(arm.weld, arm.grasped->body, arm.link[5]);
         dJointSetFixed(arm.weld);
@@ -702,6 +710,7 @@ ObjectResult World::add_object(const ObjectSpec& spec) {
       dGeomSetOffsetRotation(obj->geoms[i], r);
     }
   }
+  if (obj->body != nullptr && spec.held) dBodySetKinematic(obj->body);
   w.objects.push_back(std::move(object));
   move_object(spec.name, spec.pose);
   return ObjectResult::kOk;

@@ -46,6 +46,9 @@ struct ObjectSpec {
   Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();  // base frame
   std::array<uint8_t, 3> color_rgb{200, 200, 200};
   double friction = 1.0;  // Coulomb coefficient against everything it touches
+  // Held where it is placed (by the simulated human handing it over) until a
+  // gripper grasps it; then it is an ordinary movable object. Needs mass_kg > 0.
+  bool held = false;
 };
 
 // One renderable shape in the base frame (robot parts and objects alike).
