@@ -21,3 +21,12 @@ if(TARGET ardop-board-sim)
             ${CMAKE_SOURCE_DIR}/tools/netns-run ${CMAKE_BINARY_DIR}/tests/controller_bus_test
             ${CMAKE_BINARY_DIR} ${ARDOP_ROBOT_DESCRIPTION} --transport libserialport)
 endif()
+
+# ardop-controller --sim-time as a lock-step participant (this test is the simulator side).
+add_executable(controller_lockstep_test controller_lockstep_test.cpp)
+target_link_libraries(controller_lockstep_test PRIVATE ardop_lcmtypes PkgConfig::LCM)
+set_target_properties(controller_lockstep_test PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+add_dependencies(controller_lockstep_test ardop-controller)
+ardop_script_test(test_controller_lockstep LABEL controller TIMEOUT 120
+  COMMAND ${CMAKE_SOURCE_DIR}/tools/netns-run ${CMAKE_BINARY_DIR}/tests/controller_lockstep_test
+          ${CMAKE_BINARY_DIR} ${ARDOP_ROBOT_DESCRIPTION})
