@@ -20,6 +20,10 @@ if(TARGET ardop-board-sim)
     COMMAND env LD_PRELOAD=${CMAKE_BINARY_DIR}/tests/libpty_serialport_shim.so
             ${CMAKE_SOURCE_DIR}/tools/netns-run ${CMAKE_BINARY_DIR}/tests/controller_bus_test
             ${CMAKE_BINARY_DIR} ${ARDOP_ROBOT_DESCRIPTION} --transport libserialport)
+  # The simulated AVR runs paced to the wall clock and needs most of a core: a
+  # starved board answers late, which the controller rightly calls a lost link.
+  set_tests_properties(test_controller_board_sim test_controller_libserialport PROPERTIES
+    RUN_SERIAL TRUE)
 endif()
 
 # ardop-controller --sim-time as a lock-step participant (this test is the simulator side).
