@@ -396,6 +396,15 @@ void Node::shut_down() {
 
 int run_process(CommandLine& cli, int argc, char** argv, const std::function<int(Node&)>& body) {
   set_log_name(cli.program());
+  // Before anything slow (the description, LCM): a SIGINT/SIGTERM that comes
+  // early still ends the process cleanly (a background job of a script starts
+  // with SIGINT ignored).
+  try {
+    install_signal_handlers();
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "%s: error: %s\n", cli.program().c_str(), e.what());
+    return 1;
+  }
   if (const auto exit_code = cli.parse(argc, argv)) return *exit_code;
   std::unique_ptr<Node> node;
   try {
