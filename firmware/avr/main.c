@@ -125,7 +125,7 @@ static void every_ms(uint32_t ms) {
 
 int main(void) {
   bool outputs_on = false;
-  uint32_t last_ms = 0xFFFFFFFFu;
+  uint32_t ms = 0xFFFFFFFFu; /* the tick as of the last millisecond handled */
 
   ardop_board_init(&g_board, &kConfig, (g_reset_flags & _BV(WDRF)) != 0, 0);
   memcpy(g_written, g_board.next_half_us, sizeof(g_written));
@@ -143,13 +143,13 @@ int main(void) {
   sei();
 
   /* Each turn is short (one frame at most) and a turn with nothing to do costs a few
-   * dozen cycles: the loop wakes for every byte sent and received. */
+   * dozen cycles: the loop wakes for every byte sent and received and every servo
+   * edge interrupt. */
   for (;;) {
-    uint32_t ms;
     wdt_reset();
-    ms = now_ms();
-    if (ms != last_ms) {
-      last_ms = ms;
+    /* The tick's low byte alone (one load, atomic) tells whether a millisecond passed. */
+    if ((uint8_t)g_ms != (uint8_t)ms) {
+      ms = now_ms();
       every_ms(ms);
     }
     /* The period first, so a write below is always for the period after it. */
@@ -157,7 +157,7 @@ int main(void) {
       ardop_board_period_shows(&g_board, g_written);
       g_write_due = true;
     }
-    receive(ms);
+    if (uart_rx_pending()) receive(ms);
     if (g_write_due) write_pulses();
     /* Outputs switch only once the widths they start with are in the timers. */
     if (ardop_board_outputs_on(&g_board) != outputs_on && !g_write_due &&

@@ -41,18 +41,29 @@ void uart_init(void) {
   UCSR0B = _BV(RXEN0) | _BV(TXEN0) | _BV(RXCIE0);
 }
 
-/* One byte in: about 40 cycles, interrupts off throughout (re-enabling them early would
+/* One byte in: about 50 cycles, interrupts off throughout (re-enabling them early would
  * let a nested call store the next byte first and swap the two). The servo edge ISR
  * never waits for it: the UART interrupts are masked just before each edge.
  * Shedding: once a byte is lost (full ring, or a hardware overrun), the rest of its
- * frame is dropped too, up to and with its 0x00 delimiter, which is stored as soon as
- * there is room so the decoder counts the damaged frame once and the next frame
- * arrives whole. Under overload whole frames are lost, not bytes of many frames. */
-static uint8_t g_rx_shedding; /* ISR-only */
+ * frame is dropped too, up to its 0x00 delimiter, so under overload whole frames are
+ * lost, not bytes of many frames. The delimiter itself is never lost: if the ring is
+ * full it is stored as soon as there is room (before the next frame's bytes), so the
+ * decoder counts the damaged frame once and the next frame can still arrive whole. */
+static uint8_t g_rx_shedding;      /* ISR-only: dropping up to the next 0x00 */
+static uint8_t g_rx_delim_pending; /* ISR-only: a 0x00 waits for room in the ring */
+
+static inline bool rx_put(uint8_t byte) {
+  uint8_t head = g_uart_rx_head;
+  uint8_t next = (uint8_t)((head + 1u) & (RX_SIZE - 1u));
+  if (next == g_uart_rx_tail) return false;
+  g_rx[head] = byte;
+  g_uart_rx_head = next;
+  return true;
+}
+
 ISR(USART0_RX_vect) {
   uint8_t status = UCSR0A;
   uint8_t byte;
-  uint8_t next;
   /* Never on the hardware, but simavr 1.6 can enter this vector once more after the
    * byte was taken; reading UDR0 then would invent a 0x00 (a frame delimiter). */
   if (!(status & _BV(RXC0))) return;
@@ -61,11 +72,15 @@ ISR(USART0_RX_vect) {
     ++g_overruns;
     g_rx_shedding = 1;
   }
-  next = (uint8_t)((g_uart_rx_head + 1u) & (RX_SIZE - 1u));
-  if (next == g_uart_rx_tail) {
-    ++g_overruns;
-    g_rx_shedding = 1;
-    return;
+  if (g_rx_delim_pending) {
+    if (!rx_put(0)) {
+      if (byte != 0) { /* a 0x00 here is the same frame end again */
+        ++g_overruns;
+        g_rx_shedding = 1;
+      }
+      return;
+    }
+    g_rx_delim_pending = 0;
   }
   if (g_rx_shedding) {
     if (byte != 0) {
@@ -74,8 +89,14 @@ ISR(USART0_RX_vect) {
     }
     g_rx_shedding = 0;
   }
-  g_rx[g_uart_rx_head] = byte;
-  g_uart_rx_head = next;
+  if (!rx_put(byte)) {
+    if (byte == 0) {
+      g_rx_delim_pending = 1;
+    } else {
+      ++g_overruns;
+      g_rx_shedding = 1;
+    }
+  }
 }
 
 /* One byte out: about 40 cycles, interrupts off throughout (UDRE is level-triggered). */

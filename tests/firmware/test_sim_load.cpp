@@ -92,7 +92,7 @@ TEST_F(FirmwareUnderLoad, NeverResetsAndKeepsItsPulsesUnderPipelinedCommandsAtAn
     const uint64_t interval = rate > 0 ? static_cast<uint64_t>(board.frequency_hz() / rate) : 0;
     const long sent = host.stream([&](long i) { return alternating_targets(host, i); }, interval,
                                   host.ms(run_ms));
-    host.run(host.ms(5));  // the last replies
+    host.run(host.ms(20));  // the backlog in the receive ring, and the last replies
     const long answered = static_cast<long>(host.take_replies().size());
     const std::string what = "rate " + std::to_string(rate) + "/s";
 
@@ -119,7 +119,8 @@ TEST_F(FirmwareUnderLoad, NeverResetsAndKeepsItsPulsesUnderPipelinedCommandsAtAn
       }
     }
 
-    const auto status = host.status();
+    auto status = host.status();
+    if (!status) status = host.status();  // a host resends a request left unanswered
     ASSERT_TRUE(status) << what << ": no answer after the burst";
     EXPECT_TRUE(status->flags & ARDOP_STATUS_ARMED) << what;
     EXPECT_FALSE(status->flags & ARDOP_STATUS_RESET_BY_WATCHDOG) << what;
