@@ -14,6 +14,13 @@ build_dir=${1:-build}
 port=${ARDOP_PORT:-/dev/ttyACM0}
 hex=${ARDOP_HEX:-$build_dir/firmware/ardop_firmware.hex}
 avrdude=${AVRDUDE:-avrdude}
+# The MCU from the board header, the one place it is written.
+mcu=$(sed -n 's/^#define ARDOP_BOARD_MCU "\([a-z0-9]*\)".*/\1/p' \
+  "$(dirname "$0")/board/board_mega2560.h")
+if [[ -z "$mcu" ]]; then
+  echo "flash: no ARDOP_BOARD_MCU in firmware/board/board_mega2560.h" >&2
+  exit 1
+fi
 
 if [[ ! -f "$hex" ]]; then
   echo "flash: $hex not found; run 'make' first" >&2
@@ -28,6 +35,6 @@ if [[ ! -e "$port" ]]; then
   exit 1
 fi
 
-echo "flash: writing $hex to the ATmega2560 on $port"
+echo "flash: writing $hex to the $mcu on $port"
 # -D: the bootloader erases what it writes; a chip erase would remove the bootloader.
-exec "$avrdude" -p atmega2560 -c wiring -P "$port" -b 115200 -D -U "flash:w:$hex:i"
+exec "$avrdude" -p "$mcu" -c wiring -P "$port" -b 115200 -D -U "flash:w:$hex:i"
