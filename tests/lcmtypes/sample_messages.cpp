@@ -278,6 +278,7 @@ void fill_sample(ardop::sim_command_t* msg) {
   msg->color_rgb[1] = 90;
   msg->color_rgb[2] = 200;
   msg->friction = 0.8;
+  msg->held = true;
   msg->position[0] = 0.4;
   msg->position[1] = -0.05;
   msg->position[2] = -0.8;

@@ -303,8 +303,8 @@ TEST(World, SameInputsGiveBitIdenticalStates) {
 namespace {
 
 TEST(SceneObjects, EveryShippedSceneSettlesWithoutObjectsFlyingOff) {
-  for (const char* file : {"pick_and_place.yaml", "tictactoe.yaml", "localization.yaml",
-                           "tabletop_box.yaml"}) {
+  for (const char* file :
+       {"pick_and_place.yaml", "tictactoe.yaml", "localization.yaml", "tabletop_box.yaml"}) {
     SCOPED_TRACE(file);
     const ardop::scene::Scene scene =
         ardop::scene::load_scene(std::string(ARDOP_SOURCE_DIR) + "/config/scenes/" + file);
@@ -317,7 +317,8 @@ TEST(SceneObjects, EveryShippedSceneSettlesWithoutObjectsFlyingOff) {
     }
     run(world, 0.5);
     for (const ObjectSpec& spec : objects) {
-      const double moved = (world.object_pose(spec.name).translation() - spec.pose.translation()).norm();
+      const double moved =
+          (world.object_pose(spec.name).translation() - spec.pose.translation()).norm();
       EXPECT_LT(moved, 0.005) << spec.name;
     }
   }
@@ -353,7 +354,8 @@ TEST(SceneObjects, HeldTokenHangsUntilGraspedThenMovesWithTheGripper) {
 }
 
 TEST(SceneObjects, CommandLineObjectsAreParsedAndBadOnesNamed) {
-  const ObjectSpec spec = ardop::sim::parse_object_argument("ball,sphere,0.3,0.2,-0.7,0.03,0,0,0.05,230,90,20");
+  const ObjectSpec spec =
+      ardop::sim::parse_object_argument("ball,sphere,0.3,0.2,-0.7,0.03,0,0,0.05,230,90,20");
   EXPECT_EQ(spec.name, "ball");
   EXPECT_EQ(spec.shape, ShapeKind::kSphere);
   EXPECT_DOUBLE_EQ(spec.pose.translation().y(), 0.2);

@@ -80,10 +80,12 @@ std::vector<ObjectSpec> scene_objects(const scene::Scene& s) {
   }
   if (s.strip) {
     const scene::Strip& st = *s.strip;
-    out.push_back(box(st.name, at({st.center.x(), st.center.y(), st.top_z - 0.5 * st.thickness}, st.yaw),
+    out.push_back(box(st.name,
+                      at({st.center.x(), st.center.y(), st.top_z - 0.5 * st.thickness}, st.yaw),
                       {st.size.x(), st.size.y(), st.thickness}, 0.0, st.colour));
   }
-  for (const scene::Box& b : s.boxes) out.push_back(box(b.name, at(b.center), b.size, b.mass, b.colour));
+  for (const scene::Box& b : s.boxes)
+    out.push_back(box(b.name, at(b.center), b.size, b.mass, b.colour));
   if (s.cup) {
     const scene::Cup& c = *s.cup;
     ObjectSpec cup;
@@ -121,12 +123,18 @@ ObjectSpec parse_object_argument(const std::string& text) {
   ObjectSpec spec;
   spec.name = fields[0];
   const std::string& shape = fields[1];
-  if (shape == "sphere") spec.shape = ShapeKind::kSphere;
-  else if (shape == "box") spec.shape = ShapeKind::kBox;
-  else if (shape == "cylinder") spec.shape = ShapeKind::kCylinder;
-  else if (shape == "capsule") spec.shape = ShapeKind::kCapsule;
-  else if (shape == "cup") spec.shape = ShapeKind::kCup;
-  else throw std::invalid_argument("object '" + text + "': unknown shape '" + shape + "'");
+  if (shape == "sphere")
+    spec.shape = ShapeKind::kSphere;
+  else if (shape == "box")
+    spec.shape = ShapeKind::kBox;
+  else if (shape == "cylinder")
+    spec.shape = ShapeKind::kCylinder;
+  else if (shape == "capsule")
+    spec.shape = ShapeKind::kCapsule;
+  else if (shape == "cup")
+    spec.shape = ShapeKind::kCup;
+  else
+    throw std::invalid_argument("object '" + text + "': unknown shape '" + shape + "'");
   std::vector<double> v;
   for (size_t i = 2; i < fields.size(); ++i) {
     size_t used = 0;
@@ -137,8 +145,8 @@ ObjectSpec parse_object_argument(const std::string& text) {
       used = 0;
     }
     if (used != fields[i].size() || !std::isfinite(value)) {
-      throw std::invalid_argument("object '" + text + "': field " + std::to_string(i + 1) +
-                                  " '" + fields[i] + "' is not a number");
+      throw std::invalid_argument("object '" + text + "': field " + std::to_string(i + 1) + " '" +
+                                  fields[i] + "' is not a number");
     }
     v.push_back(value);
   }
@@ -147,7 +155,8 @@ ObjectSpec parse_object_argument(const std::string& text) {
   spec.mass_kg = v[6];
   if (v.size() == 10) {
     for (int k = 0; k < 3; ++k) {
-      if (v[7 + k] < 0 || v[7 + k] > 255) throw std::invalid_argument("object '" + text + "': colour 0..255");
+      if (v[7 + k] < 0 || v[7 + k] > 255)
+        throw std::invalid_argument("object '" + text + "': colour 0..255");
       spec.color_rgb[k] = static_cast<uint8_t>(v[7 + k]);
     }
   }

@@ -689,9 +689,11 @@ ObjectResult World::add_object(const ObjectSpec& spec) {
         const double angle = 2.0 * M_PI * i / kWallSegments;
         Eigen::Isometry3d part = identity;
         part.linear() = Eigen::AngleAxisd(angle, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+        // The walls stand on the bottom disc, so only the disc touches the table
+        // (a few contacts instead of four per wall segment).
         part.translation() = Eigen::Vector3d((radius - 0.5 * wall) * std::cos(angle),
-                                             (radius - 0.5 * wall) * std::sin(angle), 0.0);
-        add_part(dCreateBox(w.space, wall, segment, height), part);
+                                             (radius - 0.5 * wall) * std::sin(angle), 0.5 * wall);
+        add_part(dCreateBox(w.space, wall, segment, height - wall), part);
       }
       dMassSetCylinderTotal(&mass, std::max(spec.mass_kg, 1e-6), 3, radius, height);
       break;

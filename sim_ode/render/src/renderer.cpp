@@ -118,6 +118,23 @@ bool intersect(const RenderPrimitive& p, const Eigen::Vector3d& o, const Eigen::
   return true;
 }
 
+// Half extents of the primitive's bounding box in its own frame.
+Eigen::Vector3d local_half_extents(const RenderPrimitive& p) {
+  switch (p.shape) {
+    case ShapeKind::kSphere:
+      return Eigen::Vector3d::Constant(p.size.x());
+    case ShapeKind::kBox:
+      return 0.5 * p.size;
+    case ShapeKind::kCylinder:
+      return Eigen::Vector3d(p.size.x(), p.size.x(), 0.5 * p.size.y());
+    case ShapeKind::kCapsule:
+      return Eigen::Vector3d(p.size.x(), p.size.x(), 0.5 * p.size.y() + p.size.x());
+    case ShapeKind::kCup:
+      break;
+  }
+  return Eigen::Vector3d::Zero();
+}
+
 double bounding_radius(const RenderPrimitive& p) {
   switch (p.shape) {
     case ShapeKind::kSphere:
@@ -134,15 +151,91 @@ double bounding_radius(const RenderPrimitive& p) {
   return 0.0;
 }
 
+struct ScanArea {
+  int u0, u1, v0, v1;
+  Eigen::Vector3d o, d0, du, dv;  // camera centre and ray terms in the primitive's frame
+};
+
+inline bool hit_sphere(const Eigen::Vector3d& o, const Eigen::Vector3d& d,
+                       const Eigen::Vector3d& centre, double r, double* t_out,
+                       Eigen::Vector3d* n_out) {
+  const Eigen::Vector3d oc = o - centre;
+  const double a = d.squaredNorm(), b = oc.dot(d), c = oc.squaredNorm() - r * r;
+  const double disc = b * b - a * c;
+  if (disc < 0) return false;
+  const double t = (-b - std::sqrt(disc)) / a;
+  if (t <= kNear_m) return false;
+  *t_out = t;
+  *n_out = (oc + t * d) / r;
+  return true;
+}
+
+inline bool hit_box(const Eigen::Vector3d& o, const Eigen::Vector3d& d, const Eigen::Vector3d& half,
+                    double* t_out, Eigen::Vector3d* n_out) {
+  double t_near = -1e300, t_far = 1e300;
+  int axis = -1;
+  double sign = 1.0;
+  for (int k = 0; k < 3; ++k) {
+    if (std::fabs(d[k]) < 1e-15) {
+      if (std::fabs(o[k]) > half[k]) return false;
+      continue;
+    }
+    const double inv = 1.0 / d[k];
+    double t1 = (-half[k] - o[k]) * inv, t2 = (half[k] - o[k]) * inv;
+    double s = -1.0;
+    if (t1 > t2) {
+      std::swap(t1, t2);
+      s = 1.0;
+    }
+    if (t1 > t_near) {
+      t_near = t1;
+      axis = k;
+      sign = s;
+    }
+    if (t2 < t_far) t_far = t2;
+    if (t_near > t_far) return false;
+  }
+  if (axis < 0 || t_near <= kNear_m) return false;
+  *t_out = t_near;
+  *n_out = Eigen::Vector3d::Zero();
+  (*n_out)[axis] = sign;
+  return true;
+}
+
+// Tests every pixel of the area against one primitive and keeps the nearest hits.
+template <class Hit>
+void scan(const ScanArea& a, int width, const RenderPrimitive& p, std::vector<float>* z_m,
+          std::vector<float>* cos_incidence, std::vector<uint8_t>* rgb, Hit hit) {
+  for (int v = a.v0; v <= a.v1; ++v) {
+    const Eigen::Vector3d row = a.d0 + v * a.dv;
+    for (int u = a.u0; u <= a.u1; ++u) {
+      const Eigen::Vector3d d = row + u * a.du;
+      double t;
+      Eigen::Vector3d normal;
+      const size_t i = static_cast<size_t>(v) * width + u;
+      if (!hit(d, &t, &normal) || t >= (*z_m)[i]) continue;
+      (*z_m)[i] = static_cast<float>(t);
+      const double cos_in = std::fabs(normal.dot(d)) / d.norm();
+      (*cos_incidence)[i] = static_cast<float>(cos_in);
+      // Headlight shading: surfaces facing the camera are brightest.
+      const double shade = 0.35 + 0.65 * cos_in;
+      for (int k = 0; k < 3; ++k) {
+        (*rgb)[3 * i + k] = static_cast<uint8_t>(std::lround(p.color_rgb[k] * shade));
+      }
+    }
+  }
+}
+
 // Casts every pixel; z_m is +inf where nothing is hit, cos_incidence in [0, 1].
 void cast(const std::vector<RenderPrimitive>& primitives,
           const Eigen::Isometry3d& base_from_optical, const Intrinsics& in, bool skip_camera_body,
           std::vector<float>* z_m, std::vector<float>* cos_incidence, std::vector<uint8_t>* rgb) {
-  const size_t n = static_cast<size_t>(in.width) * in.height;
-  z_m->assign(n, std::numeric_limits<float>::infinity());
-  cos_incidence->assign(n, 0.0f);
-  rgb->resize(3 * n);
-  for (size_t i = 0; i < n; ++i) std::copy(kBackground, kBackground + 3, rgb->begin() + 3 * i);
+  const size_t pixel_count = static_cast<size_t>(in.width) * in.height;
+  z_m->assign(pixel_count, std::numeric_limits<float>::infinity());
+  cos_incidence->assign(pixel_count, 0.0f);
+  rgb->resize(3 * pixel_count);
+  for (size_t i = 0; i < pixel_count; ++i)
+    std::copy(kBackground, kBackground + 3, rgb->begin() + 3 * i);
   const Eigen::Isometry3d optical_from_base = base_from_optical.inverse();
   for (const RenderPrimitive& p : primitives) {
     if (skip_camera_body && p.camera_body) continue;
@@ -151,13 +244,25 @@ void cast(const std::vector<RenderPrimitive>& primitives,
     const double R = bounding_radius(p);
     if (c.z() + R < kNear_m) continue;  // behind the camera
     int u0 = 0, u1 = in.width - 1, v0 = 0, v1 = in.height - 1;
-    if (c.z() - R > kNear_m) {
-      // Any point of the bounding sphere has x/z between the corner ratios.
-      const double zn = c.z() - R, zf = c.z() + R;
-      const double xmin = std::min((c.x() - R) / zn, (c.x() - R) / zf);
-      const double xmax = std::max((c.x() + R) / zn, (c.x() + R) / zf);
-      const double ymin = std::min((c.y() - R) / zn, (c.y() - R) / zf);
-      const double ymax = std::max((c.y() + R) / zn, (c.y() + R) / zf);
+    // Screen rectangle of the primitive's local bounding box (exact for boxes):
+    // the whole image if any corner is behind the near plane.
+    const Eigen::Vector3d half = local_half_extents(p);
+    double xmin = 1e300, xmax = -1e300, ymin = 1e300, ymax = -1e300;
+    bool all_in_front = true;
+    for (int k = 0; k < 8 && all_in_front; ++k) {
+      const Eigen::Vector3d corner =
+          T * Eigen::Vector3d(k & 1 ? half.x() : -half.x(), k & 2 ? half.y() : -half.y(),
+                              k & 4 ? half.z() : -half.z());
+      if (corner.z() <= kNear_m) {
+        all_in_front = false;
+        break;
+      }
+      xmin = std::min(xmin, corner.x() / corner.z());
+      xmax = std::max(xmax, corner.x() / corner.z());
+      ymin = std::min(ymin, corner.y() / corner.z());
+      ymax = std::max(ymax, corner.y() / corner.z());
+    }
+    if (all_in_front) {
       u0 = std::max(u0, static_cast<int>(std::floor(in.cx + in.fx * xmin)));
       u1 = std::min(u1, static_cast<int>(std::ceil(in.cx + in.fx * xmax)));
       v0 = std::max(v0, static_cast<int>(std::floor(in.cy + in.fy * ymin)));
@@ -168,23 +273,26 @@ void cast(const std::vector<RenderPrimitive>& primitives,
     const Eigen::Vector3d o = -(Rt * c);  // camera centre in the primitive's frame
     const Eigen::Vector3d du = Rt.col(0) / in.fx, dv = Rt.col(1) / in.fy;
     const Eigen::Vector3d d0 = Rt * Eigen::Vector3d(-in.cx / in.fx, -in.cy / in.fy, 1.0);
-    for (int v = v0; v <= v1; ++v) {
-      const Eigen::Vector3d row = d0 + v * dv;
-      for (int u = u0; u <= u1; ++u) {
-        const Eigen::Vector3d d = row + u * du;
-        double t;
-        Eigen::Vector3d normal;
-        const size_t i = static_cast<size_t>(v) * in.width + u;
-        if (!intersect(p, o, d, &t, &normal) || t >= (*z_m)[i]) continue;
-        (*z_m)[i] = static_cast<float>(t);
-        const double cos_in = std::fabs(normal.dot(d)) / d.norm();
-        (*cos_incidence)[i] = static_cast<float>(cos_in);
-        // Headlight shading: surfaces facing the camera are brightest.
-        const double shade = 0.35 + 0.65 * cos_in;
-        for (int k = 0; k < 3; ++k) {
-          (*rgb)[3 * i + k] = static_cast<uint8_t>(std::lround(p.color_rgb[k] * shade));
-        }
-      }
+    const ScanArea area{u0, u1, v0, v1, o, d0, du, dv};
+    switch (p.shape) {
+      case ShapeKind::kSphere:
+        scan(area, in.width, p, z_m, cos_incidence, rgb,
+             [&](const Eigen::Vector3d& d, double* t, Eigen::Vector3d* n) {
+               return hit_sphere(o, d, Eigen::Vector3d::Zero(), p.size.x(), t, n);
+             });
+        break;
+      case ShapeKind::kBox:
+        scan(area, in.width, p, z_m, cos_incidence, rgb,
+             [&](const Eigen::Vector3d& d, double* t, Eigen::Vector3d* n) {
+               return hit_box(o, d, 0.5 * p.size, t, n);
+             });
+        break;
+      default:
+        scan(area, in.width, p, z_m, cos_incidence, rgb,
+             [&](const Eigen::Vector3d& d, double* t, Eigen::Vector3d* n) {
+               return intersect(p, o, d, t, n);
+             });
+        break;
     }
   }
 }
@@ -212,6 +320,22 @@ double KinectV1Noise::quantise_m(double z_m, double fx_px) const {
 
 Renderer::Renderer(const CameraDescription& camera, uint64_t seed) : camera_(camera), rng_(seed) {}
 
+double Renderer::gaussian() {
+  // Box-Muller, two deviates per pair of uniforms (std::normal_distribution is
+  // too slow for 300,000 pixels at 30 Hz); the uniforms come from rng_.
+  if (has_spare_) {
+    has_spare_ = false;
+    return spare_;
+  }
+  constexpr double kScale = 1.0 / 18446744073709551616.0;  // 2^-64
+  const double u1 = (static_cast<double>(rng_()) + 1.0) * kScale;
+  const double u2 = static_cast<double>(rng_()) * kScale;
+  const double r = std::sqrt(-2.0 * std::log(u1));
+  spare_ = r * std::sin(2.0 * M_PI * u2);
+  has_spare_ = true;
+  return r * std::cos(2.0 * M_PI * u2);
+}
+
 void Renderer::render(const std::vector<RenderPrimitive>& primitives,
                       const Eigen::Isometry3d& base_from_optical, Frame* frame) {
   const Intrinsics in{camera_.width, camera_.height, camera_.fx,
@@ -220,14 +344,14 @@ void Renderer::render(const std::vector<RenderPrimitive>& primitives,
   frame->height = in.height;
   cast(primitives, base_from_optical, in, true, &z_m_, &cos_incidence_, &frame->rgb);
   frame->depth_mm.assign(z_m_.size(), 0);
-  std::normal_distribution<double> unit(0.0, 1.0);
+  const double min_cos = std::cos(noise_.max_incidence_rad);
   for (size_t i = 0; i < z_m_.size(); ++i) {
     double z = z_m_[i];
     if (!std::isfinite(z)) continue;
     if (noise_.enabled) {
-      const double theta = std::acos(std::clamp<double>(cos_incidence_[i], 0.0, 1.0));
-      if (theta > noise_.max_incidence_rad) continue;
-      z = noise_.quantise_m(z + noise_.sigma_m(z, theta) * unit(rng_), camera_.fx);
+      if (cos_incidence_[i] < min_cos) continue;
+      const double theta = std::acos(std::min(1.0f, cos_incidence_[i]));
+      z = noise_.quantise_m(z + noise_.sigma_m(z, theta) * gaussian(), camera_.fx);
     }
     if (z < camera_.depth_min || z > camera_.depth_max) continue;
     frame->depth_mm[i] = static_cast<uint16_t>(std::lround(z * 1000.0));

@@ -68,9 +68,13 @@ class Renderer {
                           double f_px, bool skip_camera_body, Frame* frame);
 
  private:
+  double gaussian();  // standard normal deviate from rng_
+
   CameraDescription camera_;
   KinectV1Noise noise_;
   std::mt19937_64 rng_;
+  double spare_ = 0.0;
+  bool has_spare_ = false;
   std::vector<float> z_m_, cos_incidence_;
 };
 
