@@ -2,6 +2,7 @@
 // truth publication, SIM_COMMAND and the lock-step handshake.
 #include "simulator.hpp"
 
+#include <poll.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -32,6 +33,8 @@ constexpr double kMaxLockstepAdvance_s = 0.01;
 // Real time: at most this many steps are caught up per loop turn, so LCM and
 // signals are served even when the machine is too slow for real time.
 constexpr int kMaxCatchUpSteps = 50;
+// Lock-step: how long to wait for pty bytes a participant wrote before its SIM_SYNC, ms.
+constexpr int kLateBytesWait_ms = 2;
 
 std::vector<std::string> split(const std::string& text, char separator) {
   std::vector<std::string> parts;
@@ -391,6 +394,19 @@ int Simulator::run_lockstep() {
       node_.spin_once(0.001);
       if (Clock::now() - asked > std::chrono::milliseconds(2))
         publish_clock(true);  // lost datagram
+    }
+    // A participant that served a deadline may have written to the pty just before
+    // its SIM_SYNC; the kernel hands pty bytes over asynchronously, so give them
+    // a moment to arrive before the step that reads them.
+    bool served_deadline = false;
+    for (auto& [name, p] : participants_) {
+      served_deadline = served_deadline ||
+                        (p.announced_deadline_utime >= 0 && p.announced_deadline_utime <= hold);
+      p.announced_deadline_utime = p.next_deadline_utime;
+    }
+    if (served_deadline) {
+      pollfd pfd{pty_.master_fd(), POLLIN, 0};
+      ::poll(&pfd, 1, kLateBytesWait_ms);
     }
     // 3. Advance to the nearest deadline (at least one step, at most kMaxLockstepAdvance_s).
     int64_t until = hold + std::llround(kMaxLockstepAdvance_s * 1e6);

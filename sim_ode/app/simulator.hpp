@@ -50,6 +50,7 @@ class Simulator {
     int32_t pid = 0;
     int64_t done_utime = -1;
     int64_t next_deadline_utime = -1;
+    int64_t announced_deadline_utime = -1;  // next_deadline_utime as of the last advance
     runtime::Node::Clock::time_point last_heard;
     bool heard = false;
   };

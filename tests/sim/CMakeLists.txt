@@ -5,3 +5,13 @@ ardop_gtest(test_sim_board LABEL sim SOURCES test_board_link.cpp
   LIBS ardop_sim_board ardop_protocol ardop_fw_limits)
 ardop_gtest(test_sim_renderer LABEL sim SOURCES test_renderer.cpp
   LIBS ardop_sim_render ardop_description)
+# ardop-sim as a process: on its own isolated bus (tools/netns-run).
+add_executable(test_sim_process test_sim_process.cpp)
+target_link_libraries(test_sim_process PRIVATE ardop_description ardop_protocol ardop_lcmtypes
+  GTest::gtest_main)
+target_compile_definitions(test_sim_process PRIVATE
+  ARDOP_ROBOT_DESCRIPTION="${ARDOP_ROBOT_DESCRIPTION}" ARDOP_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
+set_target_properties(test_sim_process PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+add_dependencies(test_sim_process ardop-sim)
+ardop_script_test(test_sim_process LABEL sim TIMEOUT 300
+  COMMAND ${CMAKE_SOURCE_DIR}/tools/netns-run ${CMAKE_BINARY_DIR}/tests/test_sim_process)
