@@ -40,6 +40,11 @@ int main(int argc, char** argv) {
                  "us: utime of simulated time 0 (0: the wall clock at start)");
   cli.add_option("--ground-truth-rate", &o.ground_truth_rate_hz, "Hz of SIM_GROUND_TRUTH");
   return ardop::runtime::run_process(cli, argc, argv, [&](ardop::runtime::Node& node) {
+    if (cli.sim_time()) {
+      throw ardop::runtime::StartupError(
+          "--sim-time: ardop-sim makes the simulated time (SIM_CLOCK); give --sim-time to its "
+          "participants");
+    }
     if (!(o.step_s > 0 && o.step_s <= 0.01))
       throw ardop::runtime::StartupError("--step: (0, 0.01] s");
     if (!(o.ground_truth_rate_hz > 0))
