@@ -9,6 +9,8 @@
 #include <octomap/OcTree.h>
 
 #include <algorithm>
+#include <time.h>
+
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -44,6 +46,14 @@ double median(std::vector<double> v, double p = 0.5) {
 
 double ms_since(Clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+}
+
+// CPU time of this thread (ms): on a shared machine, wall-clock times include
+// the other programs' share of the cores.
+double thread_cpu_ms() {
+  timespec t{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return t.tv_sec * 1e3 + t.tv_nsec * 1e-6;
 }
 
 }  // namespace
@@ -127,15 +137,17 @@ void planning_figures(const ardop::RobotDescription& robot, const std::string& s
     out["collision_free_fraction_random"] = valid / 20000.0;
   }
 
-  std::vector<double> times_ms, joint_ratio, ee_ratio;
+  std::vector<double> times_ms, cpu_ms, joint_ratio, ee_ratio;
   int success = 0, direct = 0, verified = 0, spline = 0;
   for (const auto& g : goals) {
     PlanOptions options;
     options.time_budget_s = 1.0;
     PlanOutput result;
     const auto t1 = Clock::now();
+    const double cpu0 = thread_cpu_ms();
     const PlanResult r = planner.plan(side, state, start, g, options, result);
     times_ms.push_back(ms_since(t1));
+    cpu_ms.push_back(thread_cpu_ms() - cpu0);
     if (r != PlanResult::kOk) {
       if (std::getenv("ARDOP_BENCH_VERBOSE"))
         std::fprintf(stderr, "plan failed: %s: %s\n", to_string(r), result.message.c_str());
@@ -173,6 +185,8 @@ void planning_figures(const ardop::RobotDescription& robot, const std::string& s
   out["plan_median_ms"] = median(times_ms);
   out["plan_p95_ms"] = median(times_ms, 0.95);
   out["plan_max_ms"] = median(times_ms, 1.0);
+  out["plan_cpu_median_ms"] = median(cpu_ms);
+  out["plan_cpu_p95_ms"] = median(cpu_ms, 0.95);
   out["plan_joint_path_ratio_median"] = median(joint_ratio);
   out["plan_ee_path_ratio_median"] = median(ee_ratio);
 }

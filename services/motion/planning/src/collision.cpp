@@ -253,6 +253,8 @@ std::shared_ptr<ObstacleMap> ObstacleMap::from_voxels(const std::vector<Eigen::V
                             " voxels over its occupied region: crop it to the workspace");
   }
   map->voxel_origin_ = lo - Eigen::Vector3d::Constant(pad_voxels * resolution_m);
+  map->occupied_box_ = Eigen::AlignedBox3d(lo - Eigen::Vector3d::Constant(0.5 * resolution_m),
+                                           hi + Eigen::Vector3d::Constant(0.5 * resolution_m));
   map->occupancy_.assign(static_cast<size_t>(voxel_count), 0);
   const double inverse_resolution = 1.0 / resolution_m;
   for (const Eigen::Vector3d& c : centres) {
@@ -344,10 +346,13 @@ double ObstacleMap::grid_distance(const Eigen::Vector3d& p, double* to_cell_cent
 }
 
 double ObstacleMap::clearance_lower_bound(const Eigen::Vector3d& p) const {
-  const double d = grid_distance(p);
+  double to_centre = 0.0;
+  const double d = grid_distance(p, &to_centre);
   if (!std::isfinite(d)) return distance_.empty() ? d : outside_clearance_;
-  // The float grid rounds by far less than a micrometre.
-  return d - slack_ - 1e-6;
+  // p is at least d - to_centre from the nearest occupied cell's centre, whose
+  // cell reaches half a diagonal around it; the float grid rounds by far less
+  // than a micrometre. At worst (to_centre half a diagonal) d - slack.
+  return d - to_centre - 0.5 * cell_ * std::sqrt(3.0) - 1e-6;
 }
 
 template <class Visit>
@@ -415,48 +420,65 @@ bool ObstacleMap::collides(const Capsule& capsule, double margin_m, unsigned lin
   if (occupancy_.empty()) return false;
   const double length = (capsule.b - capsule.a).norm();
   const double needed_surface = capsule.radius + margin_m;
-  // Broad phase 1: the whole capsule lies within its bounding sphere.
-  if (clearance_lower_bound(0.5 * (capsule.a + capsule.b)) > 0.5 * length + needed_surface) {
-    return false;
-  }
-  // Broad phase 2: points along the axis, each covering half the spacing around it.
+  // Broad phase 1: the whole capsule lies within its bounding sphere; far from
+  // the box around every occupied voxel, or far by the grid.
+  const Eigen::Vector3d middle = 0.5 * (capsule.a + capsule.b);
+  const double sphere = 0.5 * length + needed_surface;
+  if (occupied_box_.exteriorDistance(middle) > sphere) return false;
+  if (clearance_lower_bound(middle) > sphere) return false;
+  // Broad phase 2: points along the axis, each covering half the spacing
+  // around it. A point proven clear by the grid clears its piece of the axis;
+  // runs of unproven points go to the narrow phase as sub-segments.
   const int samples = std::max(1, static_cast<int>(std::ceil(length / cell_)));
   const double half_spacing = length / samples / 2.0;
-  const bool may_skip_allowed = !allowed || allowed->empty() || link_bit == 0;
-  bool maybe = false;
-  for (int k = 0; k <= samples; ++k) {
-    const Eigen::Vector3d p =
-        capsule.a + (capsule.b - capsule.a) * (static_cast<double>(k) / samples);
-    double to_centre = 0.0;
-    const double d = grid_distance(p, &to_centre);
-    if (!std::isfinite(d)) {
-      if (outside_clearance_ > needed_surface + half_spacing) continue;
-      maybe = true;
-      break;
-    }
-    // A sure contact: the grid is exact at voxel centres when not coarsened,
-    // and a voxel's cube is no farther than its centre.
-    if (may_skip_allowed && coarsening_ == 1 && d + to_centre < needed_surface) return true;
-    if (d - slack_ - 1e-6 <= needed_surface + half_spacing) maybe = true;
-  }
-  if (!maybe) return false;
-  // Narrow phase: the exact distance to every voxel nearby.
-  bool hit = false;
+  const bool no_allowed = !allowed || allowed->empty() || link_bit == 0;
   const double half = 0.5 * resolution_;
   const Eigen::Vector3d half_size = Eigen::Vector3d::Constant(half);
   const double half_diagonal = half * std::sqrt(3.0);
-  for_voxels_near(capsule.a, capsule.b, needed_surface + half, [&](const Eigen::Vector3d& centre) {
-    const double axis_to_centre = segment_distance(capsule.a, capsule.b, centre, centre);
-    if (axis_to_centre - half_diagonal >= needed_surface) return true;
-    if (allowed_for(allowed, link_bit, centre)) return true;
-    if (capsule_box_distance(capsule.a - centre, capsule.b - centre, capsule.radius, half_size) <
-        margin_m) {
-      hit = true;
-      return false;
+  const double cell_half_diagonal = 0.5 * cell_ * std::sqrt(3.0);
+  auto narrow = [&](double s0, double s1) {  // exact, on the axis piece [s0, s1]
+    const Eigen::Vector3d a = capsule.a + s0 * (capsule.b - capsule.a);
+    const Eigen::Vector3d b = capsule.a + s1 * (capsule.b - capsule.a);
+    bool hit = false;
+    for_voxels_near(a, b, needed_surface + half, [&](const Eigen::Vector3d& centre) {
+      if (segment_distance(a, b, centre, centre) - half_diagonal >= needed_surface) return true;
+      if (allowed_for(allowed, link_bit, centre)) return true;
+      if (capsule_box_distance(a - centre, b - centre, capsule.radius, half_size) < margin_m) {
+        hit = true;
+        return false;
+      }
+      return true;
+    });
+    return hit;
+  };
+  const double step = 1.0 / samples, half_step = 0.5 * step;
+  int run_start = -1;  // first sample of the current run of unproven samples
+  for (int k = 0; k <= samples + 1; ++k) {
+    bool unproven = false;
+    if (k <= samples) {
+      const Eigen::Vector3d p = capsule.a + (capsule.b - capsule.a) * (k * step);
+      double to_centre = 0.0;
+      const double d = grid_distance(p, &to_centre);
+      if (!std::isfinite(d)) {
+        unproven = !(outside_clearance_ > needed_surface + half_spacing);
+      } else {
+        // A sure contact: the grid is exact between voxel centres when not
+        // coarsened, and a voxel's cube is no farther than its centre.
+        if (no_allowed && coarsening_ == 1 && d + to_centre < needed_surface) return true;
+        // p is at least d - to_centre from the nearest occupied cell centre,
+        // whose cell reaches cell_half_diagonal around it (float rounding: 1e-6).
+        unproven = d - to_centre - cell_half_diagonal - 1e-6 <= needed_surface + half_spacing;
+      }
     }
-    return true;
-  });
-  return hit;
+    if (unproven && run_start < 0) run_start = k;
+    if (!unproven && run_start >= 0) {
+      const double s0 = std::max(0.0, run_start * step - half_step);
+      const double s1 = std::min(1.0, (k - 1) * step + half_step);
+      if (narrow(s0, s1)) return true;
+      run_start = -1;
+    }
+  }
+  return false;
 }
 
 const char* to_string(Contact contact) {

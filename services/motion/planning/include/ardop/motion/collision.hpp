@@ -156,6 +156,7 @@ class ObstacleMap {
                        Visit&& visit) const;
 
   Eigen::Vector3d voxel_origin_;  // m, centre of voxel (0, 0, 0) of the occupancy grid
+  Eigen::AlignedBox3d occupied_box_;  // m, around every occupied voxel's cube
   Eigen::Vector3i voxels_ = Eigen::Vector3i::Zero();
   std::vector<unsigned char> occupancy_;  // 1 = occupied, x fastest
   Eigen::Vector3d origin_;                // m, centre of distance cell (0, 0, 0)
