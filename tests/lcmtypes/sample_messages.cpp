@@ -223,6 +223,11 @@ void fill_sample(ardop::plan_request_t* msg) {
   msg->execute = 0;
   msg->time_budget_s = 0.25;
   msg->velocity_scale = 0.6;
+  msg->num_allowed = 1;
+  msg->allowed_names = {"ball and the table under it"};
+  msg->allowed_min = {{0.30, 0.15, -0.84}};
+  msg->allowed_max = {{0.40, 0.25, -0.76}};
+  msg->allowed_links = {ardop::plan_request_t::LINK_GRIPPER};
 }
 
 void fill_sample(ardop::plan_response_t* msg) {

@@ -68,11 +68,67 @@ void planning_figures(const ardop::RobotDescription& robot, const std::string& s
   // The map arrives serialized, as on ARDOP_OCTOMAP.
   std::stringstream wire;
   tree.writeBinaryConst(wire);
-  auto t0 = Clock::now();
-  octomap::OcTree received(scene.octomap_resolution_m);
-  received.readBinary(wire);
-  std::shared_ptr<const ObstacleMap> map = ObstacleMap::from_octree(received);
-  out["plan_map_prepare_ms"] = ms_since(t0);
+  // Preparing a received map (read + occupancy and distance grids), 10 times: median.
+  std::shared_ptr<const ObstacleMap> map;
+  std::vector<double> prepare_ms, prepare_cpu_ms, read_cpu_ms;
+  for (int n = 0; n < 10; ++n) {
+    std::stringstream copy(wire.str());
+    const auto t0 = Clock::now();
+    const double cpu0 = thread_cpu_ms();
+    octomap::OcTree received(scene.octomap_resolution_m);
+    received.readBinary(copy);
+    const double cpu_read = thread_cpu_ms();
+    map = ObstacleMap::from_octree(received);
+    prepare_ms.push_back(ms_since(t0));
+    prepare_cpu_ms.push_back(thread_cpu_ms() - cpu0);
+    read_cpu_ms.push_back(cpu_read - cpu0);
+  }
+  out["plan_map_prepare_ms"] = median(prepare_ms);
+  out["plan_map_prepare_cpu_ms"] = median(prepare_cpu_ms);
+  out["plan_map_read_cpu_ms"] = median(read_cpu_ms);
+  // Precision of the obstacle distance: random capsules (the gripper's radius)
+  // near the table and the cube against brute force over every voxel cube.
+  {
+    std::vector<Eigen::Vector3d> voxels;
+    octomap::OcTree received(scene.octomap_resolution_m);
+    std::stringstream copy(wire.str());
+    received.readBinary(copy);
+    const double res = received.getResolution();
+    for (auto it = received.begin_leafs(); it != received.end_leafs(); ++it) {
+      if (!received.isNodeOccupied(*it)) continue;
+      const int cells = std::max(1, static_cast<int>(std::lround(it.getSize() / res)));
+      const double first = -it.getSize() / 2.0 + res / 2.0;
+      for (int i = 0; i < cells; ++i)
+        for (int j = 0; j < cells; ++j)
+          for (int k = 0; k < cells; ++k)
+            voxels.emplace_back(it.getX() + first + i * res, it.getY() + first + j * res,
+                                it.getZ() + first + k * res);
+    }
+    std::mt19937_64 capsule_rng(21);
+    const Eigen::Vector3d cube = scene.boxes.back().box.pose.translation();
+    std::uniform_real_distribution<double> around(-0.15, 0.15);
+    const double radius = body.gripper_radius, margin = 0.005;
+    double worst_m = 0.0;
+    int disagreements = 0;
+    for (int n = 0; n < 200; ++n) {
+      const Eigen::Vector3d a = cube + Eigen::Vector3d(around(capsule_rng), around(capsule_rng),
+                                                       around(capsule_rng));
+      const Eigen::Vector3d b = a + 0.5 * Eigen::Vector3d(around(capsule_rng), around(capsule_rng),
+                                                          around(capsule_rng));
+      const Capsule capsule{a, b, radius};
+      double exact = 1e9;
+      for (const Eigen::Vector3d& v : voxels) {
+        exact = std::min(exact, capsule_box_distance(a - v, b - v, radius,
+                                                     Eigen::Vector3d::Constant(res / 2)));
+      }
+      if (exact < 0.1) worst_m = std::max(worst_m, std::fabs(map->capsule_distance(capsule, 0.1) - exact));
+      if (std::fabs(exact - margin) > kObstacleDistanceErrorM) {
+        disagreements += map->collides(capsule, margin) != (exact < margin);
+      }
+    }
+    out["plan_clearance_error_max_mm"] = worst_m * 1e3;
+    out["plan_clearance_decisions_wrong"] = disagreements;
+  }
   out["plan_octomap_voxels"] = static_cast<double>(map->occupied_count());
 
   MotionPlanner planner(robot, body);

@@ -5,21 +5,13 @@
 #include <octomap/AbstractOcTree.h>
 #include <octomap/OcTree.h>
 
-#include <chrono>
 #include <cmath>
 #include <sstream>
 
 namespace ardop::motion {
 namespace {
 
-using Clock = std::chrono::steady_clock;
 constexpr double kWorkspaceExtraM = 0.3;  // m kept around the reach when cropping a map
-
-int64_t now_utime() {
-  return std::chrono::duration_cast<std::chrono::microseconds>(
-             std::chrono::system_clock::now().time_since_epoch())
-      .count();
-}
 
 int32_t ik_code(IkResult r) {
   switch (r) {
@@ -224,10 +216,9 @@ RobotState MotionService::latest_state() const {
   return s;
 }
 
-ik_response_t MotionService::answer_ik(const ik_request_t& request) const {
-  const auto t0 = Clock::now();
+ik_response_t MotionService::answer_ik(const ik_request_t& request, int64_t utime) const {
   ik_response_t response{};
-  response.utime = now_utime();
+  response.utime = utime;
   response.request_id = request.request_id;
   response.error_code = ik_response_t::OK;
   response.num_solutions = 0;
@@ -236,7 +227,6 @@ ik_response_t MotionService::answer_ik(const ik_request_t& request) const {
     response.error_message = message;
     response.solutions.clear();
     response.num_solutions = 0;
-    response.solve_time_s = std::chrono::duration<double>(Clock::now() - t0).count();
     return response;
   };
   if (request.arm != ik_request_t::ARM_LEFT && request.arm != ik_request_t::ARM_RIGHT) {
@@ -279,14 +269,13 @@ ik_response_t MotionService::answer_ik(const ik_request_t& request) const {
   for (int k = 0; k < count; ++k) {
     for (int i = 0; i < kArmJointCount; ++i) response.solutions[k][i] = solutions.q[k][i];
   }
-  response.solve_time_s = std::chrono::duration<double>(Clock::now() - t0).count();
   return response;
 }
 
 joint_trajectory_t MotionService::to_message(ArmSide side, const Trajectory& trajectory,
-                                             int64_t id) const {
+                                             int64_t id, int64_t utime) const {
   joint_trajectory_t msg{};
-  msg.utime = now_utime();
+  msg.utime = utime;
   msg.trajectory_id = id;
   msg.start_utime = 0;
   msg.num_joints = kArmJointCount;
@@ -302,29 +291,19 @@ joint_trajectory_t MotionService::to_message(ArmSide side, const Trajectory& tra
   return msg;
 }
 
-plan_response_t MotionService::answer_plan(const plan_request_t& request,
-                                           bool& publish_trajectory) {
-  const auto t0 = Clock::now();
-  publish_trajectory = false;
-  plan_response_t response{};
-  response.utime = now_utime();
-  response.request_id = request.request_id;
-  response.error_code = plan_response_t::OK;
-  response.trajectory.num_joints = 0;
-  response.trajectory.num_points = 0;
+bool MotionService::read_request(const plan_request_t& request, ArmSide& side,
+                                 JointVector& start, RobotState& state, PlanOptions& options,
+                                 plan_response_t& response) const {
   auto refuse = [&](int32_t code, const std::string& message) {
     response.error_code = code;
     response.error_message = message;
-    response.planning_time_s = std::chrono::duration<double>(Clock::now() - t0).count();
-    return response;
+    return false;
   };
   if (request.arm != plan_request_t::ARM_LEFT && request.arm != plan_request_t::ARM_RIGHT) {
     return refuse(plan_response_t::BAD_REQUEST, "arm must be ARM_LEFT (0) or ARM_RIGHT (1)");
   }
-  const ArmSide side = request.arm == plan_request_t::ARM_LEFT ? ArmSide::kLeft : ArmSide::kRight;
-  const AnalyticIk& ik = side == ArmSide::kLeft ? left_ik_ : right_ik_;
-  RobotState state = latest_state();
-  JointVector start;
+  side = request.arm == plan_request_t::ARM_LEFT ? ArmSide::kLeft : ArmSide::kRight;
+  state = latest_state();
   if (request.use_start) {
     start = Eigen::Map<const JointVector>(request.start);
   } else if (!latest_arm(side, start)) {
@@ -333,7 +312,6 @@ plan_response_t MotionService::answer_plan(const plan_request_t& request,
   }
   if (!start.allFinite()) return refuse(plan_response_t::NOT_FINITE, "start is not finite");
   (side == ArmSide::kLeft ? state.left : state.right) = start;
-  PlanOptions options;
   options.time_budget_s = request.time_budget_s;
   options.velocity_scale = request.velocity_scale == 0.0 ? 1.0 : request.velocity_scale;
   options.avoid_obstacles = request.avoid_obstacles;
@@ -345,65 +323,119 @@ plan_response_t MotionService::answer_plan(const plan_request_t& request,
     return refuse(plan_response_t::BAD_REQUEST,
                   "time_budget_s must be >= 0 and velocity_scale within (0, 1]");
   }
-
-  PlanOutput out;
-  PlanResult result;
-  switch (request.goal_type) {
-    case plan_request_t::GOAL_JOINTS: {
-      if (!finite(request.joint_goal, kArmJointCount)) {
-        return refuse(plan_response_t::NOT_FINITE, "joint_goal is not finite");
-      }
-      result = planner_.plan(side, state, start,
-                             {Eigen::Map<const JointVector>(request.joint_goal)}, options, out);
-      break;
-    }
-    case plan_request_t::GOAL_POSE:
-    case plan_request_t::GOAL_POSITION_APPROACH:
-    case plan_request_t::GOAL_CARTESIAN_LINE: {
-      if (!finite(request.position, 3) || !finite(request.orientation, 4) ||
-          !finite(request.approach, 3)) {
-        return refuse(plan_response_t::NOT_FINITE,
-                      "goal position, orientation or approach is not finite");
-      }
-      Eigen::Isometry3d goal = Eigen::Isometry3d::Identity();
-      if (request.goal_type != plan_request_t::GOAL_POSITION_APPROACH &&
-          !make_pose(request.position, request.orientation, goal)) {
-        return refuse(plan_response_t::BAD_REQUEST,
-                      "orientation is not a unit quaternion (w x y z)");
-      }
-      if (request.goal_type == plan_request_t::GOAL_CARTESIAN_LINE) {
-        std::vector<JointVector> line;
-        const TrajectoryResult r = cartesian_line(ik, start, goal, CartesianLineParams{}, line);
-        if (r != TrajectoryResult::kOk) {
-          return refuse(line_code(r), std::string("Cartesian line: ") + to_string(r));
-        }
-        result = planner_.time_checked_path(side, state, line, options, out);
-        break;
-      }
-      IkSolutions solutions;
-      const IkResult r =
-          request.goal_type == plan_request_t::GOAL_POSE
-              ? ik.solve_all(goal, start, solutions)
-              : ik.solve_approach_all(
-                    Eigen::Vector3d(request.position[0], request.position[1], request.position[2]),
-                    Eigen::Vector3d(request.approach[0], request.approach[1], request.approach[2]),
-                    start, solutions);
-      if (r != IkResult::kOk) {
-        return refuse(goal_code(r), "goal: " + ik_message(r));
-      }
-      std::vector<JointVector> goals(solutions.q.begin(), solutions.q.begin() + solutions.count);
-      result = planner_.plan(side, state, start, goals, options, out);
-      break;
-    }
-    default:
-      return refuse(plan_response_t::BAD_REQUEST,
-                    "goal_type must be 0..3 (GOAL_JOINTS .. GOAL_CARTESIAN_LINE)");
+  const int allowed = request.num_allowed;
+  if (allowed < 0 || static_cast<size_t>(allowed) > request.allowed_names.size() ||
+      static_cast<size_t>(allowed) > request.allowed_min.size() ||
+      static_cast<size_t>(allowed) > request.allowed_max.size() ||
+      static_cast<size_t>(allowed) > request.allowed_links.size()) {
+    return refuse(plan_response_t::BAD_REQUEST, "num_allowed does not match the allowed arrays");
   }
-  if (result != PlanResult::kOk) return refuse(plan_code(result), out.message);
-  response.planning_time_s = std::chrono::duration<double>(Clock::now() - t0).count();
+  for (int k = 0; k < allowed; ++k) {
+    const std::string name = "allowed contact " + std::to_string(k) + " ('" +
+                             request.allowed_names[k] + "')";
+    if (!finite(request.allowed_min[k], 3) || !finite(request.allowed_max[k], 3)) {
+      return refuse(plan_response_t::NOT_FINITE, name + ": box not finite");
+    }
+    const Eigen::Vector3d lo = Eigen::Map<const Eigen::Vector3d>(request.allowed_min[k]);
+    const Eigen::Vector3d hi = Eigen::Map<const Eigen::Vector3d>(request.allowed_max[k]);
+    const unsigned links = static_cast<uint8_t>(request.allowed_links[k]);
+    if ((lo.array() > hi.array()).any() || links == 0 || (links & ~kAllArmLinks) != 0) {
+      return refuse(plan_response_t::BAD_REQUEST,
+                    name + ": needs allowed_min <= allowed_max and LINK_* bits");
+    }
+    options.allowed_contacts.push_back(
+        AllowedContact{request.allowed_names[k], Eigen::AlignedBox3d(lo, hi), links});
+  }
+  return true;
+}
+
+bool MotionService::plan_goal(const plan_request_t& request, ArmSide side,
+                              const JointVector& start, const RobotState& state,
+                              const PlanOptions& options, PlanOutput& out, PlanResult& result,
+                              plan_response_t& response) {
+  auto refuse = [&](int32_t code, const std::string& message) {
+    response.error_code = code;
+    response.error_message = message;
+    return false;
+  };
+  const AnalyticIk& ik = side == ArmSide::kLeft ? left_ik_ : right_ik_;
+  if (request.goal_type == plan_request_t::GOAL_JOINTS) {
+    if (!finite(request.joint_goal, kArmJointCount)) {
+      return refuse(plan_response_t::NOT_FINITE, "joint_goal is not finite");
+    }
+    result = planner_.plan(side, state, start, {Eigen::Map<const JointVector>(request.joint_goal)},
+                           options, out);
+    return true;
+  }
+  if (request.goal_type != plan_request_t::GOAL_POSE &&
+      request.goal_type != plan_request_t::GOAL_POSITION_APPROACH &&
+      request.goal_type != plan_request_t::GOAL_CARTESIAN_LINE) {
+    return refuse(plan_response_t::BAD_REQUEST,
+                  "goal_type must be 0..3 (GOAL_JOINTS .. GOAL_CARTESIAN_LINE)");
+  }
+  if (!finite(request.position, 3) || !finite(request.orientation, 4) ||
+      !finite(request.approach, 3)) {
+    return refuse(plan_response_t::NOT_FINITE,
+                  "goal position, orientation or approach is not finite");
+  }
+  Eigen::Isometry3d goal = Eigen::Isometry3d::Identity();
+  if (request.goal_type != plan_request_t::GOAL_POSITION_APPROACH &&
+      !make_pose(request.position, request.orientation, goal)) {
+    return refuse(plan_response_t::BAD_REQUEST, "orientation is not a unit quaternion (w x y z)");
+  }
+  IkSolutions solutions;
+  const IkResult r =
+      request.goal_type == plan_request_t::GOAL_POSITION_APPROACH
+          ? ik.solve_approach_all(
+                Eigen::Vector3d(request.position[0], request.position[1], request.position[2]),
+                Eigen::Vector3d(request.approach[0], request.approach[1], request.approach[2]),
+                start, solutions)
+          : ik.solve_all(goal, start, solutions);
+  // The line's end must be reachable: else it is the goal that is refused
+  // (UNREACHABLE, JOINT_LIMITS), not the path between.
+  if (r != IkResult::kOk) return refuse(goal_code(r), "goal: " + ik_message(r));
+  if (request.goal_type == plan_request_t::GOAL_CARTESIAN_LINE) {
+    std::vector<JointVector> line;
+    const TrajectoryResult line_result =
+        cartesian_line(ik, start, goal, CartesianLineParams{}, line);
+    if (line_result != TrajectoryResult::kOk) {
+      return refuse(line_code(line_result),
+                    std::string("Cartesian line: ") + to_string(line_result));
+    }
+    result = planner_.time_checked_path(side, state, line, options, out);
+    return true;
+  }
+  std::vector<JointVector> goals(solutions.q.begin(), solutions.q.begin() + solutions.count);
+  result = planner_.plan(side, state, start, goals, options, out);
+  return true;
+}
+
+plan_response_t MotionService::answer_plan(const plan_request_t& request, int64_t utime,
+                                           bool& publish_trajectory) {
+  publish_trajectory = false;
+  plan_response_t response{};
+  response.utime = utime;
+  response.request_id = request.request_id;
+  response.error_code = plan_response_t::OK;
+  response.trajectory.num_joints = 0;
+  response.trajectory.num_points = 0;
+  ArmSide side = ArmSide::kLeft;
+  JointVector start = JointVector::Zero();
+  RobotState state;
+  PlanOptions options;
+  if (!read_request(request, side, start, state, options, response)) return response;
+  PlanOutput out;
+  PlanResult result = PlanResult::kOk;
+  if (!plan_goal(request, side, start, state, options, out, result, response)) return response;
+  response.planning_time_s = out.planning_time_s;
+  if (result != PlanResult::kOk) {
+    response.error_code = plan_code(result);
+    response.error_message = out.message;
+    return response;
+  }
   response.path_length_rad = out.path_length_rad;
   response.duration_s = out.trajectory.duration_s();
-  response.trajectory = to_message(side, out.trajectory, request.request_id);
+  response.trajectory = to_message(side, out.trajectory, request.request_id, utime);
   response.executed = request.execute;
   publish_trajectory = request.execute;
   return response;

@@ -11,7 +11,7 @@
 // margin of an occupied voxel's cube. The distance grid is only the broad
 // phase (a conservative bound); wherever it cannot prove clearance the exact
 // capsule-to-cube distance of every nearby voxel decides (closed form, error
-// below kObstacleDistanceErrorM, i.e. floating-point rounding). So neither a
+// below kObstacleDistanceErrorM = 1 um: floating-point rounding). So neither a
 // contact is missed nor a free pose refused because of the grid.
 // Allowed contacts (like MoveIt's allowed-collision matrix): per request,
 // boxes of the map (e.g. the object being grasped and the table under it)
@@ -59,8 +59,10 @@ double segment_distance(const Eigen::Vector3d& p1, const Eigen::Vector3d& q1,
 
 // Collision shapes of the robot's body, in the base frame or a head frame.
 // Largest error of ObstacleMap's capsule distances (m): floating-point
-// rounding of the closed-form segment-to-cube distance; tested against brute force.
-constexpr double kObstacleDistanceErrorM = 1e-9;
+// rounding of the closed-form segment-to-cube distance and of OctoMap's
+// float32 voxel coordinates (~1e-7 m within a few metres); tested against
+// brute force (tests/motion, bench_motion's plan_clearance_error_max_mm).
+constexpr double kObstacleDistanceErrorM = 1e-6;
 
 struct RobotBody {
   double shoulder_radius = 0.0;    // m, S0 bracket, O_A0 to DH origin 1

@@ -3,7 +3,10 @@
 // messages it answers with. Keeps the latest joint state (seeds and start
 // states) and the latest OctoMap (obstacles). Never throws on input: every
 // malformed or impossible request gets an error response with a code and one
-// human line. The process (ardop_motion_main.cpp) only adds the LCM wiring.
+// human line. Reads no clock: the caller gives the time (utime) that stamps
+// the answers; compute times are the libraries' own (planning_time_s) or
+// measured by the caller (solve_time_s). The process (ardop_motion_main.cpp)
+// only adds the LCM wiring.
 #pragma once
 
 #include <memory>
@@ -25,7 +28,6 @@ namespace ardop::motion {
 
 struct MotionServiceParams {
   PlannerParams planner;
-  double trajectory_sample_period_s = 0.0;  // 0: the trajectory's own knots only
 };
 
 class MotionService {
@@ -38,9 +40,12 @@ class MotionService {
   // Replaces the obstacles; false (and the reason) if the map cannot be read.
   bool on_octomap(const octomap_t& msg, std::string& error);
 
-  ik_response_t answer_ik(const ik_request_t& request) const;
+  // utime: microseconds, the time of the answer (and of its trajectory).
+  // solve_time_s is left 0 for the caller to fill.
+  ik_response_t answer_ik(const ik_request_t& request, int64_t utime) const;
   // publish_trajectory: set when the plan succeeded and the request asked to execute.
-  plan_response_t answer_plan(const plan_request_t& request, bool& publish_trajectory);
+  plan_response_t answer_plan(const plan_request_t& request, int64_t utime,
+                              bool& publish_trajectory);
 
   bool has_joint_state() const { return has_joint_state_; }
   bool has_octomap() const { return planner_.obstacles() != nullptr; }
@@ -50,7 +55,17 @@ class MotionService {
   // The arm's joints in the latest joint state, or false if any is missing.
   bool latest_arm(ArmSide side, JointVector& q) const;
   RobotState latest_state() const;
-  joint_trajectory_t to_message(ArmSide side, const Trajectory& trajectory, int64_t id) const;
+  joint_trajectory_t to_message(ArmSide side, const Trajectory& trajectory, int64_t id,
+                                int64_t utime) const;
+  // What every goal type shares: the arm, the start, the options; false and
+  // the refusal in `response` if the request is malformed.
+  bool read_request(const plan_request_t& request, ArmSide& side, JointVector& start,
+                    RobotState& state, PlanOptions& options, plan_response_t& response) const;
+  // Plans one goal type into out; false and the refusal in `response` if the
+  // goal itself is malformed or unreachable before any planning.
+  bool plan_goal(const plan_request_t& request, ArmSide side, const JointVector& start,
+                 const RobotState& state, const PlanOptions& options, PlanOutput& out,
+                 PlanResult& result, plan_response_t& response);
 
   RobotDescription robot_;
   MotionServiceParams params_;
