@@ -16,6 +16,7 @@
 #include "ardop/motion/planner.hpp"
 #include "ardop/motion/scene.hpp"
 #include "motion_test_util.hpp"
+#include "trajectory_check.hpp"
 
 namespace ardop::motion {
 namespace {
@@ -64,10 +65,12 @@ class TabletopPlanning : public ::testing::Test {
     return s.empty() ? JointVector::Zero() : s.front();
   }
 
-  // Dense check of a timed trajectory: no contact, within every limit.
+  // Dense check of a timed trajectory: no contact, within every limit (jerk
+  // from rest to rest included).
   void expect_clear_and_within_limits(const PlanOutput& out) {
     const CollisionChecker& checker = planner_.prepare(side_, state_, true);
     const MotionLimits limits = arm_motion_limits(checker.arm());
+    test::expect_within_limits(out.trajectory, limits, checker.arm());
     for (double t = 0.0; t <= out.trajectory.duration_s() + 1e-3; t += 1e-3) {
       JointVector q, qd, qdd;
       sample(out.trajectory, t, q, qd, &qdd);
@@ -161,16 +164,113 @@ TEST_F(TabletopPlanning, StartOrGoalInsideTheCubeIsRefusedWithTheContact) {
 
 TEST_F(TabletopPlanning, ExhaustedTimeBudgetIsATimeout) {
   const JointVector q0 = start();
-  const std::vector<JointVector> goals = feasible(Eigen::Vector3d(0.26, 0.22, -0.80), 0.0);
+  // A goal whose straight joint-space line is blocked, so only a search could reach it.
+  const CollisionChecker& checker = planner_.prepare(side_, state_, true);
+  std::vector<JointVector> goals;
+  std::mt19937_64 rng(5);
+  for (int attempt = 0; attempt < 2000 && goals.empty(); ++attempt) {
+    Eigen::Vector3d p;
+    for (int i = 0; i < 3; ++i) {
+      p[i] = std::uniform_real_distribution<double>(scene_->task.goal_min[i],
+                                                    scene_->task.goal_max[i])(rng);
+    }
+    std::vector<JointVector> candidates = feasible(p, 0.0);
+    bool all_blocked = !candidates.empty();
+    for (const JointVector& g : candidates) {
+      bool blocked = false;
+      for (double s = 0.0; s <= 1.0 && !blocked; s += 0.005) {
+        blocked =
+            !checker.valid(q0 + s * (g - q0), planner_.params().margin_m + planner_.padding_m());
+      }
+      all_blocked = all_blocked && blocked;
+    }
+    if (all_blocked) goals = candidates;
+  }
   ASSERT_FALSE(goals.empty());
   PlanOptions options;
   options.time_budget_s = 1e-9;
   PlanOutput out;
-  // The straight line is checked first; it is blocked, and no search time is left.
-  const PlanResult r = planner_.plan(side_, state_, q0, goals, options, out);
-  if (!out.direct) {
-    EXPECT_EQ(r, PlanResult::kTimeout);
-    EXPECT_NE(out.message.find("time budget"), std::string::npos);
+  EXPECT_EQ(planner_.plan(side_, state_, q0, goals, options, out), PlanResult::kTimeout);
+  EXPECT_FALSE(out.direct);
+  EXPECT_NE(out.message.find("time budget"), std::string::npos) << out.message;
+  EXPECT_TRUE(out.trajectory.points.empty());
+}
+
+TEST_F(TabletopPlanning, PlanOfTheIssueReproStartsAndStopsWithinTheJerkLimit) {
+  // Issue 7, item 1: left arm, this start, the pose goal below, the table-top map.
+  JointVector q0;
+  q0 << 0.643501, -0.442168, -0.902922, 0, 1.345090, -1.045821;
+  Eigen::Isometry3d goal = Eigen::Isometry3d::Identity();
+  goal.translation() = Eigen::Vector3d(0.295438227, 0.273869618, -0.766821268);
+  goal.linear() = Eigen::Quaterniond(0, 0.891240792, -0.453530429, 0).normalized().matrix();
+  const CollisionChecker& checker = planner_.prepare(ArmSide::kLeft, state_, true);
+  const AnalyticIk ik(checker.arm());
+  IkSolutions all;
+  ASSERT_EQ(ik.solve_all(goal, q0, all), IkResult::kOk);
+  PlanOutput out;
+  ASSERT_EQ(planner_.plan(ArmSide::kLeft, state_, q0,
+                          std::vector<JointVector>(all.q.begin(), all.q.begin() + all.count),
+                          PlanOptions{}, out),
+            PlanResult::kOk)
+      << out.message;
+  test::expect_within_limits(out.trajectory, arm_motion_limits(checker.arm()), checker.arm());
+}
+
+TEST_F(TabletopPlanning, GraspTouchingTheTableIsPlannedOnlyWithAnAllowedContact) {
+  // The gripper pointing down at a 3 cm-radius ball resting on the table: its
+  // end-effector frame at the ball's centre, 3 cm above the table top.
+  const Box& table = scene_->boxes[0].box;
+  const double table_top = table.pose.translation().z() + table.half_size.z();
+  const JointVector q0 = start();
+  // Branches clear of the robot itself (the map aside).
+  const CollisionChecker& checker = planner_.prepare(side_, state_, false);
+  const AnalyticIk ik(checker.arm());
+  Eigen::Vector3d ball = Eigen::Vector3d::Zero();
+  std::vector<JointVector> goals;
+  for (double x = scene_->task.goal_min.x(); x <= scene_->task.goal_max.x() && goals.empty();
+       x += 0.01) {
+    for (double y = scene_->task.goal_min.y(); y <= scene_->task.goal_max.y() && goals.empty();
+         y += 0.01) {
+      ball = Eigen::Vector3d(x, y, table_top + 0.03);
+      IkSolutions all;
+      if (ik.solve_approach_all(ball, scene_->task.approach, q0, all) != IkResult::kOk) continue;
+      for (int k = 0; k < all.count; ++k) {
+        if (checker.valid(all.q[k], planner_.params().margin_m)) goals.push_back(all.q[k]);
+      }
+    }
+  }
+  ASSERT_FALSE(goals.empty()) << "no reachable grasp above the table";
+  PlanOutput out;
+  ASSERT_EQ(planner_.plan(side_, state_, q0, goals, PlanOptions{}, out),
+            PlanResult::kGoalInCollision);
+  EXPECT_EQ(out.contact, Contact::kObstacle);
+  EXPECT_EQ(out.contact_report.link, 3);
+  EXPECT_NE(out.message.find("gripper"), std::string::npos) << out.message;
+  EXPECT_NE(out.message.find("OctoMap voxel"), std::string::npos) << out.message;
+  EXPECT_NE(out.message.find(" mm"), std::string::npos) << out.message;
+
+  PlanOptions grasp;
+  grasp.allowed_contacts.push_back(
+      AllowedContact{"ball and the table under it",
+                     Eigen::AlignedBox3d(ball - Eigen::Vector3d(0.06, 0.06, 0.06),
+                                         ball + Eigen::Vector3d(0.06, 0.06, 0.03)),
+                     kLinkGripper});
+  ASSERT_EQ(planner_.plan(side_, state_, q0, goals, grasp, out), PlanResult::kOk) << out.message;
+  // Checked again with the same allowance: clear everywhere; without it the
+  // contact is only near the grasp (inside the allowed box).
+  const CollisionChecker& with = planner_.prepare(side_, state_, grasp);
+  for (double t = 0.0; t <= out.trajectory.duration_s() + 1e-3; t += 1e-3) {
+    JointVector q, qd;
+    sample(out.trajectory, t, q, qd);
+    ASSERT_EQ(with.check(q, 0.0), Contact::kNone) << t;
+  }
+  const CollisionChecker& without = planner_.prepare(side_, state_, true);
+  for (double t = 0.0; t <= out.trajectory.duration_s() + 1e-3; t += 1e-3) {
+    JointVector q, qd;
+    sample(out.trajectory, t, q, qd);
+    if (without.check(q, 0.0) == Contact::kNone) continue;
+    const Eigen::Vector3d tip = without.arm().forward(q).translation();
+    EXPECT_LT((tip - ball).cwiseAbs().maxCoeff(), 0.12) << t;
   }
 }
 

@@ -7,10 +7,9 @@
 #include "bench_planning.hpp"
 
 #include <octomap/OcTree.h>
-
-#include <algorithm>
 #include <time.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -111,17 +110,18 @@ void planning_figures(const ardop::RobotDescription& robot, const std::string& s
     double worst_m = 0.0;
     int disagreements = 0;
     for (int n = 0; n < 200; ++n) {
-      const Eigen::Vector3d a = cube + Eigen::Vector3d(around(capsule_rng), around(capsule_rng),
-                                                       around(capsule_rng));
-      const Eigen::Vector3d b = a + 0.5 * Eigen::Vector3d(around(capsule_rng), around(capsule_rng),
-                                                          around(capsule_rng));
+      const Eigen::Vector3d a =
+          cube + Eigen::Vector3d(around(capsule_rng), around(capsule_rng), around(capsule_rng));
+      const Eigen::Vector3d b =
+          a + 0.5 * Eigen::Vector3d(around(capsule_rng), around(capsule_rng), around(capsule_rng));
       const Capsule capsule{a, b, radius};
       double exact = 1e9;
       for (const Eigen::Vector3d& v : voxels) {
-        exact = std::min(exact, capsule_box_distance(a - v, b - v, radius,
-                                                     Eigen::Vector3d::Constant(res / 2)));
+        exact = std::min(
+            exact, capsule_box_distance(a - v, b - v, radius, Eigen::Vector3d::Constant(res / 2)));
       }
-      if (exact < 0.1) worst_m = std::max(worst_m, std::fabs(map->capsule_distance(capsule, 0.1) - exact));
+      if (exact < 0.1)
+        worst_m = std::max(worst_m, std::fabs(map->capsule_distance(capsule, 0.1) - exact));
       if (std::fabs(exact - margin) > kObstacleDistanceErrorM) {
         disagreements += map->collides(capsule, margin) != (exact < margin);
       }

@@ -3,6 +3,8 @@
 // executed plan, sends the trajectory to the controller on ARDOP_TRAJECTORY);
 // keeps the newest ARDOP_JOINT_STATE (seeds, start states) and ARDOP_OCTOMAP
 // (obstacles). All the work is in MotionService; this file is the LCM wiring.
+#include <chrono>
+
 #include "ardop/motion/motion_service.hpp"
 #include "ardop/runtime/node.hpp"
 
@@ -51,8 +53,11 @@ int main(int argc, char** argv) {
     node.subscribe<octomap_t>(channels::kOctomap, &octomaps);
     node.subscribe<ik_request_t>(channels::kIkRequest, [&](const ik_request_t& request) {
       ik_response_t response;
+      const auto t0 = std::chrono::steady_clock::now();
       try {
-        response = service.answer_ik(request);
+        response = service.answer_ik(request, node.clock().now_utime());
+        response.solve_time_s =
+            std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       } catch (const std::exception& e) {  // never die on input
         response = ik_response_t{};
         response.request_id = request.request_id;
@@ -66,7 +71,7 @@ int main(int argc, char** argv) {
       bool execute = false;
       plan_response_t response;
       try {
-        response = service.answer_plan(request, execute);
+        response = service.answer_plan(request, node.clock().now_utime(), execute);
       } catch (const std::exception& e) {  // never die on input
         response = plan_response_t{};
         response.request_id = request.request_id;

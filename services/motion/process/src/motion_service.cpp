@@ -272,8 +272,8 @@ ik_response_t MotionService::answer_ik(const ik_request_t& request, int64_t utim
   return response;
 }
 
-joint_trajectory_t MotionService::to_message(ArmSide side, const Trajectory& trajectory,
-                                             int64_t id, int64_t utime) const {
+joint_trajectory_t MotionService::to_message(ArmSide side, const Trajectory& trajectory, int64_t id,
+                                             int64_t utime) const {
   joint_trajectory_t msg{};
   msg.utime = utime;
   msg.trajectory_id = id;
@@ -291,8 +291,8 @@ joint_trajectory_t MotionService::to_message(ArmSide side, const Trajectory& tra
   return msg;
 }
 
-bool MotionService::read_request(const plan_request_t& request, ArmSide& side,
-                                 JointVector& start, RobotState& state, PlanOptions& options,
+bool MotionService::read_request(const plan_request_t& request, ArmSide& side, JointVector& start,
+                                 RobotState& state, PlanOptions& options,
                                  plan_response_t& response) const {
   auto refuse = [&](int32_t code, const std::string& message) {
     response.error_code = code;
@@ -331,13 +331,13 @@ bool MotionService::read_request(const plan_request_t& request, ArmSide& side,
     return refuse(plan_response_t::BAD_REQUEST, "num_allowed does not match the allowed arrays");
   }
   for (int k = 0; k < allowed; ++k) {
-    const std::string name = "allowed contact " + std::to_string(k) + " ('" +
-                             request.allowed_names[k] + "')";
-    if (!finite(request.allowed_min[k], 3) || !finite(request.allowed_max[k], 3)) {
+    const std::string name =
+        "allowed contact " + std::to_string(k) + " ('" + request.allowed_names[k] + "')";
+    if (!finite(request.allowed_min[k].data(), 3) || !finite(request.allowed_max[k].data(), 3)) {
       return refuse(plan_response_t::NOT_FINITE, name + ": box not finite");
     }
-    const Eigen::Vector3d lo = Eigen::Map<const Eigen::Vector3d>(request.allowed_min[k]);
-    const Eigen::Vector3d hi = Eigen::Map<const Eigen::Vector3d>(request.allowed_max[k]);
+    const Eigen::Vector3d lo = Eigen::Map<const Eigen::Vector3d>(request.allowed_min[k].data());
+    const Eigen::Vector3d hi = Eigen::Map<const Eigen::Vector3d>(request.allowed_max[k].data());
     const unsigned links = static_cast<uint8_t>(request.allowed_links[k]);
     if ((lo.array() > hi.array()).any() || links == 0 || (links & ~kAllArmLinks) != 0) {
       return refuse(plan_response_t::BAD_REQUEST,
@@ -349,10 +349,9 @@ bool MotionService::read_request(const plan_request_t& request, ArmSide& side,
   return true;
 }
 
-bool MotionService::plan_goal(const plan_request_t& request, ArmSide side,
-                              const JointVector& start, const RobotState& state,
-                              const PlanOptions& options, PlanOutput& out, PlanResult& result,
-                              plan_response_t& response) {
+bool MotionService::plan_goal(const plan_request_t& request, ArmSide side, const JointVector& start,
+                              const RobotState& state, const PlanOptions& options, PlanOutput& out,
+                              PlanResult& result, plan_response_t& response) {
   auto refuse = [&](int32_t code, const std::string& message) {
     response.error_code = code;
     response.error_message = message;

@@ -157,7 +157,7 @@ class ObstacleMap {
   void for_voxels_near(const Eigen::Vector3d& a, const Eigen::Vector3d& b, double reach_m,
                        Visit&& visit) const;
 
-  Eigen::Vector3d voxel_origin_;  // m, centre of voxel (0, 0, 0) of the occupancy grid
+  Eigen::Vector3d voxel_origin_;      // m, centre of voxel (0, 0, 0) of the occupancy grid
   Eigen::AlignedBox3d occupied_box_;  // m, around every occupied voxel's cube
   Eigen::Vector3i voxels_ = Eigen::Vector3i::Zero();
   std::vector<unsigned char> occupancy_;  // 1 = occupied, x fastest
