@@ -4,7 +4,8 @@
 // IK and plan request was answered exactly once), then sends each recorded
 // request again to the ardop-motion running on the bus and compares the new
 // answer with the recorded one: same error code, same number of solutions or
-// points, final joint positions within 1e-9 rad. Exit 0 only if all agree.
+// points, every point's time and joint positions within 1e-9 (s, rad): the
+// planner is seeded, so a fresh service plans the same. Exit 0 only if all agree.
 #include <cmath>
 #include <cstdio>
 #include <lcm/lcm-cpp.hpp>
@@ -25,6 +26,7 @@ namespace {
 using ardop::runtime::Node;
 namespace channels = ardop::runtime::channels;
 constexpr double kJointTolerance_rad = 1e-9;
+constexpr double kTimeTolerance_s = 1e-9;
 
 template <class Msg>
 bool decode(const lcm::LogEvent& event, Msg* msg) {
@@ -80,6 +82,8 @@ Recorded read_log(const std::string& path, const ardop::RobotDescription& robot)
   return r;
 }
 
+// Same code, and (the planner being seeded, see PlannerParams::random_seed)
+// the same trajectory: point count, times and positions within tolerance.
 bool same_plan(const ardop::plan_response_t& a, const ardop::plan_response_t& b, std::string* why) {
   if (a.error_code != b.error_code) {
     *why = "error code " + std::to_string(a.error_code) + " became " + std::to_string(b.error_code);
@@ -87,15 +91,24 @@ bool same_plan(const ardop::plan_response_t& a, const ardop::plan_response_t& b,
   }
   const auto& ta = a.trajectory;
   const auto& tb = b.trajectory;
-  if (ta.num_points == 0 && tb.num_points == 0) return true;
-  if (ta.num_joints != tb.num_joints || ta.num_points == 0 || tb.num_points == 0) {
-    *why = "trajectory shape changed";
+  if (ta.num_joints != tb.num_joints || ta.num_points != tb.num_points) {
+    *why = "trajectory of " + std::to_string(ta.num_points) + " points x " +
+           std::to_string(ta.num_joints) + " joints became " + std::to_string(tb.num_points) +
+           " x " + std::to_string(tb.num_joints);
     return false;
   }
-  for (int j = 0; j < ta.num_joints; ++j) {
-    if (std::fabs(ta.positions.back()[j] - tb.positions.back()[j]) > kJointTolerance_rad) {
-      *why = "final position of " + ta.joint_names[j] + " changed";
+  for (int k = 0; k < ta.num_points; ++k) {
+    if (std::fabs(ta.time_from_start[k] - tb.time_from_start[k]) > kTimeTolerance_s) {
+      *why = "time_from_start[" + std::to_string(k) + "] " + std::to_string(ta.time_from_start[k]) +
+             " became " + std::to_string(tb.time_from_start[k]);
       return false;
+    }
+    for (int j = 0; j < ta.num_joints; ++j) {
+      if (std::fabs(ta.positions[k][j] - tb.positions[k][j]) > kJointTolerance_rad) {
+        *why = "positions[" + std::to_string(k) + "] of " + ta.joint_names[j] + " " +
+               std::to_string(ta.positions[k][j]) + " became " + std::to_string(tb.positions[k][j]);
+        return false;
+      }
     }
   }
   return true;

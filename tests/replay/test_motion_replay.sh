@@ -13,7 +13,9 @@ trap 'rm -rf "$tmp"' EXIT
   build=$1 tmp=$2
   lcm-logger --quiet "$tmp/session.lcm" & logger=$!
   "$build/bin/ardop-motion" 2>"$tmp/motion1.log" & motion=$!
-  "$build/bin/ardop-demo" >"$tmp/demo.out" 2>"$tmp/demo.log" || true
+  if ! "$build/bin/ardop-demo" >"$tmp/demo.out" 2>"$tmp/demo.log"; then
+    echo "FAIL: ardop-demo failed:"; cat "$tmp/demo.out" "$tmp/demo.log"; kill -TERM $motion $logger; exit 1
+  fi
   sleep 0.3
   kill -TERM $motion $logger; wait $motion $logger
   cat "$tmp/demo.out"

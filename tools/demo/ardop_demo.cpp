@@ -144,7 +144,6 @@ int main(int argc, char** argv) {
       std::copy(step.approach.begin(), step.approach.end(), request.approach);
       request.use_start = true;
       std::copy(arm_joints[step.arm].begin(), arm_joints[step.arm].end(), request.start);
-      request.avoid_obstacles = true;
       request.execute = false;
       request.velocity_scale = 0.5;
       const auto response = planner.call(request, kAnswerTimeout_s);
