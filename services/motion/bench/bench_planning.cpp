@@ -7,6 +7,7 @@
 #include "bench_planning.hpp"
 
 #include <octomap/OcTree.h>
+#include <time.h>
 
 #include <algorithm>
 #include <chrono>
@@ -46,6 +47,14 @@ double ms_since(Clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
 }
 
+// CPU time of this thread (ms): on a shared machine, wall-clock times include
+// the other programs' share of the cores.
+double thread_cpu_ms() {
+  timespec t{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return t.tv_sec * 1e3 + t.tv_nsec * 1e-6;
+}
+
 }  // namespace
 
 void planning_figures(const ardop::RobotDescription& robot, const std::string& source_dir,
@@ -58,11 +67,68 @@ void planning_figures(const ardop::RobotDescription& robot, const std::string& s
   // The map arrives serialized, as on ARDOP_OCTOMAP.
   std::stringstream wire;
   tree.writeBinaryConst(wire);
-  auto t0 = Clock::now();
-  octomap::OcTree received(scene.octomap_resolution_m);
-  received.readBinary(wire);
-  std::shared_ptr<const ObstacleMap> map = ObstacleMap::from_octree(received);
-  out["plan_map_prepare_ms"] = ms_since(t0);
+  // Preparing a received map (read + occupancy and distance grids), 10 times: median.
+  std::shared_ptr<const ObstacleMap> map;
+  std::vector<double> prepare_ms, prepare_cpu_ms, read_cpu_ms;
+  for (int n = 0; n < 10; ++n) {
+    std::stringstream copy(wire.str());
+    const auto t0 = Clock::now();
+    const double cpu0 = thread_cpu_ms();
+    octomap::OcTree received(scene.octomap_resolution_m);
+    received.readBinary(copy);
+    const double cpu_read = thread_cpu_ms();
+    map = ObstacleMap::from_octree(received);
+    prepare_ms.push_back(ms_since(t0));
+    prepare_cpu_ms.push_back(thread_cpu_ms() - cpu0);
+    read_cpu_ms.push_back(cpu_read - cpu0);
+  }
+  out["plan_map_prepare_ms"] = median(prepare_ms);
+  out["plan_map_prepare_cpu_ms"] = median(prepare_cpu_ms);
+  out["plan_map_read_cpu_ms"] = median(read_cpu_ms);
+  // Precision of the obstacle distance: random capsules (the gripper's radius)
+  // near the table and the cube against brute force over every voxel cube.
+  {
+    std::vector<Eigen::Vector3d> voxels;
+    octomap::OcTree received(scene.octomap_resolution_m);
+    std::stringstream copy(wire.str());
+    received.readBinary(copy);
+    const double res = received.getResolution();
+    for (auto it = received.begin_leafs(); it != received.end_leafs(); ++it) {
+      if (!received.isNodeOccupied(*it)) continue;
+      const int cells = std::max(1, static_cast<int>(std::lround(it.getSize() / res)));
+      const double first = -it.getSize() / 2.0 + res / 2.0;
+      for (int i = 0; i < cells; ++i)
+        for (int j = 0; j < cells; ++j)
+          for (int k = 0; k < cells; ++k)
+            voxels.emplace_back(it.getX() + first + i * res, it.getY() + first + j * res,
+                                it.getZ() + first + k * res);
+    }
+    std::mt19937_64 capsule_rng(21);
+    const Eigen::Vector3d cube = scene.boxes.back().box.pose.translation();
+    std::uniform_real_distribution<double> around(-0.15, 0.15);
+    const double radius = body.gripper_radius, margin = 0.005;
+    double worst_m = 0.0;
+    int disagreements = 0;
+    for (int n = 0; n < 200; ++n) {
+      const Eigen::Vector3d a =
+          cube + Eigen::Vector3d(around(capsule_rng), around(capsule_rng), around(capsule_rng));
+      const Eigen::Vector3d b =
+          a + 0.5 * Eigen::Vector3d(around(capsule_rng), around(capsule_rng), around(capsule_rng));
+      const Capsule capsule{a, b, radius};
+      double exact = 1e9;
+      for (const Eigen::Vector3d& v : voxels) {
+        exact = std::min(
+            exact, capsule_box_distance(a - v, b - v, radius, Eigen::Vector3d::Constant(res / 2)));
+      }
+      if (exact < 0.1)
+        worst_m = std::max(worst_m, std::fabs(map->capsule_distance(capsule, 0.1) - exact));
+      if (std::fabs(exact - margin) > kObstacleDistanceErrorM) {
+        disagreements += map->collides(capsule, margin) != (exact < margin);
+      }
+    }
+    out["plan_clearance_error_max_mm"] = worst_m * 1e3;
+    out["plan_clearance_decisions_wrong"] = disagreements;
+  }
   out["plan_octomap_voxels"] = static_cast<double>(map->occupied_count());
 
   MotionPlanner planner(robot, body);
@@ -127,15 +193,17 @@ void planning_figures(const ardop::RobotDescription& robot, const std::string& s
     out["collision_free_fraction_random"] = valid / 20000.0;
   }
 
-  std::vector<double> times_ms, joint_ratio, ee_ratio;
+  std::vector<double> times_ms, cpu_ms, joint_ratio, ee_ratio;
   int success = 0, direct = 0, verified = 0, spline = 0;
   for (const auto& g : goals) {
     PlanOptions options;
     options.time_budget_s = 1.0;
     PlanOutput result;
     const auto t1 = Clock::now();
+    const double cpu0 = thread_cpu_ms();
     const PlanResult r = planner.plan(side, state, start, g, options, result);
     times_ms.push_back(ms_since(t1));
+    cpu_ms.push_back(thread_cpu_ms() - cpu0);
     if (r != PlanResult::kOk) {
       if (std::getenv("ARDOP_BENCH_VERBOSE"))
         std::fprintf(stderr, "plan failed: %s: %s\n", to_string(r), result.message.c_str());
@@ -173,6 +241,8 @@ void planning_figures(const ardop::RobotDescription& robot, const std::string& s
   out["plan_median_ms"] = median(times_ms);
   out["plan_p95_ms"] = median(times_ms, 0.95);
   out["plan_max_ms"] = median(times_ms, 1.0);
+  out["plan_cpu_median_ms"] = median(cpu_ms);
+  out["plan_cpu_p95_ms"] = median(cpu_ms, 0.95);
   out["plan_joint_path_ratio_median"] = median(joint_ratio);
   out["plan_ee_path_ratio_median"] = median(ee_ratio);
 }
