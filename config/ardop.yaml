@@ -12,10 +12,14 @@
 format_version: 1
 
 lengths:
-  # L0 (shoulder S0 axis to the S1 axis along the first DH z axis) is not given
-  # in the paper. We chose 5 cm from the proportions of the arm model (Fig. 6b):
-  # the S0 bracket is about the size of one servo body.
-  L0: 0.05
+  # L0 (shoulder: the S0 horn down to the S1 axis, along the first DH z axis) is
+  # not given in the paper. The S0 servo turns a U bracket (3 mm sheet) that holds
+  # the two S1 servos standing in it; their shafts sit about 4 cm below the
+  # bracket's plate (a 40 mm servo body, shaft near its top) plus the S0 horn and
+  # bearing (about 1.5 cm): 6 cm, the axis spacing of the aluminium servo brackets
+  # such arms are built from, about one servo body (Fig. 6b). The reach study
+  # (docs/workspace.md) shows the paper's tasks are insensitive to +-1 cm of it.
+  L0: 0.06
   L1: 0.20          # upper arm, S1 to S2 (paper section 2.3, chosen optimum)
   L2: 0.22          # forearm, S2 to wrist centre
   l_eef: 0.08       # wrist centre to end-effector frame (gripper)
@@ -58,8 +62,35 @@ camera_optical_in_h2:
 
 # Joint limits. Position in rad (the theta of the DH tables, offsets excluded),
 # velocity in rad/s, acceleration in rad/s^2, jerk in rad/s^3 (full acceleration
-# in 0.2 s: gentle on the hobby servos' plastic gears). The servos turn 180
-# degrees. Grippers: servo angle, 0 = closed.
+# in 0.2 s: gentle on the hobby servos' plastic gears). Grippers: servo angle,
+# 0 = closed.
+#
+# Where each servo's 180 degrees sit (the paper gives only the 180 degree servos;
+# the reach study in docs/workspace.md, ardop-workspace, chose them). At q = 0 the
+# arm hangs straight down; S0 turns it about the vertical (q0 > 0 towards +y),
+# S1 swings it forward for q1 < 0 and back for q1 > 0, S2 bends the forearm the
+# same way as S1 for q2 < 0 and back under the upper arm (the human way, forearm
+# down when the upper arm is forward) for q2 > 0.
+#  - S0, S3, S4, S5: centred, [-pi/2, pi/2]. S0 yaws the arm 90 degrees inwards
+#    and outwards; the table tasks lie well within it. S3 and S5 roll (90 degrees
+#    each way, with the other joints' second branch, covers every roll of the
+#    symmetric gripper), S4 bends the wrist 90 degrees either way, the most a
+#    wrist bracket allows.
+#  - S1: [-5pi/6, pi/6], 150 degrees forward (to 60 degrees above the horizontal)
+#    and 30 degrees back. Centred, half of it swung the arm backwards, behind the
+#    robot, where none of the paper's tasks are; the forward reach over the table
+#    and up to the handover stand needs the upper arm forward and above the
+#    horizontal, with the forearm coming down to the table.
+#  - S2: [-pi/6, 5pi/6], from 30 degrees over-straight to 150 degrees folded
+#    under: an elbow that folds one way, as the bracket of Fig. 6b allows. Centred,
+#    the elbow could fold only 90 degrees and the arm never reached the near half
+#    of the table (the reachable band on the table was 12 cm wide, see
+#    docs/workspace.md); folded to 150 degrees it reaches from beside the body
+#    out to full stretch.
+#  The rest pose (hanging, q = 0) lies 30 degrees inside the S1 and S2 ranges, so
+#  the servos never rest against an end. The right arm is the mirror image: the
+#  mirror negates q0, q3 and q5 (all centred) and keeps q1, q2, q4, so its ranges
+#  are the same; only the pulse direction differs (servo zero_us below).
 joint_defaults:
   position: [-pi/2, pi/2]
   velocity: 2.0
@@ -67,7 +98,9 @@ joint_defaults:
   jerk: 40.0
 
 # Servo calibration defaults: pulse = zero_us + direction * us_per_rad * q,
-# clamped to [min_us, max_us]. 500–2500 us spans 180 degrees.
+# clamped to [min_us, max_us]. 500–2500 us spans 180 degrees. The S1 and S2
+# servos sit off-centre (ranges above): their zero_us puts the ends of the joint
+# range on 500 and 2500 us (1500 +- 2000/3 us is 60 degrees off the middle).
 servo_defaults:
   us_per_rad: 2000/pi
   zero_us: 1500
@@ -81,15 +114,15 @@ servo_defaults:
 # defaults above.
 joints:
   - {name: left_s0,   channel: 0}
-  - {name: left_s1,   channel: 1, stall_torque_motors: 2}
-  - {name: left_s2,   channel: 2}
+  - {name: left_s1,   channel: 1, stall_torque_motors: 2, position: [-5*pi/6, pi/6], zero_us: 1500 + 2000/3}
+  - {name: left_s2,   channel: 2, position: [-pi/6, 5*pi/6], zero_us: 1500 - 2000/3}
   - {name: left_s3,   channel: 3}
   - {name: left_s4,   channel: 4}
   - {name: left_s5,   channel: 5}
   - {name: left_grip, channel: 6, position: [0.0, 1.2]}
   - {name: right_s0,  channel: 7, direction: -1}
-  - {name: right_s1,  channel: 8, direction: -1, stall_torque_motors: 2}
-  - {name: right_s2,  channel: 9, direction: -1}
+  - {name: right_s1,  channel: 8, direction: -1, stall_torque_motors: 2, position: [-5*pi/6, pi/6], zero_us: 1500 - 2000/3}
+  - {name: right_s2,  channel: 9, direction: -1, position: [-pi/6, 5*pi/6], zero_us: 1500 + 2000/3}
   - {name: right_s3,  channel: 10, direction: -1}
   - {name: right_s4,  channel: 11, direction: -1}
   - {name: right_s5,  channel: 12, direction: -1}

@@ -7,9 +7,9 @@
 format_version: 1
 name: localization
 table:
-  top_z: -0.81
+  top_z: -0.76            # 30 cm below the shoulders: see the note in pick_and_place.yaml
   center: [0.42, 0.0]
-  size: [0.56, 1.20]
+  size: [0.56, 1.30]
   thickness: 0.03
   colour: [150, 111, 71]
 strip:

@@ -13,31 +13,39 @@ format_version: 1
 name: pick_and_place
 octomap_resolution: 0.01
 approach_height: 0.04   # m back along the approach from a grasp or release point: where it starts
+# The table: the paper gives no height. Its top is 30 cm below the shoulder
+# joints (S0 at z = -neck = -0.46), a desk at a seated person's elbow height; the
+# reach study (docs/workspace.md) chose it: at 35 cm below the shoulders the
+# Tic-Tac-Toe board fits in front of one arm only within +-1 cm, at 30 cm within
+# +-3 cm, and each arm reaches a 24 cm square of placements on this table.
 table:
-  top_z: -0.81
+  top_z: -0.76
   center: [0.42, 0.0]
-  size: [0.56, 1.20]
+  size: [0.56, 1.30]
   thickness: 0.03
   colour: [150, 111, 71]     # light wood
 ball:
-  position: [0.35, 0.25]     # on the table: centre one radius above the top
+  position: [0.28, 0.36]     # on the table, centre one radius above the top: mid left arm's reach
   radius: 0.03
   mass: 0.03                 # a light plastic ball; well within the 0.2 kg payload
   colour: [220, 60, 40]
   approach: [0, 0, -1]       # straight down
 cup:
-  position: [0.35, -0.25]    # base on the table; the rim is `height` above it
+  position: [0.28, -0.36]    # base on the table, the rim `height` above it: mid right arm's reach
   radius: 0.035
   height: 0.06
   mass: 0.02
   colour: [40, 90, 200]
   approach: [0, 0, -1]
-# Where both arms reach: in front of the upper base, between the shoulders. The
-# grippers come in 30 degrees down, from their own side and a little from behind.
+# Where both arms reach: in front of the upper base, between the shoulders, low
+# enough that neither upper arm rises into the shoulder bar. The 38 cm from
+# each shoulder to the middle leave little to spare (docs/workspace.md): the
+# grippers come in level, from their own side and 30 degrees from behind, so the
+# wrists need not bend far.
 handover:
   position: [0.22, 0.0]      # axis of the stand's column, standing on the table
   size: [0.04, 0.04]
-  stand_top_z: -0.55         # the ball rests on it, its centre one radius higher
+  stand_top_z: -0.63         # the ball rests on it, its centre one radius higher
   colour: [128, 128, 128]
-  approach_left: [-0.433013, -0.75, -0.5]
-  approach_right: [-0.433013, 0.75, -0.5]
+  approach_left: [-0.5, -0.866025, 0]
+  approach_right: [-0.5, 0.866025, 0]

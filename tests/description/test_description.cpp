@@ -183,6 +183,64 @@ TEST(Description, WrongValuesAreNamed) {
   }
 }
 
+// The error of parsing the shipped file with `from` replaced by `to` ("" if none).
+std::string error_after_edit(const std::string& from, const std::string& to) {
+  std::string text = read_file(ARDOP_ROBOT_DESCRIPTION);
+  const size_t at = text.find(from);
+  if (at == std::string::npos) return "edit target not found: " + from;
+  text.replace(at, from.size(), to);
+  try {
+    ardop::parse_robot_description(text, "edited.yaml");
+  } catch (const ardop::DescriptionError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(Description, UnknownKeyIsAnErrorNamingFileAndKey) {
+  // A typo must not silently fall back to a default (here it would reverse a servo).
+  const std::string typo = error_after_edit("{name: right_s0,  channel: 7, direction: -1}",
+                                            "{name: right_s0,  channel: 7, diretion: -1}");
+  EXPECT_NE(typo.find("edited.yaml:"), std::string::npos) << typo;
+  EXPECT_NE(typo.find("joints[7].diretion: unknown key"), std::string::npos) << typo;
+  const std::string nested = error_after_edit("  jerk: 40.0", "  jerk: 40.0\n  jerkk: 1");
+  EXPECT_NE(nested.find("joint_defaults.jerkk: unknown key"), std::string::npos) << nested;
+  const std::string top = error_after_edit("format_version: 1", "format_version: 1\nlenghts: {}");
+  EXPECT_NE(top.find("lenghts: unknown key"), std::string::npos) << top;
+  const std::string box = error_after_edit("head_box: {name: kinect,", "head_box: {nmae: kinect,");
+  EXPECT_NE(box.find("collision.head_box.nmae: unknown key"), std::string::npos) << box;
+}
+
+TEST(Description, DuplicateKeyIsAnError) {
+  const std::string error = error_after_edit("  L1: 0.20", "  L1: 0.20\n  L1: 0.25");
+  EXPECT_NE(error.find("lengths.L1: duplicate key"), std::string::npos) << error;
+  EXPECT_NE(error.find("edited.yaml:"), std::string::npos) << error;
+  const std::string in_joint = error_after_edit("{name: left_s0,   channel: 0}",
+                                                "{name: left_s0,   channel: 0, channel: 1}");
+  EXPECT_NE(in_joint.find("joints[0].channel: duplicate key"), std::string::npos) << in_joint;
+}
+
+TEST(Description, ErrorsNameTheKeyAsWrittenInTheFile) {
+  // A bad default is reported at the default, with the joint it failed for.
+  const std::string from_default =
+      error_after_edit("  position: [-pi/2, pi/2]", "  position: [-pi, pi/2]");
+  EXPECT_NE(from_default.find("joint_defaults.position: left_s0:"), std::string::npos)
+      << from_default;
+  EXPECT_EQ(from_default.find("joints.left_s0"), std::string::npos) << from_default;
+  // A joint's own value is reported at the joint's entry.
+  const std::string own = error_after_edit("{name: left_grip, channel: 6, position: [0.0, 1.2]}",
+                                           "{name: left_grip, channel: 6, position: [0.0, 4]}");
+  EXPECT_NE(own.find("joints[6].position: left_grip:"), std::string::npos) << own;
+  const std::string direction = error_after_edit("  direction: 1\n", "  direction: 2\n");
+  EXPECT_NE(direction.find("servo_defaults.direction"), std::string::npos) << direction;
+}
+
+TEST(Description, JointCountIsTheBoardsChannelCount) {
+  const std::string error =
+      error_after_edit("  - {name: head_tilt, channel: 15, position: [-pi/4, pi/4]}\n", "");
+  EXPECT_NE(error.find("joints: must list the 16 servo channels"), std::string::npos) << error;
+}
+
 TEST(Description, MissingFileIsNamed) {
   try {
     ardop::load_robot_description("/nonexistent/ardop.yaml");

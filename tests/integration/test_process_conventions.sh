@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Every ARDOP process (build/bin/ardop-*, but the offline tool ardop-ik) keeps
+# Every ARDOP process (build/bin/ardop-*, but the offline tools ardop-ik and ardop-workspace) keeps
 # the process conventions: --help, a clear error for a bad option, a missing
 # description and a missing multicast route, a heartbeat on the bus, and a
 # clean exit 0 on SIGTERM and SIGINT. Runs on isolated buses only.
@@ -16,7 +16,7 @@ fail() { echo "FAIL: $*"; failures=$((failures + 1)); }
 processes=()
 for binary in "$build"/bin/ardop-* "$probe"; do
   [ -x "$binary" ] || continue
-  case $(basename "$binary") in ardop-ik) continue ;; esac
+  case $(basename "$binary") in ardop-ik | ardop-workspace) continue ;; esac
   processes+=("$binary")
 done
 echo "processes: ${processes[*]##*/}"

@@ -28,3 +28,9 @@ target_compile_definitions(test_motion_ik_tool PRIVATE ARDOP_IK_TOOL="$<TARGET_F
 add_dependencies(test_motion_ik_tool ardop-ik)
 ardop_gtest(test_motion_service LABEL services
   SOURCES test_motion_service.cpp LIBS ardop_motion_service)
+# Range-checked options of ardop-motion (no bus: it must stop before opening one).
+ardop_script_test(test_motion_options LABEL services TIMEOUT 60
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_motion_options.sh)
+# The reach of the arms against the paper's experiments (issue 7, item 3).
+ardop_gtest(test_motion_workspace LABEL services
+  SOURCES test_workspace.cpp LIBS ardop_workspace)

@@ -80,7 +80,7 @@ TEST_P(AnalyticIkTest, FindsSeveralBranchesAwayFromTheLimits) {
 
 TEST_P(AnalyticIkTest, WristSingularityKeepsTheSeedTheta3) {
   JointVector q;
-  q << 0.2, -0.4, -0.6, 0.5, 0.0, -0.3;  // theta4 = 0: axes 3 and 5 aligned
+  q << 0.2, -0.4, 0.6, 0.5, 0.0, -0.3;  // theta4 = 0: axes 3 and 5 aligned
   const Eigen::Isometry3d goal = arm_.forward(q);
   JointVector seed = q;
   seed[3] = -0.25;

@@ -170,8 +170,8 @@ TEST(CollisionChecker, HangingArmsAreFree) {
 TEST(CollisionChecker, ArmSwungInwardAtShoulderHeightHitsTheBody) {
   const CollisionChecker checker(robot(), body(), ArmSide::kLeft);
   JointVector q = JointVector::Zero();
-  q[0] = M_PI / 2;  // x1 along +y
-  q[1] = M_PI / 2;  // the arm horizontal along -x1: across the neck
+  q[0] = -M_PI / 2;      // the arm's swing plane turned inwards (-y)
+  q[1] = -2 * M_PI / 3;  // 30 degrees above the horizontal: into the shoulder bar
   EXPECT_EQ(checker.check(q, 0.0), Contact::kBody);
 }
 

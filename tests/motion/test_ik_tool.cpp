@@ -108,13 +108,21 @@ TEST(IkTool, StdinModeAnswersEachRequestOnOneLine) {
                         "ik --arm left 2 0 0 1 0 0 0\n"
                         "bogus\n"
                         "ik --arm left 0 0.38 -1.01 0 1 0 0 --all\n");
-  ASSERT_EQ(r.exit_code, 0) << r.err;
+  // Every line is answered, and the exit code tells a script that some failed.
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_NE(r.err.find("2 request(s) refused"), std::string::npos) << r.err;
   const std::vector<std::string> out = lines(r.out);
   ASSERT_EQ(out.size(), 4u) << r.out;
   EXPECT_EQ(numbers(out[0]).size(), 7u);
   EXPECT_EQ(out[1].rfind("error: unreachable", 0), 0u) << out[1];
   EXPECT_EQ(out[2].rfind("error: ", 0), 0u) << out[2];
   EXPECT_EQ(out[3].find("error"), std::string::npos) << out[3];
+}
+
+TEST(IkTool, StdinModeExitsZeroWhenEveryRequestIsAnswered) {
+  const ToolRun r = run("-", "fk --arm left 0 0 0 0 0 0\n\nfk --arm right 0 0 0 0 0 0\n");
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(lines(r.out).size(), 2u) << r.out;
 }
 
 TEST(IkTool, ConfigOptionSelectsTheDescription) {

@@ -23,7 +23,7 @@ RobotBody body() {
 
 JointVector start_configuration() {
   JointVector q;
-  q << 0.1, -0.6, -0.7, 0.2, 0.4, 0.1;
+  q << 0.1, -0.6, 0.7, 0.2, 0.4, 0.1;
   return q;
 }
 
@@ -117,7 +117,7 @@ TEST(MotionService, JointStateIsTheDefaultSeedAndStart) {
   MotionService service(robot(), body());
   const ArmKinematics arm(robot(), ArmSide::kRight);
   JointVector q;
-  q << -0.3, -0.4, -0.8, -0.2, 0.5, 0.2;
+  q << -0.3, -0.4, 0.8, -0.2, 0.5, 0.2;
   joint_state_t state{};
   state.num_joints = kArmJointCount;
   for (int i = 0; i < kArmJointCount; ++i) {

@@ -270,7 +270,7 @@ TEST(CartesianLine, StaysOnTheLineWithoutJointJumps) {
   const ArmKinematics arm(robot(), ArmSide::kLeft);
   const AnalyticIk ik(arm);
   JointVector start;
-  start << 0.1, -0.6, -0.7, 0.2, 0.4, 0.1;
+  start << 0.1, -0.6, 0.7, 0.2, 0.4, 0.1;
   const Eigen::Isometry3d from = arm.forward(start);
   Eigen::Isometry3d goal = from;
   goal.translation() += Eigen::Vector3d(0.0, 0.0, 0.10);  // lift 10 cm
@@ -299,7 +299,7 @@ TEST(CartesianLine, RefusesUnreachableLinesAndJumps) {
   const ArmKinematics arm(robot(), ArmSide::kRight);
   const AnalyticIk ik(arm);
   JointVector start;
-  start << -0.1, -0.6, -0.7, 0.2, 0.4, 0.1;
+  start << -0.1, -0.6, 0.7, 0.2, 0.4, 0.1;
   Eigen::Isometry3d goal = arm.forward(start);
   goal.translation().x() += 1.0;  // out of reach beyond the first half
   std::vector<JointVector> path;

@@ -71,4 +71,33 @@ TEST(CommandLine, PositionalArgumentsWithinDeclaredCount) {
   testing::internal::GetCapturedStderr();
 }
 
+TEST(CommandLine, NumberOptionsRefuseNonFiniteAndOutOfRangeValues) {
+  ardop::runtime::CommandLine cli("ardop-test", "A test.");
+  double budget_s = 0.05;
+  double margin_m = 0.005;
+  double free = 1.0;
+  cli.add_option("--budget", &budget_s, "s", ardop::runtime::NumberRange::positive());
+  cli.add_option("--margin", &margin_m, "m", ardop::runtime::NumberRange::non_negative());
+  cli.add_option("--free", &free, "any finite number");
+  testing::internal::CaptureStderr();
+  for (const char* bad : {"-1", "0", "nan", "inf"}) EXPECT_EQ(parse(cli, {"--budget", bad}), 2);
+  for (const char* bad : {"-5", "nan", "-0.001"}) EXPECT_EQ(parse(cli, {"--margin", bad}), 2);
+  EXPECT_EQ(parse(cli, {"--free", "nan"}), 2);
+  const std::string err = testing::internal::GetCapturedStderr();
+  EXPECT_NE(err.find("bad value '-1' for --budget: expected a number > 0"), std::string::npos)
+      << err;
+  EXPECT_NE(err.find("bad value '-5' for --margin: expected a number >= 0"), std::string::npos)
+      << err;
+  EXPECT_DOUBLE_EQ(budget_s, 0.05);
+  EXPECT_DOUBLE_EQ(margin_m, 0.005);
+  EXPECT_EQ(parse(cli, {"--budget", "0.2", "--margin", "0", "--free", "-3"}), std::nullopt);
+  EXPECT_DOUBLE_EQ(budget_s, 0.2);
+  EXPECT_DOUBLE_EQ(margin_m, 0.0);
+  EXPECT_DOUBLE_EQ(free, -3.0);
+  ardop::runtime::NumberRange unit{0.0, 1.0, true};
+  EXPECT_TRUE(unit.contains(1.0));
+  EXPECT_FALSE(unit.contains(0.0));
+  EXPECT_EQ(unit.text(), "> 0 and <= 1");
+}
+
 }  // namespace

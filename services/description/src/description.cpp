@@ -12,6 +12,9 @@
 #include <set>
 #include <sstream>
 
+#include "ardop/protocol.h"
+#include "ardop/strict_yaml.hpp"
+
 namespace ardop {
 namespace {
 
@@ -103,98 +106,338 @@ class ExpressionParser {
   size_t pos_ = 0;
 };
 
-// Reads typed values out of the YAML tree, naming file and key path on failure.
-class Reader {
- public:
-  explicit Reader(std::string source) : source_(std::move(source)) {}
+using Reader = StrictYamlReader<DescriptionError>;
+using Node = YAML::Node;
 
-  [[noreturn]] void fail(const std::string& key, const std::string& why) const {
-    throw DescriptionError(source_ + ": " + key + ": " + why);
-  }
+// Every top-level section of the description; anything else is a typo.
+constexpr std::initializer_list<const char*> kTopKeys = {
+    "format_version", "lengths",        "arm_dh", "head_dh",   "arms",     "camera_optical_in_h2",
+    "joint_defaults", "servo_defaults", "joints", "collision", "dynamics", "camera",
+    "serial"};
 
-  YAML::Node child(const YAML::Node& parent, const std::string& parent_key,
-                   const std::string& name) const {
-    const std::string key = join(parent_key, name);
-    if (!parent.IsMap()) fail(parent_key.empty() ? "<top>" : parent_key, "must be a mapping");
-    YAML::Node node = parent[name];
-    if (!node.IsDefined() || node.IsNull()) fail(key, "missing key");
-    return node;
-  }
-
-  double number(const YAML::Node& node, const std::string& key, const Lengths* lengths) const {
-    if (!node.IsScalar()) fail(key, "must be a number");
-    double value = 0.0;
-    try {
-      value = evaluate_expression(node.Scalar(), lengths);
-    } catch (const DescriptionError& e) {
-      fail(key, e.what());
-    }
-    if (!std::isfinite(value)) fail(key, "must be finite");
-    return value;
-  }
-
-  double number(const YAML::Node& parent, const std::string& parent_key, const std::string& name,
-                const Lengths* lengths = nullptr) const {
-    return number(child(parent, parent_key, name), join(parent_key, name), lengths);
-  }
-
-  double positive(const YAML::Node& parent, const std::string& parent_key, const std::string& name,
-                  const Lengths* lengths = nullptr) const {
-    const double value = number(parent, parent_key, name, lengths);
-    if (value <= 0.0) fail(join(parent_key, name), "must be positive");
-    return value;
-  }
-
-  int integer(const YAML::Node& node, const std::string& key) const {
-    const double value = number(node, key, nullptr);
-    if (value != std::floor(value) || std::fabs(value) > 1e9) fail(key, "must be an integer");
-    return static_cast<int>(value);
-  }
-
-  std::vector<double> numbers(const YAML::Node& node, const std::string& key, size_t count,
-                              const Lengths* lengths) const {
-    if (!node.IsSequence() || node.size() != count) {
-      fail(key, "must be a list of " + std::to_string(count) + " numbers");
-    }
-    std::vector<double> values;
-    for (size_t i = 0; i < count; ++i) {
-      values.push_back(number(node[i], key + "[" + std::to_string(i) + "]", lengths));
-    }
-    return values;
-  }
-
-  static std::string join(const std::string& parent, const std::string& name) {
-    return parent.empty() ? name : parent + "." + name;
-  }
-
- private:
-  std::string source_;
-};
-
-DhRow read_dh_row(const Reader& reader, const YAML::Node& row, const std::string& key,
+DhRow read_dh_row(const Reader& reader, const Node& row, const std::string& key,
                   const Lengths& lengths) {
   const std::vector<double> v = reader.numbers(row, key, 4, &lengths);
   return DhRow{v[0], v[1], v[2], v[3]};
 }
 
 template <size_t N>
-std::array<DhRow, N> read_dh_table(const Reader& reader, const YAML::Node& top,
-                                   const std::string& name, const Lengths& lengths) {
-  const YAML::Node table = reader.child(top, "", name);
+std::array<DhRow, N> read_dh_table(const Reader& reader, const Node& top, const std::string& name,
+                                   const Lengths& lengths) {
+  const Node table = reader.required(top, "", name);
   if (!table.IsSequence() || table.size() != N) {
-    reader.fail(name, "must be a list of " + std::to_string(N) + " rows");
+    reader.fail(name, "must be a list of " + std::to_string(N) + " rows", table);
   }
   std::array<DhRow, N> rows{};
   for (size_t i = 0; i < N; ++i) {
-    rows[i] = read_dh_row(reader, table[i], name + "[" + std::to_string(i) + "]", lengths);
+    rows[i] = read_dh_row(reader, table[i], Reader::index(name, i), lengths);
   }
   return rows;
 }
 
-// A per-joint value: the joint's own key if present, else the default section's.
-YAML::Node joint_or_default(const YAML::Node& joint, const YAML::Node& defaults,
-                            const std::string& name) {
-  return joint[name].IsDefined() ? joint[name] : defaults[name];
+Lengths read_lengths(const Reader& reader, const Node& top) {
+  const Node node = reader.required(top, "", "lengths");
+  reader.expect_map(node, "lengths",
+                    {"L0", "L1", "L2", "l_eef", "L_H0", "L_H1", "neck", "shoulder_half_span"});
+  Lengths l{};
+  l.L0 = reader.positive(node, "lengths", "L0");
+  l.L1 = reader.positive(node, "lengths", "L1");
+  l.L2 = reader.positive(node, "lengths", "L2");
+  l.l_eef = reader.positive(node, "lengths", "l_eef");
+  l.L_H0 = reader.positive(node, "lengths", "L_H0");
+  l.L_H1 = reader.positive(node, "lengths", "L_H1");
+  l.neck = reader.positive(node, "lengths", "neck");
+  l.shoulder_half_span = reader.positive(node, "lengths", "shoulder_half_span");
+  return l;
+}
+
+// A per-joint value: the joint's own key if it has one, else the default
+// section's, together with the key path as written in the file (so an error
+// names `joint_defaults.position`, not the joint, when the default is bad).
+struct Written {
+  Node node;
+  std::string key;
+};
+
+class JointReader {
+ public:
+  JointReader(const Reader& reader, const Node& top, const Lengths& lengths)
+      : reader_(reader),
+        joint_defaults_(reader.required(top, "", "joint_defaults")),
+        servo_defaults_(reader.required(top, "", "servo_defaults")),
+        lengths_(lengths) {
+    reader.expect_map(joint_defaults_, "joint_defaults",
+                      {"position", "velocity", "acceleration", "jerk"});
+    reader.expect_map(servo_defaults_, "servo_defaults",
+                      {"us_per_rad", "zero_us", "direction", "min_us", "max_us"});
+    for (const char* key : {"position", "velocity", "acceleration", "jerk"}) {
+      reader.required(joint_defaults_, "joint_defaults", key);
+    }
+    for (const char* key : {"us_per_rad", "zero_us", "direction", "min_us", "max_us"}) {
+      reader.required(servo_defaults_, "servo_defaults", key);
+    }
+  }
+
+  JointDescription read(const Node& j, size_t index, const RobotDescription& robot) const {
+    const std::string key = Reader::index("joints", index);
+    reader_.expect_map(
+        j, key,
+        {"name", "channel", "position", "velocity", "acceleration", "jerk", "us_per_rad", "zero_us",
+         "direction", "min_us", "max_us", "stall_torque_motors"});
+    JointDescription joint;
+    joint.name = reader_.text(reader_.required(j, key, "name"), key + ".name");
+    if (robot.find_joint(joint.name) >= 0) {
+      reader_.fail(key + ".name", "duplicate joint name '" + joint.name + "'", j["name"]);
+    }
+    read_limits(j, index, joint);
+    read_servo(j, key, index, joint);
+    joint.stall_torque_motors =
+        Reader::has(j, "stall_torque_motors")
+            ? reader_.integer(j["stall_torque_motors"], key + ".stall_torque_motors")
+            : 1;
+    if (joint.stall_torque_motors < 1) {
+      reader_.fail(key + ".stall_torque_motors", "must be at least 1", j["stall_torque_motors"]);
+    }
+    return joint;
+  }
+
+ private:
+  Written value(const Node& joint, size_t index, const Node& defaults,
+                const std::string& defaults_key, const std::string& name) const {
+    if (Reader::has(joint, name)) return {joint[name], Reader::index("joints", index) + "." + name};
+    return {defaults[name], defaults_key + "." + name};
+  }
+  Written limit(const Node& j, size_t index, const std::string& name) const {
+    return value(j, index, joint_defaults_, "joint_defaults", name);
+  }
+  Written servo(const Node& j, size_t index, const std::string& name) const {
+    return value(j, index, servo_defaults_, "servo_defaults", name);
+  }
+  // "<key>: <joint>: <why>" so a shared default names the joint it failed for.
+  [[noreturn]] void fail(const Written& w, const std::string& joint, const std::string& why) const {
+    reader_.fail(w.key, joint + ": " + why, w.node);
+  }
+  double positive(const Written& w, const std::string& joint) const {
+    const double v = reader_.number(w.node, w.key, &lengths_);
+    if (v <= 0.0) fail(w, joint, "must be positive");
+    return v;
+  }
+
+  void read_limits(const Node& j, size_t index, JointDescription& joint) const {
+    const Written position = limit(j, index, "position");
+    const std::vector<double> range = reader_.numbers(position.node, position.key, 2, &lengths_);
+    if (!(range[0] < range[1])) fail(position, joint.name, "min must be below max");
+    joint.limits.min_position = range[0];
+    joint.limits.max_position = range[1];
+    joint.limits.max_velocity = positive(limit(j, index, "velocity"), joint.name);
+    joint.limits.max_acceleration = positive(limit(j, index, "acceleration"), joint.name);
+    joint.limits.max_jerk = positive(limit(j, index, "jerk"), joint.name);
+  }
+
+  void read_servo(const Node& j, const std::string& key, size_t index,
+                  JointDescription& joint) const {
+    ServoCalibration& s = joint.servo;
+    const Node channel = reader_.required(j, key, "channel");
+    s.channel = reader_.integer(channel, key + ".channel");
+    if (s.channel < 0 || s.channel >= ARDOP_CHANNEL_COUNT) {
+      reader_.fail(key + ".channel",
+                   "must be 0.." + std::to_string(ARDOP_CHANNEL_COUNT - 1) + " (the board)",
+                   channel);
+    }
+    if (s.channel != static_cast<int>(index)) {
+      reader_.fail(key + ".channel", "joints must be listed in channel order", channel);
+    }
+    s.us_per_rad = positive(servo(j, index, "us_per_rad"), joint.name);
+    const Written zero = servo(j, index, "zero_us");
+    s.zero_us = reader_.number(zero.node, zero.key, &lengths_);
+    const Written direction = servo(j, index, "direction");
+    s.direction = reader_.integer(direction.node, direction.key);
+    if (s.direction != 1 && s.direction != -1) fail(direction, joint.name, "must be 1 or -1");
+    const Written min_us = servo(j, index, "min_us");
+    const Written max_us = servo(j, index, "max_us");
+    s.min_us = reader_.number(min_us.node, min_us.key, &lengths_);
+    s.max_us = reader_.number(max_us.node, max_us.key, &lengths_);
+    if (!(s.min_us < s.max_us)) fail(min_us, joint.name, "must be below max_us");
+    const Written position = limit(j, index, "position");
+    for (const double q : {joint.limits.min_position, joint.limits.max_position}) {
+      const double pulse = s.pulse_us(q);
+      if (pulse < s.min_us - 1e-6 || pulse > s.max_us + 1e-6) {
+        fail(position, joint.name,
+             "limit needs a " + std::to_string(pulse) + " us pulse, outside min_us..max_us");
+      }
+    }
+  }
+
+  const Reader& reader_;
+  Node joint_defaults_;
+  Node servo_defaults_;
+  const Lengths& lengths_;
+};
+
+void read_joints(const Reader& reader, const Node& top, RobotDescription& robot) {
+  const JointReader joint_reader(reader, top, robot.lengths);
+  const Node joints = reader.required(top, "", "joints");
+  if (!joints.IsSequence() || joints.size() != ARDOP_CHANNEL_COUNT) {
+    reader.fail("joints",
+                "must list the " + std::to_string(ARDOP_CHANNEL_COUNT) + " servo channels", joints);
+  }
+  for (size_t i = 0; i < joints.size(); ++i) {
+    robot.joints.push_back(joint_reader.read(joints[i], i, robot));
+  }
+}
+
+// Arms and head: the joint names follow the catalogue convention.
+void read_arms_and_head(const Reader& reader, const Node& top, RobotDescription& robot) {
+  const Node arms = reader.required(top, "", "arms");
+  reader.expect_map(arms, "arms", {"left", "right"});
+  const Lengths& l = robot.lengths;
+  for (int a = 0; a < kArmCount; ++a) {
+    ArmDescription& arm = robot.arms[a];
+    arm.name = a == 0 ? "left" : "right";
+    const std::string key = "arms." + arm.name;
+    const Node node = reader.required(arms, "arms", arm.name);
+    reader.expect_map(node, key, {"side"});
+    arm.side = reader.integer(reader.required(node, key, "side"), key + ".side");
+    if (arm.side != (a == 0 ? 1 : -1)) {
+      reader.fail(key + ".side", a == 0 ? "must be 1" : "must be -1", node["side"]);
+    }
+    arm.base_from_arm = Eigen::Isometry3d::Identity();
+    arm.base_from_arm.translation() =
+        Eigen::Vector3d(0.0, arm.side * l.shoulder_half_span, -l.neck);
+    for (int j = 0; j < kArmJointCount; ++j) {
+      const std::string name = arm.name + "_s" + std::to_string(j);
+      arm.joint_ids[j] = robot.find_joint(name);
+      if (arm.joint_ids[j] < 0) reader.fail("joints", "missing joint '" + name + "'");
+    }
+    arm.gripper_id = robot.find_joint(arm.name + "_grip");
+    if (arm.gripper_id < 0) reader.fail("joints", "missing joint '" + arm.name + "_grip'");
+  }
+  const char* head_names[kHeadJointCount] = {"head_pan", "head_tilt"};
+  for (int h = 0; h < kHeadJointCount; ++h) {
+    robot.head_joint_ids[h] = robot.find_joint(head_names[h]);
+    if (robot.head_joint_ids[h] < 0) {
+      reader.fail("joints", std::string("missing joint '") + head_names[h] + "'");
+    }
+  }
+}
+
+Dynamics read_dynamics(const Reader& reader, const Node& top) {
+  const Node dyn = reader.required(top, "", "dynamics");
+  reader.expect_map(dyn, "dynamics",
+                    {"servo_mass", "link_mass_per_length", "payload_mass", "stall_torque_kgcm",
+                     "efficiency", "worst_case_factor"});
+  Dynamics d{};
+  d.servo_mass = reader.positive(dyn, "dynamics", "servo_mass");
+  d.link_mass_per_length = reader.positive(dyn, "dynamics", "link_mass_per_length");
+  d.payload_mass = reader.positive(dyn, "dynamics", "payload_mass");
+  d.stall_torque_kgcm = reader.positive(dyn, "dynamics", "stall_torque_kgcm");
+  d.efficiency = reader.positive(dyn, "dynamics", "efficiency");
+  d.worst_case_factor = reader.positive(dyn, "dynamics", "worst_case_factor");
+  return d;
+}
+
+CameraDescription read_camera(const Reader& reader, const Node& top, const Lengths& l) {
+  const Node cam = reader.required(top, "", "camera");
+  reader.expect_map(
+      cam, "camera",
+      {"width", "height", "fx", "fy", "cx", "cy", "distortion", "depth_min", "depth_max", "rate"});
+  CameraDescription c{};
+  c.width = reader.integer(reader.required(cam, "camera", "width"), "camera.width");
+  c.height = reader.integer(reader.required(cam, "camera", "height"), "camera.height");
+  if (c.width <= 0 || c.height <= 0) reader.fail("camera.width", "image size must be positive");
+  c.fx = reader.positive(cam, "camera", "fx");
+  c.fy = reader.positive(cam, "camera", "fy");
+  c.cx = reader.number(cam, "camera", "cx");
+  c.cy = reader.number(cam, "camera", "cy");
+  const std::vector<double> dist =
+      reader.numbers(reader.required(cam, "camera", "distortion"), "camera.distortion", 5);
+  std::copy(dist.begin(), dist.end(), c.distortion.begin());
+  c.depth_min = reader.positive(cam, "camera", "depth_min");
+  c.depth_max = reader.positive(cam, "camera", "depth_max");
+  if (!(c.depth_min < c.depth_max)) reader.fail("camera.depth_min", "must be below depth_max");
+  c.rate = reader.positive(cam, "camera", "rate");
+
+  const Node optical = reader.required(top, "", "camera_optical_in_h2");
+  if (!optical.IsSequence() || optical.size() != 3) {
+    reader.fail("camera_optical_in_h2", "must be a 3x3 rotation matrix", optical);
+  }
+  for (int r = 0; r < 3; ++r) {
+    const std::vector<double> row =
+        reader.numbers(optical[r], Reader::index("camera_optical_in_h2", r), 3, &l);
+    for (int k = 0; k < 3; ++k) c.optical_in_h2(r, k) = row[k];
+  }
+  if (!(c.optical_in_h2 * c.optical_in_h2.transpose()).isIdentity(1e-9) ||
+      std::fabs(c.optical_in_h2.determinant() - 1.0) > 1e-9) {
+    reader.fail("camera_optical_in_h2", "must be a proper rotation matrix", optical);
+  }
+  return c;
+}
+
+Eigen::Vector3d read_vector3(const Reader& reader, const Node& node, const std::string& key,
+                             const std::string& name, const Lengths& l) {
+  const std::vector<double> v =
+      reader.numbers(reader.required(node, key, name), Reader::join(key, name), 3, &l);
+  return Eigen::Vector3d(v[0], v[1], v[2]);
+}
+
+BoxShape read_box(const Reader& reader, const Node& node, const std::string& key,
+                  const Lengths& l) {
+  reader.expect_map(node, key, {"name", "center", "size"});
+  BoxShape shape;
+  shape.name = reader.text(reader.required(node, key, "name"), key + ".name");
+  shape.center = read_vector3(reader, node, key, "center", l);
+  shape.size = read_vector3(reader, node, key, "size", l);
+  if (shape.size.minCoeff() <= 0.0) reader.fail(key + ".size", "must be positive", node["size"]);
+  return shape;
+}
+
+CapsuleShape read_capsule(const Reader& reader, const Node& node, const std::string& key,
+                          const Lengths& l) {
+  reader.expect_map(node, key, {"name", "a", "b", "radius"});
+  CapsuleShape capsule;
+  capsule.name = reader.text(reader.required(node, key, "name"), key + ".name");
+  capsule.a = read_vector3(reader, node, key, "a", l);
+  capsule.b = read_vector3(reader, node, key, "b", l);
+  capsule.radius = reader.positive(node, key, "radius", &l);
+  return capsule;
+}
+
+CollisionDescription read_collision(const Reader& reader, const Node& top, const Lengths& l) {
+  const std::string k = "collision";
+  const Node node = reader.required(top, "", k);
+  reader.expect_map(node, k,
+                    {"shoulder_radius", "upper_arm_radius", "forearm_radius", "gripper_radius",
+                     "gripper_extension", "body_boxes", "body_capsules", "head_box"});
+  CollisionDescription shapes;
+  shapes.shoulder_radius = reader.positive(node, k, "shoulder_radius", &l);
+  shapes.upper_arm_radius = reader.positive(node, k, "upper_arm_radius", &l);
+  shapes.forearm_radius = reader.positive(node, k, "forearm_radius", &l);
+  shapes.gripper_radius = reader.positive(node, k, "gripper_radius", &l);
+  shapes.gripper_extension = reader.number(node, k, "gripper_extension", &l);
+  const Node boxes = reader.required(node, k, "body_boxes");
+  if (!boxes.IsSequence()) reader.fail(k + ".body_boxes", "must be a list", boxes);
+  for (size_t i = 0; i < boxes.size(); ++i) {
+    shapes.body_boxes.push_back(read_box(reader, boxes[i], Reader::index(k + ".body_boxes", i), l));
+  }
+  const Node capsules = reader.required(node, k, "body_capsules");
+  if (!capsules.IsSequence()) reader.fail(k + ".body_capsules", "must be a list", capsules);
+  for (size_t i = 0; i < capsules.size(); ++i) {
+    shapes.body_capsules.push_back(
+        read_capsule(reader, capsules[i], Reader::index(k + ".body_capsules", i), l));
+  }
+  shapes.head_box = read_box(reader, reader.required(node, k, "head_box"), k + ".head_box", l);
+  return shapes;
+}
+
+SerialDescription read_serial(const Reader& reader, const Node& top) {
+  const Node serial = reader.required(top, "", "serial");
+  reader.expect_map(serial, "serial", {"baud", "link_watchdog", "servo_period"});
+  SerialDescription s{};
+  s.baud = reader.integer(reader.required(serial, "serial", "baud"), "serial.baud");
+  if (s.baud <= 0) reader.fail("serial.baud", "must be positive", serial["baud"]);
+  s.link_watchdog = reader.positive(serial, "serial", "link_watchdog");
+  s.servo_period = reader.positive(serial, "serial", "servo_period");
+  return s;
 }
 
 }  // namespace
@@ -219,218 +462,25 @@ const JointDescription& RobotDescription::joint(const std::string& name) const {
 RobotDescription parse_robot_description(const std::string& yaml_text,
                                          const std::string& source_name) {
   const Reader reader(source_name);
-  YAML::Node top;
-  try {
-    top = YAML::Load(yaml_text);
-  } catch (const YAML::Exception& e) {
-    reader.fail("<file>", std::string("not valid YAML: ") + e.what());
-  }
-  if (!top.IsMap()) reader.fail("<file>", "must be a YAML mapping");
+  const Node top = reader.load(yaml_text);
+  reader.expect_map(top, "", kTopKeys);
 
   RobotDescription robot;
   robot.source_path = source_name;
   robot.yaml_text = yaml_text;
-  robot.format_version = reader.integer(reader.child(top, "", "format_version"), "format_version");
-  if (robot.format_version != 1) reader.fail("format_version", "only version 1 is understood");
-
-  const YAML::Node lengths = reader.child(top, "", "lengths");
-  Lengths& l = robot.lengths;
-  l.L0 = reader.positive(lengths, "lengths", "L0");
-  l.L1 = reader.positive(lengths, "lengths", "L1");
-  l.L2 = reader.positive(lengths, "lengths", "L2");
-  l.l_eef = reader.positive(lengths, "lengths", "l_eef");
-  l.L_H0 = reader.positive(lengths, "lengths", "L_H0");
-  l.L_H1 = reader.positive(lengths, "lengths", "L_H1");
-  l.neck = reader.positive(lengths, "lengths", "neck");
-  l.shoulder_half_span = reader.positive(lengths, "lengths", "shoulder_half_span");
-
-  robot.arm_dh = read_dh_table<kArmJointCount>(reader, top, "arm_dh", l);
-  robot.head_dh = read_dh_table<kHeadJointCount>(reader, top, "head_dh", l);
-
-  // Joints, in channel order, with defaults.
-  const YAML::Node joint_defaults = reader.child(top, "", "joint_defaults");
-  const YAML::Node servo_defaults = reader.child(top, "", "servo_defaults");
-  for (const char* key : {"position", "velocity", "acceleration", "jerk"}) {
-    reader.child(joint_defaults, "joint_defaults", key);
-  }
-  for (const char* key : {"us_per_rad", "zero_us", "direction", "min_us", "max_us"}) {
-    reader.child(servo_defaults, "servo_defaults", key);
-  }
-  const YAML::Node joints = reader.child(top, "", "joints");
-  if (!joints.IsSequence() || joints.size() != 16) {
-    reader.fail("joints", "must list the 16 servo channels");
-  }
-  std::set<int> channels;
-  for (size_t i = 0; i < joints.size(); ++i) {
-    const YAML::Node j = joints[i];
-    const std::string key = "joints[" + std::to_string(i) + "]";
-    JointDescription joint;
-    const YAML::Node name = reader.child(j, key, "name");
-    if (!name.IsScalar() || name.Scalar().empty()) reader.fail(key + ".name", "must be a name");
-    joint.name = name.Scalar();
-    const std::string jkey = "joints." + joint.name;
-    if (robot.find_joint(joint.name) >= 0) reader.fail(jkey, "duplicate joint name");
-
-    const std::vector<double> range =
-        reader.numbers(joint_or_default(j, joint_defaults, "position"), jkey + ".position", 2, &l);
-    joint.limits.min_position = range[0];
-    joint.limits.max_position = range[1];
-    if (!(range[0] < range[1])) reader.fail(jkey + ".position", "min must be below max");
-    joint.limits.max_velocity =
-        reader.number(joint_or_default(j, joint_defaults, "velocity"), jkey + ".velocity", &l);
-    joint.limits.max_acceleration = reader.number(
-        joint_or_default(j, joint_defaults, "acceleration"), jkey + ".acceleration", &l);
-    joint.limits.max_jerk =
-        reader.number(joint_or_default(j, joint_defaults, "jerk"), jkey + ".jerk", &l);
-    if (joint.limits.max_velocity <= 0) reader.fail(jkey + ".velocity", "must be positive");
-    if (joint.limits.max_jerk <= 0) reader.fail(jkey + ".jerk", "must be positive");
-    if (joint.limits.max_acceleration <= 0) reader.fail(jkey + ".acceleration", "must be positive");
-
-    ServoCalibration& s = joint.servo;
-    s.channel = reader.integer(reader.child(j, key, "channel"), jkey + ".channel");
-    if (s.channel < 0 || s.channel > 15) reader.fail(jkey + ".channel", "must be 0..15");
-    if (!channels.insert(s.channel).second) reader.fail(jkey + ".channel", "channel used twice");
-    if (s.channel != static_cast<int>(i))
-      reader.fail(jkey + ".channel", "joints must be listed in channel order");
-    s.us_per_rad =
-        reader.number(joint_or_default(j, servo_defaults, "us_per_rad"), jkey + ".us_per_rad", &l);
-    s.zero_us =
-        reader.number(joint_or_default(j, servo_defaults, "zero_us"), jkey + ".zero_us", &l);
-    s.direction =
-        reader.integer(joint_or_default(j, servo_defaults, "direction"), jkey + ".direction");
-    s.min_us = reader.number(joint_or_default(j, servo_defaults, "min_us"), jkey + ".min_us", &l);
-    s.max_us = reader.number(joint_or_default(j, servo_defaults, "max_us"), jkey + ".max_us", &l);
-    if (s.direction != 1 && s.direction != -1) reader.fail(jkey + ".direction", "must be 1 or -1");
-    if (s.us_per_rad <= 0) reader.fail(jkey + ".us_per_rad", "must be positive");
-    if (!(s.min_us < s.max_us)) reader.fail(jkey + ".min_us", "must be below max_us");
-    for (const double q : {joint.limits.min_position, joint.limits.max_position}) {
-      const double pulse = s.pulse_us(q);
-      if (pulse < s.min_us - 1e-6 || pulse > s.max_us + 1e-6) {
-        reader.fail(jkey + ".position",
-                    "limit needs a " + std::to_string(pulse) + " us pulse, outside min_us..max_us");
-      }
-    }
-    joint.stall_torque_motors =
-        j["stall_torque_motors"].IsDefined()
-            ? reader.integer(j["stall_torque_motors"], jkey + ".stall_torque_motors")
-            : 1;
-    robot.joints.push_back(joint);
-  }
-
-  // Arms and head: the joint names follow the catalogue convention.
-  const YAML::Node arms = reader.child(top, "", "arms");
-  for (int a = 0; a < kArmCount; ++a) {
-    ArmDescription& arm = robot.arms[a];
-    arm.name = a == 0 ? "left" : "right";
-    const YAML::Node node = reader.child(arms, "arms", arm.name);
-    arm.side = reader.integer(reader.child(node, "arms." + arm.name, "side"),
-                              "arms." + arm.name + ".side");
-    if (arm.side != (a == 0 ? 1 : -1)) {
-      reader.fail("arms." + arm.name + ".side", a == 0 ? "must be 1" : "must be -1");
-    }
-    arm.base_from_arm = Eigen::Isometry3d::Identity();
-    arm.base_from_arm.translation() =
-        Eigen::Vector3d(0.0, arm.side * l.shoulder_half_span, -l.neck);
-    for (int j = 0; j < kArmJointCount; ++j) {
-      const std::string name = arm.name + "_s" + std::to_string(j);
-      arm.joint_ids[j] = robot.find_joint(name);
-      if (arm.joint_ids[j] < 0) reader.fail("joints", "missing joint '" + name + "'");
-    }
-    arm.gripper_id = robot.find_joint(arm.name + "_grip");
-    if (arm.gripper_id < 0) reader.fail("joints", "missing joint '" + arm.name + "_grip'");
-  }
-  const char* head_names[kHeadJointCount] = {"head_pan", "head_tilt"};
-  for (int h = 0; h < kHeadJointCount; ++h) {
-    robot.head_joint_ids[h] = robot.find_joint(head_names[h]);
-    if (robot.head_joint_ids[h] < 0) {
-      reader.fail("joints", std::string("missing joint '") + head_names[h] + "'");
-    }
-  }
-
-  const YAML::Node dyn = reader.child(top, "", "dynamics");
-  Dynamics& d = robot.dynamics;
-  d.servo_mass = reader.positive(dyn, "dynamics", "servo_mass");
-  d.link_mass_per_length = reader.positive(dyn, "dynamics", "link_mass_per_length");
-  d.payload_mass = reader.positive(dyn, "dynamics", "payload_mass");
-  d.stall_torque_kgcm = reader.positive(dyn, "dynamics", "stall_torque_kgcm");
-  d.efficiency = reader.positive(dyn, "dynamics", "efficiency");
-  d.worst_case_factor = reader.positive(dyn, "dynamics", "worst_case_factor");
-
-  const YAML::Node cam = reader.child(top, "", "camera");
-  CameraDescription& c = robot.camera;
-  c.width = reader.integer(reader.child(cam, "camera", "width"), "camera.width");
-  c.height = reader.integer(reader.child(cam, "camera", "height"), "camera.height");
-  if (c.width <= 0 || c.height <= 0) reader.fail("camera.width", "image size must be positive");
-  c.fx = reader.positive(cam, "camera", "fx");
-  c.fy = reader.positive(cam, "camera", "fy");
-  c.cx = reader.number(cam, "camera", "cx");
-  c.cy = reader.number(cam, "camera", "cy");
-  const std::vector<double> dist =
-      reader.numbers(reader.child(cam, "camera", "distortion"), "camera.distortion", 5, nullptr);
-  std::copy(dist.begin(), dist.end(), c.distortion.begin());
-  c.depth_min = reader.positive(cam, "camera", "depth_min");
-  c.depth_max = reader.positive(cam, "camera", "depth_max");
-  if (!(c.depth_min < c.depth_max)) reader.fail("camera.depth_min", "must be below depth_max");
-  c.rate = reader.positive(cam, "camera", "rate");
-
-  const YAML::Node optical = reader.child(top, "", "camera_optical_in_h2");
-  if (!optical.IsSequence() || optical.size() != 3) {
-    reader.fail("camera_optical_in_h2", "must be a 3x3 rotation matrix");
-  }
-  for (int r = 0; r < 3; ++r) {
-    const std::vector<double> row =
-        reader.numbers(optical[r], "camera_optical_in_h2[" + std::to_string(r) + "]", 3, &l);
-    for (int k = 0; k < 3; ++k) c.optical_in_h2(r, k) = row[k];
-  }
-  if (!(c.optical_in_h2 * c.optical_in_h2.transpose()).isIdentity(1e-9) ||
-      std::fabs(c.optical_in_h2.determinant() - 1.0) > 1e-9) {
-    reader.fail("camera_optical_in_h2", "must be a proper rotation matrix");
-  }
-
-  const YAML::Node collision = reader.child(top, "", "collision");
-  CollisionDescription& shapes = robot.collision;
-  shapes.shoulder_radius = reader.positive(collision, "collision", "shoulder_radius", &l);
-  shapes.upper_arm_radius = reader.positive(collision, "collision", "upper_arm_radius", &l);
-  shapes.forearm_radius = reader.positive(collision, "collision", "forearm_radius", &l);
-  shapes.gripper_radius = reader.positive(collision, "collision", "gripper_radius", &l);
-  shapes.gripper_extension = reader.number(collision, "collision", "gripper_extension", &l);
-  auto vector3 = [&](const YAML::Node& node, const std::string& key, const std::string& name) {
-    const std::vector<double> v =
-        reader.numbers(reader.child(node, key, name), key + "." + name, 3, &l);
-    return Eigen::Vector3d(v[0], v[1], v[2]);
-  };
-  auto box = [&](const YAML::Node& node, const std::string& key) {
-    BoxShape shape;
-    shape.name = reader.child(node, key, "name").as<std::string>();
-    shape.center = vector3(node, key, "center");
-    shape.size = vector3(node, key, "size");
-    if (shape.size.minCoeff() <= 0.0) reader.fail(key + ".size", "must be positive");
-    return shape;
-  };
-  for (const char* list : {"body_boxes", "body_capsules"}) {
-    const YAML::Node items = reader.child(collision, "collision", list);
-    if (!items.IsSequence()) reader.fail(std::string("collision.") + list, "must be a list");
-    for (size_t i = 0; i < items.size(); ++i) {
-      const std::string key = std::string("collision.") + list + "[" + std::to_string(i) + "]";
-      if (std::string(list) == "body_boxes") {
-        shapes.body_boxes.push_back(box(items[i], key));
-        continue;
-      }
-      CapsuleShape capsule;
-      capsule.name = reader.child(items[i], key, "name").as<std::string>();
-      capsule.a = vector3(items[i], key, "a");
-      capsule.b = vector3(items[i], key, "b");
-      capsule.radius = reader.positive(items[i], key, "radius", &l);
-      shapes.body_capsules.push_back(capsule);
-    }
-  }
-  shapes.head_box = box(reader.child(collision, "collision", "head_box"), "collision.head_box");
-
-  const YAML::Node serial = reader.child(top, "", "serial");
-  robot.serial.baud = reader.integer(reader.child(serial, "serial", "baud"), "serial.baud");
-  if (robot.serial.baud <= 0) reader.fail("serial.baud", "must be positive");
-  robot.serial.link_watchdog = reader.positive(serial, "serial", "link_watchdog");
-  robot.serial.servo_period = reader.positive(serial, "serial", "servo_period");
+  const Node version = reader.required(top, "", "format_version");
+  robot.format_version = reader.integer(version, "format_version");
+  if (robot.format_version != 1)
+    reader.fail("format_version", "only version 1 is understood", version);
+  robot.lengths = read_lengths(reader, top);
+  robot.arm_dh = read_dh_table<kArmJointCount>(reader, top, "arm_dh", robot.lengths);
+  robot.head_dh = read_dh_table<kHeadJointCount>(reader, top, "head_dh", robot.lengths);
+  read_joints(reader, top, robot);
+  read_arms_and_head(reader, top, robot);
+  robot.dynamics = read_dynamics(reader, top);
+  robot.camera = read_camera(reader, top, robot.lengths);
+  robot.collision = read_collision(reader, top, robot.lengths);
+  robot.serial = read_serial(reader, top);
   return robot;
 }
 

@@ -13,8 +13,12 @@ int main(int argc, char** argv) {
   CommandLine cli("ardop-motion", "Kinematics, IK and collision-aware planning service.");
   double time_budget_s = motion::PlannerParams{}.default_time_budget_s;
   double margin_m = motion::PlannerParams{}.margin_m;
-  cli.add_option("--time-budget", &time_budget_s, "s, planning time when a request gives 0");
-  cli.add_option("--margin", &margin_m, "m, clearance kept from the body and the OctoMap");
+  // A zero or negative budget, or a negative margin, would switch planning or
+  // collision clearance off: refused at start (exit 2), never silently used.
+  cli.add_option("--time-budget", &time_budget_s, "s, planning time when a request gives 0",
+                 NumberRange::positive());
+  cli.add_option("--margin", &margin_m, "m, clearance kept from the body and the OctoMap",
+                 NumberRange::non_negative());
   return run_process(cli, argc, argv, [&](Node& node) {
     const RobotDescription& robot = node.robot();
     const motion::RobotBody body = motion::robot_body(robot);

@@ -9,7 +9,7 @@
 //   ardop-ik [--config FILE] -
 //       reads such requests (without the program name) one a line on stdin and
 //       answers each on one line: "error: ..." when refused, branches of --all
-//       separated by " ; ".
+//       separated by " ; "; exit code 2 if any request was refused.
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -38,7 +38,8 @@ const char* kUsage =
     "usage: ardop-ik [--config FILE] fk --arm left|right q0 q1 q2 q3 q4 q5\n"
     "       ardop-ik [--config FILE] ik --arm left|right x y z qw qx qy qz [--seed q0..q5] "
     "[--all]\n"
-    "       ardop-ik [--config FILE] -     (requests one a line on stdin)\n"
+    "       ardop-ik [--config FILE] -     (requests one a line on stdin; exit 2 if any "
+    "is refused)\n"
     "Forward / inverse kinematics of DH frame 6 (Table 1a) in the base frame (neck base):\n"
     "metres, unit quaternion w x y z, joint angles in rad (the theta of Table 1a).\n"
     "--config FILE: robot description (default $ARDOP_CONFIG, else config/ardop.yaml).\n";
@@ -70,21 +71,28 @@ bool parse_number(const std::string& text, double& out) {
   return !text.empty() && end == text.c_str() + text.size();
 }
 
-// Answers one request; false with `error` set when refused.
-bool answer(const std::vector<std::string>& words, const Arms& arms, const std::string& separator,
-            std::string& reply, std::string& error) {
+// One request as read from its words.
+struct Request {
+  std::string command;  // "fk" or "ik"
+  ArmSide side = ArmSide::kLeft;
+  std::vector<double> numbers;  // fk: 6 joint angles; ik: x y z qw qx qy qz
+  std::vector<double> seed;     // ik --seed: 6 joint angles, or empty
+  bool all = false;             // ik --all: every branch
+};
+
+// Reads the words of a request; false with `error` set when they are malformed.
+bool parse_request(const std::vector<std::string>& words, Request& request, std::string& error) {
   if (words.empty()) {
     error = "empty request (expected fk or ik)";
     return false;
   }
-  const std::string& command = words[0];
-  if (command != "fk" && command != "ik") {
-    error = "unknown command '" + command + "' (expected fk or ik)";
+  request.command = words[0];
+  if (request.command != "fk" && request.command != "ik") {
+    error = "unknown command '" + request.command + "' (expected fk or ik)";
     return false;
   }
-  std::optional<ArmSide> side;
-  std::vector<double> numbers, seed;
-  bool all = false;
+  const bool ik = request.command == "ik";
+  bool has_arm = false;
   for (size_t i = 1; i < words.size(); ++i) {
     const std::string& w = words[i];
     if (w == "--arm") {
@@ -92,24 +100,22 @@ bool answer(const std::vector<std::string>& words, const Arms& arms, const std::
         error = "--arm needs left or right";
         return false;
       }
-      if (words[i] == "left") {
-        side = ArmSide::kLeft;
-      } else if (words[i] == "right") {
-        side = ArmSide::kRight;
-      } else {
+      if (words[i] != "left" && words[i] != "right") {
         error = "--arm must be left or right, not '" + words[i] + "'";
         return false;
       }
-    } else if (w == "--all" && command == "ik") {
-      all = true;
-    } else if (w == "--seed" && command == "ik") {
+      request.side = words[i] == "left" ? ArmSide::kLeft : ArmSide::kRight;
+      has_arm = true;
+    } else if (w == "--all" && ik) {
+      request.all = true;
+    } else if (w == "--seed" && ik) {
       for (int k = 0; k < kArmJointCount; ++k) {
         double v;
         if (++i >= words.size() || !parse_number(words[i], v)) {
           error = "--seed needs 6 joint angles (rad)";
           return false;
         }
-        seed.push_back(v);
+        request.seed.push_back(v);
       }
     } else {
       double v;
@@ -117,48 +123,51 @@ bool answer(const std::vector<std::string>& words, const Arms& arms, const std::
         error = "not a number: '" + w + "'";
         return false;
       }
-      numbers.push_back(v);
+      request.numbers.push_back(v);
     }
   }
-  if (!side) {
+  if (!has_arm) {
     error = "missing --arm left|right";
     return false;
   }
-  const ArmKinematics& arm = *side == ArmSide::kLeft ? arms.left : arms.right;
-  const AnalyticIk& ik = *side == ArmSide::kLeft ? arms.left_ik : arms.right_ik;
-
-  if (command == "fk") {
-    if (numbers.size() != kArmJointCount) {
-      error = "fk needs 6 joint angles (rad)";
-      return false;
-    }
-    const JointVector q = Eigen::Map<const JointVector>(numbers.data());
-    if (!q.allFinite()) {
-      error = "not finite: joint angles";
-      return false;
-    }
-    const Eigen::Isometry3d pose = arm.forward(q);
-    Eigen::Quaterniond r(pose.linear());
-    if (r.w() < 0.0) r.coeffs() = -r.coeffs();
-    const double out[7] = {pose.translation().x(),
-                           pose.translation().y(),
-                           pose.translation().z(),
-                           r.w(),
-                           r.x(),
-                           r.y(),
-                           r.z()};
-    reply = format_numbers(out, 7);
-    return true;
-  }
-
-  if (numbers.size() != 7) {
-    error = "ik needs x y z qw qx qy qz";
+  const size_t expected = ik ? 7 : kArmJointCount;
+  if (request.numbers.size() != expected) {
+    error = ik ? "ik needs x y z qw qx qy qz" : "fk needs 6 joint angles (rad)";
     return false;
   }
-  const Eigen::Vector3d position(numbers[0], numbers[1], numbers[2]);
-  Eigen::Quaterniond rotation(numbers[3], numbers[4], numbers[5], numbers[6]);
+  return true;
+}
+
+// x y z qw qx qy qz of frame 6 at the request's joint angles.
+bool answer_fk(const Request& request, const ArmKinematics& arm, std::string& reply,
+               std::string& error) {
+  const JointVector q = Eigen::Map<const JointVector>(request.numbers.data());
+  if (!q.allFinite()) {
+    error = "not finite: joint angles";
+    return false;
+  }
+  const Eigen::Isometry3d pose = arm.forward(q);
+  Eigen::Quaterniond r(pose.linear());
+  if (r.w() < 0.0) r.coeffs() = -r.coeffs();
+  const double out[7] = {pose.translation().x(),
+                         pose.translation().y(),
+                         pose.translation().z(),
+                         r.w(),
+                         r.x(),
+                         r.y(),
+                         r.z()};
+  reply = format_numbers(out, 7);
+  return true;
+}
+
+// The best branch (or every branch) reaching the request's pose.
+bool answer_ik(const Request& request, const AnalyticIk& ik, const std::string& separator,
+               std::string& reply, std::string& error) {
+  const std::vector<double>& n = request.numbers;
+  const Eigen::Vector3d position(n[0], n[1], n[2]);
+  const Eigen::Quaterniond rotation(n[3], n[4], n[5], n[6]);
   JointVector seed_q = JointVector::Zero();
-  if (!seed.empty()) seed_q = Eigen::Map<const JointVector>(seed.data());
+  if (!request.seed.empty()) seed_q = Eigen::Map<const JointVector>(request.seed.data());
   IkSolutions solutions;
   IkResult result;
   if (!position.allFinite() || !rotation.coeffs().allFinite() || !seed_q.allFinite()) {
@@ -180,12 +189,23 @@ bool answer(const std::vector<std::string>& words, const Arms& arms, const std::
     return false;
   }
   reply.clear();
-  const int count = all ? solutions.count : 1;
+  const int count = request.all ? solutions.count : 1;
   for (int k = 0; k < count; ++k) {
     if (k) reply += separator;
     reply += format_numbers(solutions.q[k].data(), kArmJointCount);
   }
   return true;
+}
+
+// Answers one request; false with `error` set when refused.
+bool answer(const std::vector<std::string>& words, const Arms& arms, const std::string& separator,
+            std::string& reply, std::string& error) {
+  Request request;
+  if (!parse_request(words, request, error)) return false;
+  const bool left = request.side == ArmSide::kLeft;
+  if (request.command == "fk")
+    return answer_fk(request, left ? arms.left : arms.right, reply, error);
+  return answer_ik(request, left ? arms.left_ik : arms.right_ik, separator, reply, error);
 }
 
 std::vector<std::string> split_words(const std::string& line) {
@@ -237,7 +257,9 @@ int main(int argc, char** argv) {
   }
 
   if (args[first] == "-" && first + 1 == args.size()) {
+    // Every request is answered; the exit code says whether any was refused.
     std::string line;
+    int refused = 0;
     while (std::getline(std::cin, line)) {
       const std::vector<std::string> words = split_words(line);
       if (words.empty()) continue;
@@ -246,9 +268,11 @@ int main(int argc, char** argv) {
         std::cout << reply << "\n";
       } else {
         std::cout << "error: " << error << "\n";
+        ++refused;
       }
     }
-    return 0;
+    if (refused > 0) std::cerr << "ardop-ik: " << refused << " request(s) refused\n";
+    return refused > 0 ? kExitRefused : 0;
   }
   const std::vector<std::string> words(args.begin() + first, args.end());
   std::string reply, error;

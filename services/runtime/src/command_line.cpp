@@ -2,6 +2,7 @@
 // process's own options, each `--name value` or `--name=value`.
 #include "ardop/runtime/command_line.hpp"
 
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <sstream>
@@ -37,16 +38,39 @@ void CommandLine::add_option(const std::string& name, std::string* value, const 
        }});
 }
 
+std::string NumberRange::text() const {
+  std::ostringstream out;
+  const double none = std::numeric_limits<double>::max();
+  if (max == none) {
+    out << (min_exclusive ? "> " : ">= ") << min;
+  } else if (min == -none) {
+    out << "<= " << max;
+  } else {
+    out << (min_exclusive ? "> " : ">= ") << min << " and <= " << max;
+  }
+  return out.str();
+}
+
 void CommandLine::add_option(const std::string& name, double* value, const std::string& help) {
+  add_option(name, value, help, NumberRange{});
+}
+
+void CommandLine::add_option(const std::string& name, double* value, const std::string& help,
+                             const NumberRange& range) {
   std::ostringstream text;
   text << *value;
-  add({name, help, text.str(), true, [value](const std::string& v) {
-         char* end = nullptr;
-         const double parsed = std::strtod(v.c_str(), &end);
-         if (v.empty() || *end != '\0') return false;
-         *value = parsed;
-         return true;
-       }});
+  const bool bounded = range.min != NumberRange{}.min || range.max != NumberRange{}.max;
+  Option option{name, help + (bounded ? ", " + range.text() : ""), text.str(), true,
+                [value, range](const std::string& v) {
+                  char* end = nullptr;
+                  const double parsed = std::strtod(v.c_str(), &end);
+                  if (v.empty() || *end != '\0') return false;
+                  if (!std::isfinite(parsed) || !range.contains(parsed)) return false;
+                  *value = parsed;
+                  return true;
+                }};
+  option.accepted = bounded ? "a number " + range.text() : "a finite number";
+  add(option);
 }
 
 void CommandLine::add_option(const std::string& name, int* value, const std::string& help) {
@@ -125,8 +149,9 @@ std::optional<int> CommandLine::parse(int argc, char** argv) {
       value = argv[++i];
     }
     if (!option->set(value)) {
-      std::fprintf(stderr, "%s: bad value '%s' for %s\n", program_.c_str(), value.c_str(),
-                   arg.c_str());
+      std::fprintf(stderr, "%s: bad value '%s' for %s%s%s\n", program_.c_str(), value.c_str(),
+                   arg.c_str(), option->accepted.empty() ? "" : ": expected ",
+                   option->accepted.c_str());
       return 2;
     }
   }

@@ -8,18 +8,34 @@
 #pragma once
 
 #include <functional>
+#include <limits>
 #include <optional>
 #include <string>
 #include <vector>
 
 namespace ardop::runtime {
 
+// The values a number option accepts: [min, max], or (min, max] with
+// min_exclusive. NaN and infinities are never accepted.
+struct NumberRange {
+  double min = -std::numeric_limits<double>::max();
+  double max = std::numeric_limits<double>::max();
+  bool min_exclusive = false;
+  static NumberRange positive() { return {0.0, std::numeric_limits<double>::max(), true}; }
+  static NumberRange non_negative() { return {0.0, std::numeric_limits<double>::max(), false}; }
+  bool contains(double v) const { return (min_exclusive ? v > min : v >= min) && v <= max; }
+  std::string text() const;  // e.g. "> 0", "0..1"
+};
+
 class CommandLine {
  public:
   CommandLine(std::string program, std::string summary);
 
   void add_option(const std::string& name, std::string* value, const std::string& help);
+  // A finite number; with a range, also within it (a bad value exits 2 naming the range).
   void add_option(const std::string& name, double* value, const std::string& help);
+  void add_option(const std::string& name, double* value, const std::string& help,
+                  const NumberRange& range);
   void add_option(const std::string& name, int* value, const std::string& help);
   void add_flag(const std::string& name, bool* value, const std::string& help);
   // Describes positional arguments in the usage line, e.g. "[CHANNEL]".
@@ -44,6 +60,7 @@ class CommandLine {
     std::string default_text;
     bool takes_value;
     std::function<bool(const std::string&)> set;  // false: value not understood
+    std::string accepted = "";                    // what set() accepts, for the error
   };
   void add(Option option);
 
