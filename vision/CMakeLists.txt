@@ -1,1 +1,25 @@
-# vision: see docs/architecture.md; its process is not built yet.
+# vision/: perception of issue 11.
+#   ardop_vision            pure libraries: config, eq. 18 deprojection, joint
+#                           interpolation, self-filter, the fast OctoMap update,
+#                           the OpenCV detectors (no I/O)
+#   ardop_vision_synthetic  ray-cast synthetic Kinect frames for tests and bench
+#   ardop-vision            the LCM process (process/)
+#   ardop-kinect            the libfreenect driver (kinect/)
+#   ardop-calibrate-camera  chessboard intrinsics calibration (tools/)
+#   bench_vision            figures of issue 11 (bench/)
+find_package(OpenCV REQUIRED COMPONENTS core imgproc calib3d dnn imgcodecs)
+find_package(octomap REQUIRED)
+
+add_library(ardop_vision
+  core/src/vision_config.cpp core/src/camera.cpp core/src/joint_history.cpp
+  core/src/self_filter.cpp core/src/depth_frame.cpp core/src/fast_mapper.cpp)
+target_include_directories(ardop_vision PUBLIC core/include)
+target_include_directories(ardop_vision SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS} ${OCTOMAP_INCLUDE_DIRS})
+target_link_libraries(ardop_vision PUBLIC ardop_planning ardop_kinematics ${OpenCV_LIBS}
+  ${OCTOMAP_LIBRARIES} PRIVATE yaml-cpp)
+
+add_library(ardop_vision_synthetic synthetic/src/synthetic.cpp)
+target_include_directories(ardop_vision_synthetic PUBLIC synthetic/include)
+target_link_libraries(ardop_vision_synthetic PUBLIC ardop_vision)
+
+ardop_bench(vision SOURCES bench/bench_vision.cpp bench/bench_detect.cpp LIBS ardop_vision_synthetic)

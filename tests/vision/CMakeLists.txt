@@ -1,0 +1,4 @@
+# Tests of vision/ (issue 11): pure libraries on synthetic frames rendered by
+# ardop_vision_synthetic, the process on an isolated bus.
+ardop_gtest(test_vision_camera LABEL vision SOURCES test_camera.cpp LIBS ardop_vision_synthetic)
+ardop_gtest(test_vision_fast_mapper LABEL vision SOURCES test_fast_mapper.cpp LIBS ardop_vision_synthetic)

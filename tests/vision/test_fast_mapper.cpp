@@ -1,0 +1,137 @@
+// FastMapper against OctoMap's own insertPointCloud on synthetic table frames:
+// the same map (exact mode: identical; default: agreement >= 0.99), the table
+// top occupied with free space in front of it, bounds and range respected.
+#include <gtest/gtest.h>
+
+#include "ardop/vision/depth_frame.hpp"
+#include "ardop/vision/fast_mapper.hpp"
+#include "ardop/vision/synthetic.hpp"
+
+using namespace ardop;
+using namespace ardop::vision;
+
+namespace {
+
+const RobotDescription& robot() {
+  static const RobotDescription r = load_robot_description(ARDOP_ROBOT_DESCRIPTION);
+  return r;
+}
+
+struct TableFrame {
+  FramePoints points;
+  Eigen::Isometry3d cam;
+};
+
+TableFrame table_frame(bool noise, uint32_t seed = 1) {
+  const Intrinsics k = Intrinsics::from(robot().camera);
+  const motion::HeadKinematics head(robot());
+  TableFrame f;
+  f.cam = head.base_from_camera_optical(0.1, -0.7);
+  synthetic::Scene scene = synthetic::table_scene();
+  scene.add_box("cube", {0.6, 0.1, synthetic::kTableTopZ + 0.05}, {0.1, 0.1, 0.1},
+                synthetic::colours::kCup);
+  synthetic::Frame frame;
+  synthetic::render(scene, k, f.cam, {noise, 0.0015, seed}, &frame);
+  DepthView view{frame.width, frame.height, 2 * static_cast<size_t>(frame.width),
+                 DepthView::Format::kU16Millimetres,
+                 reinterpret_cast<const uint8_t*>(frame.depth_mm.data())};
+  deproject_frame(view, RayTable(k), f.cam, nullptr, &f.points);
+  return f;
+}
+
+MapConfig map_config(double resolution, bool exact) {
+  MapConfig c;
+  c.resolution_m = resolution;
+  c.exact_rays = exact;
+  return c;
+}
+
+octomap::OcTree octomap_reference(const MapConfig& c, const std::vector<TableFrame>& frames) {
+  octomap::OcTree tree(c.resolution_m);
+  tree.setProbHit(c.prob_hit);
+  tree.setProbMiss(c.prob_miss);
+  tree.setClampingThresMin(c.clamping_min);
+  tree.setClampingThresMax(c.clamping_max);
+  for (const TableFrame& f : frames) {
+    octomap::Pointcloud cloud;
+    for (size_t i = 0; i < f.points.size(); ++i) {
+      cloud.push_back(f.points.xyz[3 * i], f.points.xyz[3 * i + 1], f.points.xyz[3 * i + 2]);
+    }
+    const Eigen::Vector3f o = f.points.origin;
+    tree.insertPointCloud(cloud, octomap::point3d(o.x(), o.y(), o.z()), c.max_range_m, false, true);
+  }
+  return tree;
+}
+
+}  // namespace
+
+TEST(FastMapper, ExactModeBuildsTheSameMapAsInsertPointCloud) {
+  const MapConfig c = map_config(0.02, true);
+  const std::vector<TableFrame> frames{table_frame(true, 1), table_frame(true, 2)};
+  FastMapper mapper(c);
+  for (const TableFrame& f : frames)
+    mapper.insert(f.points.xyz.data(), f.points.size(), f.points.origin);
+  const octomap::OcTree reference = octomap_reference(c, frames);
+  EXPECT_GE(map_agreement(reference, mapper.tree(), c.bounds_min, c.bounds_max),
+            0.999);  // ties only
+  // Same log-odds at the occupied voxels, not just the same states (reverse
+  // traversal differs from OctoMap's only where a ray passes exactly through an edge).
+  size_t checked = 0;
+  for (auto it = reference.begin_leafs(), end = reference.end_leafs(); it != end; ++it) {
+    if (!reference.isNodeOccupied(*it) || it.getDepth() != 16) continue;
+    const octomap::OcTreeNode* mine = mapper.tree().search(it.getKey());
+    ASSERT_NE(mine, nullptr);
+    EXPECT_FLOAT_EQ(mine->getLogOdds(), it->getLogOdds());
+    ++checked;
+  }
+  EXPECT_GT(checked, 500u);
+}
+
+TEST(FastMapper, DefaultModeAgreesWithInsertPointCloud) {
+  for (double resolution : {0.02, 0.01}) {
+    const MapConfig c = map_config(resolution, false);
+    const std::vector<TableFrame> frames{table_frame(true, 3), table_frame(true, 4),
+                                         table_frame(true, 5)};
+    FastMapper mapper(c);
+    for (const TableFrame& f : frames)
+      mapper.insert(f.points.xyz.data(), f.points.size(), f.points.origin);
+    const octomap::OcTree reference = octomap_reference(c, frames);
+    EXPECT_GE(map_agreement(reference, mapper.tree(), c.bounds_min, c.bounds_max), 0.99)
+        << "at " << resolution << " m";
+  }
+}
+
+TEST(FastMapper, MapHoldsTheTableTopTheCubeAndFreeSpaceInFront) {
+  const MapConfig c = map_config(0.01, false);
+  FastMapper mapper(c);
+  const TableFrame f = table_frame(true);
+  const MapUpdateStats stats = mapper.insert(f.points.xyz.data(), f.points.size(), f.points.origin);
+  EXPECT_GT(stats.occupied_updates, 1000u);
+  EXPECT_GT(stats.state_changes, 0u);
+  const MapTree& tree = mapper.tree();
+  auto state = [&](double x, double y, double z) {
+    const octomap::OcTreeNode* n = tree.search(x, y, z);
+    return n ? (tree.isNodeOccupied(n) ? 2 : 1) : 0;
+  };
+  const double top = synthetic::kTableTopZ - 0.005;              // voxel just below the surface
+  EXPECT_EQ(state(0.45, -0.2, top), 2);                          // table top
+  EXPECT_EQ(state(0.6, 0.1, synthetic::kTableTopZ + 0.095), 2);  // cube top
+  EXPECT_EQ(state(0.45, -0.2, -0.5), 1);                         // free between camera and table
+  EXPECT_EQ(state(0.45, -0.2, -1.0), 0);                         // under the table: never seen
+  EXPECT_EQ(state(2.2, 0.0, top), 0);                            // beyond the range: no obstacle
+  // A second identical frame changes no classification.
+  EXPECT_EQ(mapper.insert(f.points.xyz.data(), f.points.size(), f.points.origin).state_changes, 0u);
+}
+
+TEST(FastMapper, IgnoresPointsOutsideTheBoundsAndNonFinitePoints) {
+  MapConfig c = map_config(0.02, false);
+  c.bounds_min = {0.0, -0.3, -1.0};
+  c.bounds_max = {0.6, 0.3, 0.2};
+  FastMapper mapper(c);
+  const std::vector<float> points{0.51f, 0.01f, -0.79f, 0.51f, 0.91f, -0.79f,
+                                  NAN,   0.0f,  0.0f,   0.3f,  0.0f,  INFINITY};
+  const MapUpdateStats stats = mapper.insert(points.data(), 4, Eigen::Vector3f(0.03f, 0, 0.05f));
+  EXPECT_EQ(stats.occupied_updates, 1u);
+  EXPECT_TRUE(mapper.tree().isNodeOccupied(mapper.tree().search(0.51, 0.01, -0.79)));
+  EXPECT_EQ(mapper.tree().search(0.51, 0.91, -0.79), nullptr);
+}

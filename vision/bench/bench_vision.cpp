@@ -1,0 +1,172 @@
+// bench_vision: the figures of issue 11 (make bench -> build/bench/vision.json).
+// Frames come from the synthetic renderer (vision/synthetic) with the Kinect
+// noise model on, until the simulator's camera is wired; the map figures put
+// FastMapper and OctoMap's own insertPointCloud side by side on the same
+// frames, one core, every valid pixel of a full 640 x 480 frame, 1.5 m range.
+#include <octomap/OcTree.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <cstring>
+#include <ctime>
+#include <fstream>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "ardop/description.hpp"
+#include "ardop/vision/depth_frame.hpp"
+#include "ardop/vision/fast_mapper.hpp"
+#include "ardop/vision/synthetic.hpp"
+#include "ardop/vision/vision_config.hpp"
+#include "bench_detect.hpp"
+
+namespace {
+
+using namespace ardop;
+using namespace ardop::vision;
+// CPU time of this thread: the figures are one core's work, unaffected by
+// other processes sharing the machine.
+struct Clock {
+  using time_point = double;  // ms
+  static double now() {
+    timespec t;
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+    return 1e3 * static_cast<double>(t.tv_sec) + 1e-6 * static_cast<double>(t.tv_nsec);
+  }
+};
+
+double ms_since(Clock::time_point t0) {
+  return Clock::now() - t0;
+}
+
+struct MapFigures {
+  double fast_ms = 0, octomap_ms = 0, octomap_exact_ms = 0, agreement = 0, agreement_exact = 0;
+  double first_frame_ms = 0;
+  size_t points = 0;
+};
+
+MapFigures bench_map(const RobotDescription& robot, const VisionConfig& config, double resolution,
+                     int frames, bool with_exact_reference) {
+  MapConfig map = config.map;
+  map.resolution_m = resolution;
+  const Intrinsics k = Intrinsics::from(robot.camera);
+  const RayTable rays(k);
+  const motion::HeadKinematics head(robot);
+  const Eigen::Isometry3d cam = head.base_from_camera_optical(0.0, -0.7);
+  synthetic::Scene scene = synthetic::table_scene();
+  scene.add_box("cube", {0.55, 0.15, synthetic::kTableTopZ + 0.05}, {0.1, 0.1, 0.1},
+                synthetic::colours::kCup);
+  scene.add_sphere("ball", {0.5, -0.2, synthetic::kTableTopZ + 0.03}, 0.03,
+                   synthetic::colours::kBall);
+  SelfFilter filter(robot, config.self_filter.padding_m);
+  std::vector<synthetic::Frame> rendered(frames);
+  for (int i = 0; i < frames; ++i) {
+    synthetic::Noise noise{true, config.depth_noise.sigma_z_per_m2, static_cast<uint32_t>(i + 1)};
+    synthetic::render(scene, k, cam, noise, &rendered[i]);
+  }
+  auto view = [&](const synthetic::Frame& f) {
+    DepthView d;
+    d.width = f.width;
+    d.height = f.height;
+    d.row_stride = 2 * static_cast<size_t>(f.width);
+    d.data = reinterpret_cast<const uint8_t*>(f.depth_mm.data());
+    return d;
+  };
+  MapFigures figures;
+  // Ours: deprojection + self-filter + map update, all timed.
+  FastMapper mapper(map);
+  FramePoints points;
+  double total = 0;
+  for (int i = 0; i < frames; ++i) {
+    const auto t0 = Clock::now();
+    deproject_frame(view(rendered[i]), rays, cam, &filter, &points);
+    mapper.insert(points.xyz.data(), points.size(), points.origin);
+    const double ms = ms_since(t0);
+    if (i == 0) figures.first_frame_ms = ms;
+    total += ms;
+    figures.points = points.size();
+  }
+  figures.fast_ms = total / frames;
+  // OctoMap: insertPointCloud of the same points (deprojection not timed).
+  auto reference = [&](bool discretize, int n, double* ms_out) {
+    octomap::OcTree tree(resolution);
+    tree.setProbHit(map.prob_hit);
+    tree.setProbMiss(map.prob_miss);
+    tree.setClampingThresMin(map.clamping_min);
+    tree.setClampingThresMax(map.clamping_max);
+    double sum = 0;
+    for (int i = 0; i < n; ++i) {
+      deproject_frame(view(rendered[i]), rays, cam, &filter, &points);
+      octomap::Pointcloud cloud;
+      cloud.reserve(points.size());
+      for (size_t j = 0; j < points.size(); ++j) {
+        const float* p = &points.xyz[3 * j];
+        cloud.push_back(p[0], p[1], p[2]);
+      }
+      const octomap::point3d origin(points.origin.x(), points.origin.y(), points.origin.z());
+      const auto t0 = Clock::now();
+      tree.insertPointCloud(cloud, origin, map.max_range_m, false, discretize);
+      sum += ms_since(t0);
+    }
+    *ms_out = sum / n;
+    return tree;
+  };
+  // The ours-vs-OctoMap agreement is over the same number of frames.
+  FastMapper fast_n(map);
+  const int compare_frames = with_exact_reference ? 2 : frames;
+  for (int i = 0; i < compare_frames; ++i) {
+    deproject_frame(view(rendered[i]), rays, cam, &filter, &points);
+    fast_n.insert(points.xyz.data(), points.size(), points.origin);
+  }
+  double discretized_ms = 0;
+  octomap::OcTree discretized = reference(true, frames, &discretized_ms);
+  figures.octomap_ms = discretized_ms;
+  figures.agreement = map_agreement(discretized, mapper.tree(), map.bounds_min, map.bounds_max);
+  if (with_exact_reference) {
+    double exact_ms = 0;
+    octomap::OcTree exact = reference(false, compare_frames, &exact_ms);
+    figures.octomap_exact_ms = exact_ms;
+    figures.agreement_exact = map_agreement(exact, fast_n.tree(), map.bounds_min, map.bounds_max);
+  }
+  return figures;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::string out_path = "build/bench/vision.json";
+  for (int i = 1; i + 1 < argc; ++i)
+    if (std::strcmp(argv[i], "--out") == 0) out_path = argv[i + 1];
+  const RobotDescription robot = load_robot_description(ARDOP_ROBOT_DESCRIPTION);
+  const VisionConfig config = load_vision_config(ARDOP_SOURCE_DIR "/config/vision.yaml");
+  std::map<std::string, double> figures;
+  const MapFigures m2 = bench_map(robot, config, 0.02, 10, true);
+  const MapFigures m1 = bench_map(robot, config, 0.01, 10, false);
+  figures["map_points_per_frame"] = static_cast<double>(m2.points);
+  figures["map_ms_per_frame_2cm"] = m2.fast_ms;
+  figures["map_ms_per_frame_1cm"] = m1.fast_ms;
+  figures["map_first_frame_ms_1cm"] = m1.first_frame_ms;
+  figures["octomap_insert_ms_per_frame_2cm"] = m2.octomap_ms;
+  figures["octomap_insert_ms_per_frame_1cm"] = m1.octomap_ms;
+  figures["octomap_insert_undiscretized_ms_per_frame_2cm"] = m2.octomap_exact_ms;
+  figures["map_speedup_vs_octomap"] = m2.octomap_ms / m2.fast_ms;
+  figures["map_speedup_vs_octomap_1cm"] = m1.octomap_ms / m1.fast_ms;
+  figures["map_agreement"] = std::min(m2.agreement, m1.agreement);
+  figures["map_agreement_2cm"] = m2.agreement;
+  figures["map_agreement_1cm"] = m1.agreement;
+  figures["map_agreement_vs_undiscretized_2cm"] = m2.agreement_exact;
+  bench_detection(robot, config, &figures);
+  std::ofstream out(out_path);
+  out << "{\n";
+  size_t i = 0;
+  for (const auto& [key, value] : figures) {
+    char line[160];
+    std::snprintf(line, sizeof line, "  \"%s\": %.6g%s\n", key.c_str(), value,
+                  ++i < figures.size() ? "," : "");
+    out << line;
+    std::fputs(line, stdout);
+  }
+  out << "}\n";
+  return out ? 0 : 1;
+}

@@ -1,0 +1,60 @@
+// The robot's own body removed from the depth before mapping: the arms'
+// capsules (services/motion/planning arm_capsules, from the DH model and the
+// description's radii), the fixed body boxes and capsules and the head box,
+// all grown by a padding, at the joint angles of the image's time. A point
+// inside any shape is the robot, not an obstacle. For speed each shape is
+// tested only on the pixels inside its projected bounding circle.
+#pragma once
+
+#include <Eigen/Geometry>
+#include <array>
+#include <vector>
+
+#include "ardop/motion/collision.hpp"
+#include "ardop/vision/camera.hpp"
+#include "ardop/vision/joint_history.hpp"
+
+namespace ardop::vision {
+
+struct PixelRect {
+  int u0 = 0, v0 = 0, u1 = 0, v1 = 0;  // px, inclusive-exclusive [u0, u1) x [v0, v1)
+  bool empty() const { return u1 <= u0 || v1 <= v0; }
+};
+
+class SelfFilter {
+ public:
+  SelfFilter(const RobotDescription& robot, double padding_m);
+
+  // The shapes at these joint angles (base frame).
+  void set_joints(const RobotJoints& joints);
+  bool contains(const Eigen::Vector3f& p_base) const;
+  // Pixels that can show a shape, for a camera at base_from_optical (conservative).
+  std::vector<PixelRect> pixel_rects(const Intrinsics& intrinsics,
+                                     const Eigen::Isometry3d& base_from_optical) const;
+  // Per shape: true if p is inside shape i.
+  size_t shape_count() const { return capsules_.size() + boxes_.size(); }
+  bool shape_contains(size_t i, const Eigen::Vector3f& p) const;
+
+ private:
+  // Corners of a box around shape i (base frame).
+  std::array<Eigen::Vector3d, 8> hull_corners(size_t i) const;
+
+  motion::RobotBody body_;
+  motion::ArmKinematics left_, right_;
+  motion::HeadKinematics head_;
+  double padding_m_;
+  struct PaddedCapsule {
+    Eigen::Vector3f a, ab;  // m; ab = b - a
+    float inv_len2, radius2;
+    float radius;
+  };
+  struct PaddedBox {
+    Eigen::Matrix3f box_from_base;
+    Eigen::Vector3f centre;     // m, base frame
+    Eigen::Vector3f half_size;  // m, padded
+  };
+  std::vector<PaddedCapsule> capsules_;
+  std::vector<PaddedBox> boxes_;
+};
+
+}  // namespace ardop::vision
