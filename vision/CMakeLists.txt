@@ -12,7 +12,8 @@ find_package(octomap REQUIRED)
 
 add_library(ardop_vision
   core/src/vision_config.cpp core/src/camera.cpp core/src/joint_history.cpp
-  core/src/self_filter.cpp core/src/depth_frame.cpp core/src/fast_mapper.cpp)
+  core/src/self_filter.cpp core/src/depth_frame.cpp core/src/fast_mapper.cpp
+  core/src/detectors.cpp)
 target_include_directories(ardop_vision PUBLIC core/include)
 target_include_directories(ardop_vision SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS} ${OCTOMAP_INCLUDE_DIRS})
 target_link_libraries(ardop_vision PUBLIC ardop_planning ardop_kinematics ${OpenCV_LIBS}

@@ -1,0 +1,82 @@
+// Object detection and 3D localisation in colour + depth (OpenCV): the ball
+// and cup of section 3.2, the Tic-Tac-Toe board with its 3 x 3 cells and the
+// O and X tokens on them (section 3.3), the corners of the strip of section
+// 3.1 and colour blobs configured by name. Colour classes come from HSV ranges
+// of config/vision.yaml; every detection's 3D position comes from the depth of
+// its own pixels through eq. 18 and a shape model:
+//   ball     sphere of the configured radius fitted to its surface points: the centre
+//   cup      top of the cup (its highest points): the rim centre
+//   token_o, token_x, blob:<name>   centroid of the visible surface
+//   board    plane fitted to the sheet, image corners intersected with it: the centre
+//   strip, strip_corner   the same for the strip: its centre and its four corners
+// Covariance: Kinect depth noise sigma_z = k z^2 and a lateral pixel sigma, in
+// the optical frame, rotated into the base frame and divided by the number of
+// pixels averaged. Pure: images in, detections out.
+#pragma once
+
+#include <Eigen/Geometry>
+#include <array>
+#include <opencv2/core.hpp>
+#include <string>
+#include <vector>
+
+#include "ardop/vision/camera.hpp"
+#include "ardop/vision/depth_frame.hpp"
+#include "ardop/vision/vision_config.hpp"
+
+namespace ardop::vision {
+
+struct Detection {
+  std::string class_name;  // "ball", "cup", "board", "token_o", "token_x", "strip", "strip_corner",
+                           // "blob:<name>"
+  float confidence = 0;    // 0..1
+  cv::Rect box;            // px in the colour image
+  Eigen::Vector3d position = Eigen::Vector3d::Zero();    // m, base frame
+  Eigen::Matrix3d covariance = Eigen::Matrix3d::Zero();  // m^2, base frame
+  Eigen::Vector3d size = Eigen::Vector3d::Zero();        // m, measured extents (see detections_t)
+  int cell = -1;  // tokens: board cell 0..8 (row * 3 + col), -1 off the board
+};
+
+struct BoardState {
+  bool found = false;
+  bool complete = false;  // the whole board in view: cells are meaningful
+  std::array<int, 9>
+      cells{};  // 0 empty, 1 X, 2 O; row 0 farthest from the robot, col 0 on its left
+  std::array<Eigen::Vector3d, 4>
+      corners;  // m, base frame: far-left, far-right, near-right, near-left
+  Eigen::Isometry3d base_from_board = Eigen::Isometry3d::Identity();  // x far, y left, z up
+};
+
+struct DetectionResult {
+  std::vector<Detection> detections;
+  BoardState board;
+};
+
+class Detector {
+ public:
+  Detector(const DetectionConfig& config, const DepthNoiseConfig& noise, const Intrinsics& camera);
+
+  // rgb: CV_8UC3 in RGB order, the same size as depth (registered).
+  void detect(const cv::Mat& rgb, const DepthView& depth,
+              const Eigen::Isometry3d& base_from_optical, DetectionResult* out) const;
+
+ private:
+  struct Blob {
+    std::vector<cv::Point> contour;
+    cv::Rect box;
+    std::vector<Eigen::Vector3d> points;  // base frame
+    std::vector<double> depths;           // m
+  };
+  std::vector<Blob> blobs(const cv::Mat& hsv, const HsvRange& range, const DepthView& depth,
+                          const Eigen::Isometry3d& base_from_optical, double min_area) const;
+  Eigen::Matrix3d covariance(const Blob& blob, const Eigen::Isometry3d& base_from_optical,
+                             double divisor) const;
+  bool rectangle(const Blob& blob, const Eigen::Isometry3d& base_from_optical,
+                 std::array<Eigen::Vector3d, 4>* corners, Eigen::Vector3d* normal) const;
+
+  DetectionConfig config_;
+  DepthNoiseConfig noise_;
+  Intrinsics camera_;
+};
+
+}  // namespace ardop::vision

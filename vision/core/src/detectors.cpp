@@ -1,0 +1,320 @@
+// Colour + depth detectors (see detectors.hpp).
+#include "ardop/vision/detectors.hpp"
+
+#include <Eigen/Eigenvalues>
+#include <algorithm>
+#include <cmath>
+#include <opencv2/imgproc.hpp>
+
+namespace ardop::vision {
+namespace {
+
+Eigen::Vector3d mean(const std::vector<Eigen::Vector3d>& points) {
+  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+  for (const auto& p : points) sum += p;
+  return sum / static_cast<double>(std::max<size_t>(points.size(), 1));
+}
+
+// Centre of a sphere of known radius through the points (Gauss-Newton).
+Eigen::Vector3d fit_sphere(const std::vector<Eigen::Vector3d>& points, double radius,
+                           const Eigen::Vector3d& camera) {
+  const Eigen::Vector3d m = mean(points);
+  Eigen::Vector3d c = m + radius * 0.5 * (m - camera).normalized();
+  for (int iteration = 0; iteration < 10; ++iteration) {
+    Eigen::Matrix3d JtJ = Eigen::Matrix3d::Zero();
+    Eigen::Vector3d Jtr = Eigen::Vector3d::Zero();
+    for (const auto& p : points) {
+      const Eigen::Vector3d d = c - p;
+      const double n = d.norm();
+      if (n < 1e-9) continue;
+      const Eigen::Vector3d J = d / n;
+      JtJ += J * J.transpose();
+      Jtr += J * (n - radius);
+    }
+    const Eigen::Vector3d step = JtJ.ldlt().solve(-Jtr);
+    c += step;
+    if (step.norm() < 1e-7) break;
+  }
+  return c;
+}
+
+// Four sub-pixel corners of a quadrilateral contour (a rectangle seen in
+// perspective): polygon approximation for the sides, a line fitted to each
+// side's middle part, adjacent lines intersected. The contour runs through the
+// centres of the edge pixels: each line moves half a pixel outwards to the
+// true edge.
+bool quadrilateral(const std::vector<cv::Point>& contour, cv::Point2f corners[4]) {
+  std::vector<cv::Point> hull;
+  cv::convexHull(contour, hull);
+  std::vector<cv::Point> poly;
+  const double perimeter = cv::arcLength(hull, true);
+  for (double eps = 0.01; eps < 0.1; eps += 0.01) {
+    cv::approxPolyDP(hull, poly, eps * perimeter, true);
+    if (poly.size() <= 4) break;
+  }
+  if (poly.size() != 4) return false;
+  cv::Point2f centre(0, 0);
+  for (const auto& p : poly) centre += cv::Point2f(p) * 0.25f;
+  // Line i: through poly[i] -> poly[i+1], fitted to the contour points near it.
+  cv::Vec4f lines[4];
+  for (int i = 0; i < 4; ++i) {
+    const cv::Point2f a(poly[i]), b(poly[(i + 1) % 4]);
+    const cv::Point2f d = b - a;
+    const float length = std::sqrt(d.dot(d));
+    if (length < 4) return false;
+    const cv::Point2f dir = d / length, normal(-dir.y, dir.x);
+    std::vector<cv::Point2f> side;
+    for (const cv::Point& q : contour) {
+      const cv::Point2f r = cv::Point2f(q) - a;
+      const float along = r.dot(dir), across = r.dot(normal);
+      if (along > 0.15f * length && along < 0.85f * length && std::fabs(across) < 3.0f) {
+        side.push_back(q);
+      }
+    }
+    if (side.size() < 3) {
+      side = {a, b};
+    }
+    cv::fitLine(side, lines[i], cv::DIST_HUBER, 0, 0.01, 0.01);
+    // Half a pixel outwards.
+    cv::Point2f n(-lines[i][1], lines[i][0]);
+    const cv::Point2f on(lines[i][2], lines[i][3]);
+    if ((on - centre).dot(n) < 0) n = -n;
+    lines[i][2] += 0.5f * n.x;
+    lines[i][3] += 0.5f * n.y;
+  }
+  for (int i = 0; i < 4; ++i) {
+    const cv::Vec4f& l1 = lines[(i + 3) % 4];
+    const cv::Vec4f& l2 = lines[i];
+    const float det = l1[0] * (-l2[1]) - l1[1] * (-l2[0]);
+    if (std::fabs(det) < 1e-6f) return false;
+    const float dx = l2[2] - l1[2], dy = l2[3] - l1[3];
+    const float t = (dx * (-l2[1]) - dy * (-l2[0])) / det;
+    corners[i] = cv::Point2f(l1[2] + t * l1[0], l1[3] + t * l1[1]);
+  }
+  return true;
+}
+
+}  // namespace
+
+Detector::Detector(const DetectionConfig& config, const DepthNoiseConfig& noise,
+                   const Intrinsics& camera)
+    : config_(config), noise_(noise), camera_(camera) {}
+
+std::vector<Detector::Blob> Detector::blobs(const cv::Mat& hsv, const HsvRange& range,
+                                            const DepthView& depth,
+                                            const Eigen::Isometry3d& base_from_optical,
+                                            double min_area) const {
+  cv::Mat mask;
+  cv::inRange(hsv, cv::Scalar(range.min[0], range.min[1], range.min[2]),
+              cv::Scalar(range.max[0], range.max[1], range.max[2]), mask);
+  std::vector<std::vector<cv::Point>> contours;
+  cv::findContours(mask, contours, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_NONE);
+  std::vector<Blob> out;
+  cv::Mat filled(mask.size(), CV_8U);
+  for (auto& contour : contours) {
+    if (cv::contourArea(contour) < min_area) continue;
+    Blob blob;
+    blob.box = cv::boundingRect(contour);
+    // Pixels of this blob only (holes such as tokens on the board stay out).
+    filled(blob.box).setTo(0);
+    cv::drawContours(filled, std::vector<std::vector<cv::Point>>{contour}, 0, 255, cv::FILLED);
+    cv::Mat inside = filled(blob.box) & mask(blob.box);
+    for (int v = 0; v < blob.box.height; ++v) {
+      const uint8_t* row = inside.ptr<uint8_t>(v);
+      for (int u = 0; u < blob.box.width; ++u) {
+        if (!row[u]) continue;
+        const int pu = blob.box.x + u, pv = blob.box.y + v;
+        const double z = depth.depth_m(pu, pv);
+        if (!(z >= camera_.depth_min_m && z <= camera_.depth_max_m)) continue;
+        blob.depths.push_back(z);
+        blob.points.push_back(deproject_base(camera_, base_from_optical, pu, pv, z));
+      }
+    }
+    if (blob.points.size() < 5) continue;
+    // Background seen through the blob's edge pixels is not the object.
+    std::vector<double> sorted = blob.depths;
+    std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
+    const double median = sorted[sorted.size() / 2];
+    size_t kept = 0;
+    for (size_t i = 0; i < blob.points.size(); ++i) {
+      if (std::fabs(blob.depths[i] - median) > config_.max_depth_rejection_m) continue;
+      blob.points[kept] = blob.points[i];
+      blob.depths[kept] = blob.depths[i];
+      ++kept;
+    }
+    blob.points.resize(kept);
+    blob.depths.resize(kept);
+    blob.contour = std::move(contour);
+    out.push_back(std::move(blob));
+  }
+  return out;
+}
+
+Eigen::Matrix3d Detector::covariance(const Blob& blob, const Eigen::Isometry3d& base_from_optical,
+                                     double divisor) const {
+  double z = 0;
+  for (double d : blob.depths) z += d;
+  z /= std::max<size_t>(blob.depths.size(), 1);
+  const double sz = noise_.sigma_z_per_m2 * z * z;
+  const double sx = z * noise_.sigma_pixel / camera_.fx, sy = z * noise_.sigma_pixel / camera_.fy;
+  const Eigen::Matrix3d optical = Eigen::Vector3d(sx * sx, sy * sy, sz * sz).asDiagonal();
+  const Eigen::Matrix3d R = base_from_optical.linear();
+  // Quantisation (1 mm) bounds the variance from below.
+  const double floor_m2 = 1e-6 / 12.0;
+  return R * optical * R.transpose() / std::max(divisor, 1.0) +
+         floor_m2 * Eigen::Matrix3d::Identity();
+}
+
+bool Detector::rectangle(const Blob& blob, const Eigen::Isometry3d& base_from_optical,
+                         std::array<Eigen::Vector3d, 4>* corners, Eigen::Vector3d* normal) const {
+  if (blob.points.size() < 20) return false;
+  // Plane of the sheet: centroid and the direction of least spread.
+  const Eigen::Vector3d c = mean(blob.points);
+  Eigen::Matrix3d scatter = Eigen::Matrix3d::Zero();
+  for (const auto& p : blob.points) scatter += (p - c) * (p - c).transpose();
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(scatter);
+  Eigen::Vector3d n = eig.eigenvectors().col(0);
+  if (n.z() < 0) n = -n;
+  *normal = n;
+  cv::Point2f px[4];
+  if (!quadrilateral(blob.contour, px)) return false;
+  const Eigen::Vector3d camera = base_from_optical.translation();
+  for (int i = 0; i < 4; ++i) {
+    const Eigen::Vector3d ray = base_from_optical.linear() * pixel_ray(camera_, px[i].x, px[i].y);
+    const double denominator = ray.dot(n);
+    if (std::fabs(denominator) < 1e-9) return false;
+    (*corners)[i] = camera + ray * ((c - camera).dot(n) / denominator);
+  }
+  return true;
+}
+
+void Detector::detect(const cv::Mat& rgb, const DepthView& depth,
+                      const Eigen::Isometry3d& base_from_optical, DetectionResult* out) const {
+  out->detections.clear();
+  out->board = BoardState{};
+  cv::Mat hsv;
+  cv::cvtColor(rgb, hsv, cv::COLOR_RGB2HSV);
+  const Eigen::Vector3d camera = base_from_optical.translation();
+  const double min_area = config_.min_area_px;
+  auto base = [&](const std::string& name, const Blob& b) {
+    Detection d;
+    d.class_name = name;
+    d.box = b.box;
+    d.confidence =
+        static_cast<float>(std::min(1.0, static_cast<double>(b.points.size()) / (4.0 * min_area)));
+    return d;
+  };
+  for (const Blob& b : blobs(hsv, config_.ball, depth, base_from_optical, min_area)) {
+    Detection d = base("ball", b);
+    d.position = fit_sphere(b.points, config_.ball_radius_m, camera);
+    d.covariance = covariance(b, base_from_optical, std::sqrt(b.points.size()));
+    d.size = Eigen::Vector3d::Constant(2 * config_.ball_radius_m);
+    out->detections.push_back(d);
+  }
+  for (const Blob& b : blobs(hsv, config_.cup, depth, base_from_optical, min_area)) {
+    Detection d = base("cup", b);
+    double top = -1e9;
+    for (const auto& p : b.points) top = std::max(top, p.z());
+    std::vector<Eigen::Vector3d> rim;
+    for (const auto& p : b.points)
+      if (p.z() > top - 0.005) rim.push_back(p);
+    d.position = mean(rim);
+    d.position.z() = top;
+    d.covariance = covariance(b, base_from_optical, std::sqrt(rim.size()));
+    d.size = Eigen::Vector3d(2 * config_.cup_radius_m, 2 * config_.cup_radius_m, 0);
+    out->detections.push_back(d);
+  }
+  auto flat = [&](const std::string& name, const HsvRange& range, double extent) {
+    for (const Blob& b : blobs(hsv, range, depth, base_from_optical, min_area)) {
+      Detection d = base(name, b);
+      d.position = mean(b.points);
+      d.covariance = covariance(b, base_from_optical, b.points.size());
+      d.size = Eigen::Vector3d(extent, extent, 0);
+      out->detections.push_back(d);
+    }
+  };
+  flat("token_o", config_.token_o, 2 * config_.token_o_radius_m);
+  flat("token_x", config_.token_x, config_.token_x_side_m);
+  for (const NamedColour& colour : config_.blobs) flat("blob:" + colour.name, colour.hsv, 0);
+
+  // The board: the largest sheet of its colour.
+  std::vector<Blob> sheets = blobs(hsv, config_.board, depth, base_from_optical, 4 * min_area);
+  auto largest = std::max_element(sheets.begin(), sheets.end(), [](const Blob& a, const Blob& b) {
+    return a.points.size() < b.points.size();
+  });
+  if (largest != sheets.end()) {
+    std::array<Eigen::Vector3d, 4> c;
+    Eigen::Vector3d n;
+    if (rectangle(*largest, base_from_optical, &c, &n)) {
+      BoardState& board = out->board;
+      board.found = true;
+      const cv::Rect& box = largest->box;
+      board.complete = box.x > 1 && box.y > 1 && box.x + box.width < rgb.cols - 1 &&
+                       box.y + box.height < rgb.rows - 1;
+      const Eigen::Vector3d centre = 0.25 * (c[0] + c[1] + c[2] + c[3]);
+      // Board axes: x along the short side pointing away from the robot (the
+      // cells' rows), y along the long side to the robot's left.
+      const Eigen::Vector3d e1 = c[1] - c[0], e2 = c[2] - c[1];
+      Eigen::Vector3d long_axis = (e1.norm() > e2.norm() ? e1 : e2).normalized();
+      Eigen::Vector3d y = long_axis - long_axis.dot(n) * n;
+      y.normalize();
+      if (y.y() < 0) y = -y;
+      Eigen::Vector3d x = y.cross(n);
+      if (x.x() < 0) {  // keep x away from the robot with z up
+        x = -x;
+      }
+      board.base_from_board.linear() << x, y, x.cross(y);
+      board.base_from_board.translation() = centre;
+      const Eigen::Isometry3d board_from_base = board.base_from_board.inverse();
+      const double hx = 0.5 * std::min(e1.norm(), e2.norm()),
+                   hy = 0.5 * std::max(e1.norm(), e2.norm());
+      board.corners = {board.base_from_board * Eigen::Vector3d(hx, hy, 0),
+                       board.base_from_board * Eigen::Vector3d(hx, -hy, 0),
+                       board.base_from_board * Eigen::Vector3d(-hx, -hy, 0),
+                       board.base_from_board * Eigen::Vector3d(-hx, hy, 0)};
+      Detection d = base("board", *largest);
+      d.position = centre;
+      d.covariance = covariance(*largest, base_from_optical, std::sqrt(largest->points.size()));
+      d.size = Eigen::Vector3d(2 * hx, 2 * hy, 0);
+      d.confidence = board.complete ? d.confidence : 0.5f * d.confidence;
+      out->detections.push_back(d);
+      for (Detection& token : out->detections) {
+        if (token.class_name != "token_o" && token.class_name != "token_x") continue;
+        const Eigen::Vector3d p = board_from_base * token.position;
+        const double row_f = 1.0 - p.x() / config_.cell_width_m;
+        const double col_f = 1.0 - p.y() / config_.cell_length_m;
+        const int row = static_cast<int>(std::lround(row_f)),
+                  col = static_cast<int>(std::lround(col_f));
+        if (std::fabs(p.z()) > 0.03 || row < 0 || row > 2 || col < 0 || col > 2 ||
+            std::fabs(row_f - row) > 0.5 || std::fabs(col_f - col) > 0.5) {
+          continue;
+        }
+        token.cell = row * 3 + col;
+        board.cells[token.cell] = token.class_name == "token_x" ? 1 : 2;
+      }
+    }
+  }
+
+  // The strip: its centre and four corners.
+  for (const Blob& b : blobs(hsv, config_.strip, depth, base_from_optical, min_area)) {
+    std::array<Eigen::Vector3d, 4> c;
+    Eigen::Vector3d n;
+    if (!rectangle(b, base_from_optical, &c, &n)) continue;
+    Detection d = base("strip", b);
+    d.position = 0.25 * (c[0] + c[1] + c[2] + c[3]);
+    const double a = (c[1] - c[0]).norm(), e = (c[2] - c[1]).norm();
+    d.size = Eigen::Vector3d(std::max(a, e), std::min(a, e), 0);
+    d.covariance = covariance(b, base_from_optical, std::sqrt(b.points.size()));
+    out->detections.push_back(d);
+    for (const Eigen::Vector3d& corner : c) {
+      Detection k = d;
+      k.class_name = "strip_corner";
+      k.position = corner;
+      k.size.setZero();
+      k.covariance = covariance(b, base_from_optical, 1.0);
+      out->detections.push_back(k);
+    }
+  }
+}
+
+}  // namespace ardop::vision
