@@ -24,3 +24,10 @@ target_include_directories(ardop_vision_synthetic PUBLIC synthetic/include)
 target_link_libraries(ardop_vision_synthetic PUBLIC ardop_vision)
 
 ardop_bench(vision SOURCES bench/bench_vision.cpp bench/bench_detect.cpp LIBS ardop_vision_synthetic)
+
+add_library(ardop_vision_service process/src/vision_service.cpp)
+target_include_directories(ardop_vision_service PUBLIC process/include)
+target_link_libraries(ardop_vision_service PUBLIC ardop_vision ardop_lcmtypes)
+
+add_executable(ardop-vision process/ardop_vision_main.cpp)
+target_link_libraries(ardop-vision PRIVATE ardop_vision_service ardop_runtime)

@@ -91,6 +91,13 @@ void fill_sample(ardop::detections_t* msg) {
   msg->covariance.clear();
   for (int i = 0; i < msg->num_detections; ++i)
     msg->covariance.push_back(ramp(9, 1e-4 * (i + 1), 1e-6));
+  msg->size = {{0.06, 0.06, 0.06}, {0.07, 0.07, 0}, {0.03, 0.03, 0}};
+  msg->cell = {-1, -1, 4};
+  msg->board_found = true;
+  msg->board_complete = true;
+  for (int i = 0; i < 9; ++i) msg->board_cells[i] = static_cast<int8_t>(i % 3);
+  for (int i = 0; i < 4; ++i)
+    for (int j = 0; j < 3; ++j) msg->board_corners[i][j] = 0.1 * i - 0.01 * j;
 }
 
 void fill_sample(ardop::estop_t* msg) {

@@ -3,3 +3,4 @@
 ardop_gtest(test_vision_camera LABEL vision SOURCES test_camera.cpp LIBS ardop_vision_synthetic)
 ardop_gtest(test_vision_fast_mapper LABEL vision SOURCES test_fast_mapper.cpp LIBS ardop_vision_synthetic)
 ardop_gtest(test_vision_detectors LABEL vision SOURCES test_detectors.cpp LIBS ardop_vision_synthetic)
+ardop_gtest(test_vision_service LABEL vision SOURCES test_vision_service.cpp LIBS ardop_vision_service ardop_vision_synthetic)

@@ -1,0 +1,171 @@
+// VisionService (ardop-vision's logic) fed messages as the bus delivers them:
+// a synthetic frame is mapped and its objects published once the joint state
+// after it arrives; bad frames are rejected, counted and never crash it.
+#include <gtest/gtest.h>
+
+#include <cstring>
+#include <sstream>
+
+#include "ardop/vision/synthetic.hpp"
+#include "ardop/vision/vision_service.hpp"
+
+using namespace ardop;
+using namespace ardop::vision;
+
+namespace {
+const RobotDescription& robot() {
+  static const RobotDescription r = load_robot_description(ARDOP_ROBOT_DESCRIPTION);
+  return r;
+}
+VisionConfig config() {
+  VisionConfig c = load_vision_config(ARDOP_SOURCE_DIR "/config/vision.yaml");
+  c.map.resolution_m = 0.02;  // keeps the test quick
+  return c;
+}
+joint_state_t joint_state(int64_t utime, double tilt) {
+  joint_state_t msg;
+  msg.utime = utime;
+  for (const JointDescription& j : robot().joints) {
+    msg.name.push_back(j.name);
+    msg.position.push_back(j.name == "head_tilt" ? tilt : 0.0);
+    msg.velocity.push_back(0);
+    msg.effort.push_back(0);
+  }
+  msg.num_joints = static_cast<int32_t>(msg.name.size());
+  return msg;
+}
+struct Frames {
+  image_t depth, rgb;
+};
+Frames frames(int64_t utime, double tilt) {
+  synthetic::Scene scene = synthetic::table_scene();
+  scene.add_sphere("ball", {0.6, 0.1, synthetic::kTableTopZ + 0.03}, 0.03,
+                   synthetic::colours::kBall);
+  const Intrinsics k = Intrinsics::from(robot().camera);
+  const motion::HeadKinematics head(robot());
+  synthetic::Frame f;
+  synthetic::render(scene, k, head.base_from_camera_optical(0, tilt), {}, &f);
+  Frames out;
+  out.depth.utime = out.rgb.utime = utime;
+  out.depth.sequence = out.rgb.sequence = 7;
+  out.depth.frame = out.rgb.frame = "kinect_optical";
+  out.depth.width = out.rgb.width = f.width;
+  out.depth.height = out.rgb.height = f.height;
+  out.depth.compression = out.rgb.compression = image_t::COMPRESSION_NONE;
+  out.depth.pixel_format = image_t::FORMAT_DEPTH_U16_MM;
+  out.depth.row_stride = 2 * f.width;
+  out.depth.data.resize(2 * f.depth_mm.size());
+  std::memcpy(out.depth.data.data(), f.depth_mm.data(), out.depth.data.size());
+  out.depth.size = static_cast<int32_t>(out.depth.data.size());
+  out.rgb.pixel_format = image_t::FORMAT_RGB8;
+  out.rgb.row_stride = 3 * f.width;
+  out.rgb.data = f.rgb;
+  out.rgb.size = static_cast<int32_t>(out.rgb.data.size());
+  return out;
+}
+}  // namespace
+
+TEST(VisionService, MapsAFrameAndLocatesTheBallOnceTheJointStateAfterItArrives) {
+  VisionService service(robot(), config());
+  const double tilt = -0.78;
+  ASSERT_EQ(service.on_joint_state(joint_state(1'000'000, tilt)), "");
+  Frames f = frames(1'010'000, tilt);
+  ASSERT_EQ(service.on_depth(f.depth), "");
+  ASSERT_EQ(service.on_rgb(f.rgb), "");
+  detections_t out;
+  EXPECT_FALSE(service.process(1'011'000, &out));  // waits: no joint state after the image yet
+  ASSERT_EQ(service.on_joint_state(joint_state(1'020'000, tilt)), "");
+  ASSERT_TRUE(service.process(1'021'000, &out));
+  EXPECT_EQ(out.utime, 1'010'000);
+  EXPECT_EQ(out.frame, "base");
+  ASSERT_EQ(out.num_detections, 1);
+  EXPECT_EQ(out.class_name[0], "ball");
+  EXPECT_NEAR(out.position[0][0], 0.6, 0.005);
+  EXPECT_NEAR(out.position[0][1], 0.1, 0.005);
+  EXPECT_NEAR(out.position[0][2], synthetic::kTableTopZ + 0.03, 0.005);
+  EXPECT_FALSE(out.board_found);
+  EXPECT_GT(service.take_map_changes(), 0u);
+  const octomap_t map = service.map_message(0);
+  EXPECT_EQ(map.utime, 1'010'000);
+  EXPECT_GT(map.num_occupied, 100);
+  EXPECT_EQ(map.size, static_cast<int32_t>(map.data.size()));
+  // The serialized map reads back as an OcTree with the table in it.
+  std::stringstream stream(std::string(map.data.begin(), map.data.end()));
+  octomap::OcTree tree(0.1);
+  ASSERT_TRUE(tree.readBinary(stream));
+  EXPECT_DOUBLE_EQ(tree.getResolution(), 0.02);
+  const octomap::OcTreeNode* table = tree.search(0.7, -0.3, synthetic::kTableTopZ - 0.01);
+  ASSERT_NE(table, nullptr);
+  EXPECT_TRUE(tree.isNodeOccupied(table));
+  EXPECT_TRUE(service.rejections().empty());
+}
+
+TEST(VisionService, RejectsAndCountsBadFrames) {
+  VisionService service(robot(), config());
+  const Frames good = frames(2'000'000, -0.78);
+  image_t bad = good.depth;
+  bad.width = 320;
+  EXPECT_NE(service.on_depth(bad).find("wrong size"), std::string::npos);
+  bad = good.depth;
+  bad.pixel_format = 42;
+  EXPECT_NE(service.on_depth(bad).find("pixel format"), std::string::npos);
+  bad = good.depth;
+  bad.data.resize(1000);
+  bad.size = 1000;
+  EXPECT_NE(service.on_depth(bad).find("truncated"), std::string::npos);
+  bad = good.depth;
+  bad.size = 5;
+  EXPECT_NE(service.on_depth(bad).find("size field"), std::string::npos);
+  bad = good.depth;
+  bad.compression = 9;
+  EXPECT_NE(service.on_depth(bad).find("compression"), std::string::npos);
+  bad = good.rgb;
+  bad.pixel_format = image_t::FORMAT_DEPTH_U16_MM;
+  EXPECT_NE(service.on_rgb(bad).find("pixel format"), std::string::npos);
+  // All-zero depth: accepted as a message, rejected when processed.
+  service.on_joint_state(joint_state(1'960'000, -0.78));
+  service.on_joint_state(joint_state(2'040'000, -0.78));
+  bad = good.depth;
+  std::fill(bad.data.begin(), bad.data.end(), 0);
+  ASSERT_EQ(service.on_depth(bad), "");
+  detections_t out;
+  EXPECT_FALSE(service.process(2'000'500, &out));
+  EXPECT_EQ(service.rejections().at("depth: all zero"), 1);
+  // A frame older than the last one.
+  image_t old = good.depth;
+  old.utime = 1'950'000;
+  EXPECT_NE(service.on_depth(old).find("older"), std::string::npos);
+  // A frame with no joint state around it is dropped after max_wait.
+  image_t late = good.depth;
+  late.utime = 2'200'000;
+  ASSERT_EQ(service.on_depth(late), "");
+  EXPECT_FALSE(service.process(2'200'100, &out));
+  EXPECT_FALSE(service.process(2'200'100 + 1'000'000, &out));
+  EXPECT_EQ(service.rejections().at("depth: no joint state after the image yet"), 1);
+  EXPECT_EQ(service.frames_mapped(), 0);
+  // A joint state missing the head is refused.
+  joint_state_t partial = joint_state(2'300'000, 0);
+  partial.name.resize(3);
+  partial.position.resize(3);
+  partial.num_joints = 3;
+  EXPECT_NE(service.on_joint_state(partial), "");
+  int64_t total = 0;
+  for (const auto& [reason, n] : service.rejections()) total += n;
+  EXPECT_EQ(total, 10);
+  EXPECT_NE(service.status_text().find("10 rejected"), std::string::npos);
+}
+
+TEST(VisionService, WritesABtFileOctomapCanRead) {
+  VisionService service(robot(), config());
+  service.on_joint_state(joint_state(1'000'000, -0.78));
+  service.on_joint_state(joint_state(1'040'000, -0.78));
+  const Frames f = frames(1'020'000, -0.78);
+  service.on_depth(f.depth);
+  detections_t out;
+  ASSERT_TRUE(service.process(1'020'500, &out));
+  const std::string path = ::testing::TempDir() + "/vision_map.bt";
+  ASSERT_TRUE(service.write_bt(path));
+  octomap::OcTree tree(path);
+  EXPECT_GT(tree.size(), 1000u);
+  EXPECT_EQ(out.num_detections, 0);  // no colour image: mapped, no detections
+}
