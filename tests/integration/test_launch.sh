@@ -107,6 +107,29 @@ PROFILE
   grep -q "stopped motion (pid [0-9]*): exited with status 0" "$tmp/launch.err" || fail "motion not stopped cleanly"
   echo "ok: a never process that exits stops the profile (exit 1)"
 
+  cat >"$tmp/ready.yaml" <<"PROFILE"
+record: false
+processes:
+  - name: maker
+    binary: /bin/sh
+    args: [-c, "sleep 0.6; touch ${run_dir}/made; exec sleep 600"]
+    ready: "file:${run_dir}/made"
+  - name: follower
+    binary: /bin/sleep
+    args: ["600"]
+PROFILE
+  "$launch" "$tmp/ready.yaml" --log-dir "$tmp/logs" >/dev/null 2>"$tmp/launch.err" & launcher=$!
+  wait_for_line "started follower" 5 || fail "follower not started after the ready file appeared"
+  gap=$(awk -v a="$(time_of "started maker")" -v b="$(time_of "started follower")" "BEGIN {print b - a}")
+  awk -v g="$gap" "BEGIN {exit !(g >= 0.55)}" || fail "follower started $gap s after maker, before its file"
+  grep -q "started maker .*touch $tmp/logs/[0-9TZ-]*/made;" "$tmp/launch.err" || fail "\${run_dir} not expanded"
+  kill -TERM $launcher; wait $launcher || fail "ready profile: exit $? after SIGTERM"
+  sed -i "s/sleep 0.6; touch/sleep 600; touch/; s/ready: \"file/ready_timeout_s: 1\n    ready: \"file/" "$tmp/ready.yaml"
+  timeout 20 "$launch" "$tmp/ready.yaml" --log-dir "$tmp/logs" >/dev/null 2>"$tmp/launch.err"; code=$?
+  [ $code -eq 1 ] && grep -q "maker not ready after 1.0 s (no file $tmp/logs/.*/made): stopping the profile" "$tmp/launch.err" &&
+    ! grep -q "started follower" "$tmp/launch.err" || fail "readiness timeout: exit $code"
+  echo "ok: a ready file holds the next process back (${gap} s), and a timeout stops the profile"
+
   cat >"$tmp/missing.yaml" <<PROFILE
 processes:
   - name: motion

@@ -308,8 +308,9 @@ class Supervisor {
         if (!is_ready(previous)) {
           const double waited_s = seconds_between(previous.started_at, now);
           if (waited_s > previous.spec.ready_timeout_s) {
-            fail_profile(previous.spec.name + " not ready after " +
-                         std::to_string(static_cast<int>(previous.spec.ready_timeout_s)) + " s (" +
+            char waited[32];
+            std::snprintf(waited, sizeof waited, "%.1f", previous.spec.ready_timeout_s);
+            fail_profile(previous.spec.name + " not ready after " + waited + " s (" +
                          (previous.spec.ready == Readiness::kFile
                               ? "no file " + previous.ready_file
                               : std::string("no heartbeat on ARDOP_HEALTH")) +
