@@ -1,6 +1,6 @@
 # The whole stack on the simulated robot (ardop-launch sim). The simulator
 # impersonates the hardware: it opens a pseudo-terminal that speaks the
-# firmware protocol (its path in ${run_dir}/servo.pty) and publishes the
+# firmware protocol (it writes the pty path into ${run_dir}/servo.pty) and publishes the
 # Kinect's channels, so the controller and vision run unchanged.
 # The arguments follow the simulator and controller issues (--pty-link, --port);
 # processes not built yet make ardop-launch stop with their name (use --only).
@@ -13,7 +13,7 @@ processes:
     ready: "file:${run_dir}/servo.pty"
   - name: controller
     binary: ardop-controller
-    args: [--port, "${run_dir}/servo.pty"]
+    args: [--port, "@file:${run_dir}/servo.pty"]   # the pty path the simulator wrote
     # Never restarted blindly: an operator restarts it and it comes back disarmed.
     restart: manual
     ready: heartbeat

@@ -167,6 +167,30 @@ PROFILE
     fail "launch.sh with a wrong build directory: exit $code"
   echo "ok: unknown profiles and wrong launch.sh arguments are explained"
 
+  # The board profile: the real firmware under simavr, the controller on its pty.
+  if [ -x "$build/bin/ardop-board-sim" ] && [ -x "$build/bin/ardop-controller" ] && [ -f "$build/firmware/ardop_firmware.elf" ]; then
+    "$launch" board --no-record --log-dir "$tmp/logs" >/dev/null 2>"$tmp/launch.err" & launcher=$!
+    "$probe" heartbeat ardop-controller --timeout 20 >/dev/null 2>&1 || fail "board profile: no controller heartbeat"
+    grep -q "started controller (pid [0-9]*), log .*: [^ ]*/ardop-controller --port /dev/pts/[0-9]* --no-realtime$" "$tmp/launch.err" ||
+      fail "the controller did not get the pty path from the board"
+    kill -KILL "$(pid_of controller)"
+    wait_for_line "controller killed by signal 9 (SIGKILL) .* left down (policy manual). Start it by hand: .*/ardop-controller --port /dev/pts/" 5 ||
+      fail "the controller was not left down for an operator"
+    kill -TERM $launcher; wait $launcher; code=$?
+    [ $code -eq 0 ] || fail "board profile: exit $code after SIGTERM"
+    grep -q "stopped board (pid [0-9]*): exited with status 0" "$tmp/launch.err" || fail "board not stopped cleanly"
+    echo "ok: the board profile hands the pty to the controller; a dead controller stays down"
+  else
+    echo "skip: board profile (ardop-board-sim, ardop-controller or the firmware not built)"
+  fi
+
+  url="udpm://239.255.76.67:7669?ttl=0"
+  "$launch" motion --lcm-url "$url" --no-record --log-dir "$tmp/logs" >/dev/null 2>"$tmp/launch.err" & launcher=$!
+  "$probe" heartbeat ardop-motion --lcm-url "$url" --timeout 5 >/dev/null 2>&1 ||
+    fail "the launcher did not hand --lcm-url to ardop-motion"
+  kill -TERM $launcher; wait $launcher
+  echo "ok: the children use the launcher'"'"'s --lcm-url"
+
   bash "$source_dir/tools/launch.sh" motion "$build" --log-dir "$tmp/logs" >/dev/null 2>"$tmp/launch.err" & launcher=$!
   "$probe" heartbeat ardop-motion --timeout 5 >/dev/null 2>&1 || fail "tools/launch.sh motion: no heartbeat"
   kill -TERM $launcher; wait $launcher; code=$?

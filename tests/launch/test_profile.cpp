@@ -29,7 +29,7 @@ std::string error_of(const std::string& yaml) {
 }
 
 TEST(LaunchProfile, ShippedProfilesParseAndNeverRestartTheControllerBlindly) {
-  for (const char* name : {"sim", "robot", "motion"}) {
+  for (const char* name : {"sim", "robot", "motion", "board"}) {
     const std::string path = std::string("config/launch/") + name + ".yaml";
     const Profile profile = parse_profile(read_source_file(path), path, name);
     EXPECT_FALSE(profile.processes.empty()) << name;
@@ -156,6 +156,28 @@ TEST(LaunchProfile, VariablesExpandAndUnknownOnesAreRefused) {
   EXPECT_EQ(expand_variables("plain", variables), "plain");
   EXPECT_THROW(expand_variables("${home}/x", variables), ProfileError);
   EXPECT_THROW(expand_variables("${run_dir", variables), ProfileError);
+}
+
+TEST(LaunchProfile, FileArgumentsBecomeTheFilesFirstLine) {
+  auto reader = [](const std::string& path, std::string* line) {
+    if (path != "/run/servo.pty") return false;
+    *line = "/dev/pts/7";
+    return true;
+  };
+  EXPECT_EQ(resolve_argument("@file:/run/servo.pty", reader), "/dev/pts/7");
+  EXPECT_EQ(resolve_argument("--port", reader), "--port");
+  EXPECT_EQ(resolve_argument("x@file:/run/servo.pty", reader), "x@file:/run/servo.pty");
+  try {
+    resolve_argument("@file:/run/other", reader);
+    FAIL() << "a missing file was accepted";
+  } catch (const ProfileError& e) {
+    EXPECT_NE(std::string(e.what()).find("/run/other is missing or empty"), std::string::npos);
+  }
+  auto empty = [](const std::string&, std::string* line) {
+    line->clear();
+    return true;
+  };
+  EXPECT_THROW(resolve_argument("@file:/run/servo.pty", empty), ProfileError);
 }
 
 TEST(LaunchProfile, SplitListSkipsEmptyItems) {

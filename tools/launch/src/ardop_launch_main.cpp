@@ -123,13 +123,19 @@ struct Child {
   int heartbeat_state = -1;
   std::string heartbeat_text;
 
-  std::string command_line() const {
-    std::string line;
-    for (const auto& arg : argv) line += (line.empty() ? "" : " ") + quote_for_shell(arg);
-    return line;
-  }
+  std::vector<std::string> started_args;  // argv of the last start, @file: resolved
+  std::string command_line() const;
   std::string binary_name() const { return path.substr(path.rfind('/') + 1); }
 };
+
+std::string command_line(const std::vector<std::string>& argv) {
+  std::string line;
+  for (const auto& arg : argv) line += (line.empty() ? "" : " ") + quote_for_shell(arg);
+  return line;
+}
+std::string Child::command_line() const {
+  return ::command_line(started_args.empty() ? argv : started_args);
+}
 
 class Supervisor {
  public:
@@ -212,8 +218,15 @@ class Supervisor {
 
  private:
   void start(Child& child) {
+    std::vector<std::string> args;
+    try {
+      for (const auto& arg : child.argv) args.push_back(resolve_argument(arg, read_first_line));
+    } catch (const ProfileError& e) {
+      fail_profile(child.spec.name + ": " + e.what());
+      return;
+    }
     std::vector<char*> argv;
-    for (auto& arg : child.argv) argv.push_back(arg.data());
+    for (auto& arg : args) argv.push_back(arg.data());
     argv.push_back(nullptr);
     const int log_fd =
         open(child.log_path.c_str(), O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0644);
@@ -245,6 +258,7 @@ class Supervisor {
     }
     setpgid(pid, pid);  // also from here, so kill(-pid) works before the child ran
     child.pid = pid;
+    child.started_args = args;
     child.phase = Phase::kStarting;
     child.started_at = Clock::now();
     child.heartbeat_seen = false;
@@ -254,7 +268,12 @@ class Supervisor {
     ARDOP_LOG_INFO(
         "started %s (pid %d%s), log %s: %s", child.spec.name.c_str(), pid,
         child.restarts > 0 ? (", restart " + std::to_string(child.restarts)).c_str() : "",
-        child.log_path.c_str(), child.command_line().c_str());
+        child.log_path.c_str(), command_line(args).c_str());
+  }
+
+  static bool read_first_line(const std::string& path, std::string* line) {
+    std::ifstream file(path);
+    return static_cast<bool>(std::getline(file, *line));
   }
 
   void reap(Clock::time_point now) {

@@ -215,6 +215,19 @@ std::string expand_variables(const std::string& text, const std::vector<Variable
   return out + text.substr(pos);
 }
 
+std::string resolve_argument(
+    const std::string& arg,
+    const std::function<bool(const std::string&, std::string*)>& read_first_line) {
+  const std::string prefix = "@file:";
+  if (arg.rfind(prefix, 0) != 0) return arg;
+  const std::string path = arg.substr(prefix.size());
+  std::string line;
+  if (!read_first_line(path, &line) || line.empty()) {
+    throw ProfileError(arg + ": " + path + " is missing or empty");
+  }
+  return line;
+}
+
 std::vector<std::string> split_list(const std::string& text) {
   std::vector<std::string> items;
   size_t start = 0;

@@ -8,10 +8,14 @@
 //   processes:
 //     - name: sim                 # unique; --only and the status lines use it
 //       binary: ardop-sim         # build/bin/<binary>, else $PATH
-//       args: [--pty-link, "${run_dir}/servo.pty"]
+//       args: [--pty-link, "${run_dir}/servo.pty"]   # "@file:PATH": see below
 //       restart: on-failure       # never | manual | on-failure | always
 //       optional: false           # true: a missing binary is skipped, not an error
 //       ready: heartbeat          # none | heartbeat | file:PATH, before the next starts
+//
+// An argument "@file:PATH" is replaced, when the process starts, by the first
+// line of the file PATH (e.g. the pty path a simulator wrote there); a missing
+// or empty file stops the launch with its name.
 //
 // Restart policies:
 //   never       its exit stops the whole profile (launcher exit status 1);
@@ -22,6 +26,7 @@
 //   always      restarted after any exit, with backoff.
 #pragma once
 
+#include <functional>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -80,6 +85,13 @@ struct Variable {
   std::string value;
 };
 std::string expand_variables(const std::string& text, const std::vector<Variable>& variables);
+
+// The argument as the process gets it: "@file:PATH" becomes the first line of
+// PATH, read by read_first_line (the caller's file access); anything else is
+// unchanged. Throws ProfileError if the file is missing or empty.
+std::string resolve_argument(
+    const std::string& arg,
+    const std::function<bool(const std::string&, std::string*)>& read_first_line);
 
 // Splits "a,b,,c" into {"a","b","c"}.
 std::vector<std::string> split_list(const std::string& text);
