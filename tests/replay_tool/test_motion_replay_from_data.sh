@@ -2,16 +2,16 @@
 # ardop-replay on ardop-motion, from the log in tests/data/ (regenerate it
 # with tests/data/record_motion_session.sh), on an isolated bus: a fresh
 # ardop-motion answers every recorded IK request with the recorded solutions
-# and every plan request with the recorded outcome; a changed robot (L2 one
+# and every plan request with the recorded trajectory; a changed robot (L2 one
 # millimetre longer) fails with the channel, log time and field of the first
 # difference; a missing process and a motion command as input are refused.
 #
 # Tolerances: utime and the solvers' own timings (solve_time_s,
-# planning_time_s) are wall-clock and ignored; everything else in the IK
-# answers is compared exactly. The sampling planner (OMPL RRT-Connect) is not
-# seeded in this build, so a plan's path may differ between runs: for plans the
-# request id, error code and message and `executed` are compared, the path and
-# its timing are not.
+# planning_time_s) are wall-clock and ignored; every other real number within
+# 1e-9 (rad, s), integers, strings and lengths exactly. The planner's random
+# numbers are seeded once per process (PlannerParams::random_seed), so a fresh
+# ardop-motion answering the same requests in the same order plans the same
+# paths.
 set -euo pipefail
 build=${ARDOP_BUILD_DIR:?}
 source_dir=${ARDOP_SOURCE_DIR:?}
@@ -27,7 +27,7 @@ trap 'rm -rf "$tmp"' EXIT
   replay() {
     "$build/bin/ardop-replay" "$log" --inputs ARDOP_JOINT_STATE,ARDOP_OCTOMAP,ARDOP_IK_REQUEST,ARDOP_PLAN_REQUEST \
       --outputs ARDOP_IK_RESPONSE,ARDOP_PLAN_RESPONSE \
-      --tolerance utime=ignore,solve_time_s=ignore,planning_time_s=ignore,path_length_rad=ignore,duration_s=ignore,trajectory=ignore \
+      --tolerance utime=ignore,solve_time_s=ignore,planning_time_s=ignore --default-tolerance 1e-9 \
       "$@" >"$tmp/replay.out" 2>"$tmp/replay.err"
   }
   start_motion() {
@@ -41,7 +41,8 @@ trap 'rm -rf "$tmp"' EXIT
   [ $code -eq 0 ] || fail "the recorded session does not replay: exit $code"
   grep -q "^ARDOP_IK_RESPONSE: 10 recorded, 10 replayed, 0 differ$" "$tmp/replay.out" || fail "IK answers"
   grep -q "^ARDOP_PLAN_RESPONSE: 10 recorded, 10 replayed, 0 differ$" "$tmp/replay.out" || fail "plan answers"
-  echo "ok: a fresh ardop-motion gives the recorded answers"
+  grep -q "^replay: all outputs agree with the log$" "$tmp/replay.out" || fail "no summary line"
+  echo "ok: a fresh ardop-motion gives the recorded answers (IK solutions and trajectories)"
 
   sed "s/^  L2: 0.22 /  L2: 0.221 /" "$source_dir/config/ardop.yaml" >"$tmp/longer.yaml"
   grep -q "^  L2: 0.221 " "$tmp/longer.yaml" || fail "could not write the changed description"
@@ -49,7 +50,7 @@ trap 'rm -rf "$tmp"' EXIT
   replay; code=$?
   kill -TERM $motion; wait $motion
   [ $code -eq 1 ] || fail "a changed robot replays: exit $code"
-  grep -q "^first difference: ARDOP_IK_RESPONSE message 1 (log time [0-9.]* s), ardop.ik_response_t field solutions\[0\]\[[0-5]\]: recorded -\?[0-9.e-]*, replayed -\?[0-9.e-]*$" "$tmp/replay.out" ||
+  grep -q "^first difference: ARDOP_IK_RESPONSE message 1 (log time [0-9.]* s), ardop.ik_response_t field solutions\[0\]\[[0-5]\]: recorded -\?[0-9.e-]*, replayed -\?[0-9.e-]* (tolerance 1e-09)$" "$tmp/replay.out" ||
     fail "the first difference is not named: $(head -2 "$tmp/replay.out")"
   echo "ok: a changed robot fails with: $(grep "^first difference" "$tmp/replay.out" | cut -c1-120)..."
 

@@ -88,9 +88,10 @@ int main(int argc, char** argv) {
     const replay::Tolerances tolerances = replay::Tolerances::parse(tolerance_text, default_abs);
     const spy::Schema schema = spy::parse_schema(spy::embedded_catalogue());
     const std::string path = cli.positional()[0];
-    const replay::Schedule schedule = replay::make_schedule(read_log(path), inputs, outputs);
+    const std::vector<replay::Event> log = read_log(path);
+    const replay::Schedule schedule = replay::make_schedule(log, inputs, outputs);
     if (schedule.inputs.empty()) throw runtime::StartupError(path + ": no message on the inputs");
-    const int64_t log_start_us = schedule.inputs.front().log_utime;
+    const int64_t log_start_us = log.front().log_utime;  // log times are from the log's start
     size_t expected_total = 0;
     for (const auto& [channel, events] : schedule.outputs) expected_total += events.size();
     std::printf("%s: %zu inputs, %zu recorded outputs; tolerances: %s\n", path.c_str(),
