@@ -107,6 +107,29 @@ PROFILE
   grep -q "stopped motion (pid [0-9]*): exited with status 0" "$tmp/launch.err" || fail "motion not stopped cleanly"
   echo "ok: a never process that exits stops the profile (exit 1)"
 
+  cat >"$tmp/ready.yaml" <<"PROFILE"
+record: false
+processes:
+  - name: maker
+    binary: /bin/sh
+    args: [-c, "sleep 0.6; touch ${run_dir}/made; exec sleep 600"]
+    ready: "file:${run_dir}/made"
+  - name: follower
+    binary: /bin/sleep
+    args: ["600"]
+PROFILE
+  "$launch" "$tmp/ready.yaml" --log-dir "$tmp/logs" >/dev/null 2>"$tmp/launch.err" & launcher=$!
+  wait_for_line "started follower" 5 || fail "follower not started after the ready file appeared"
+  gap=$(awk -v a="$(time_of "started maker")" -v b="$(time_of "started follower")" "BEGIN {print b - a}")
+  awk -v g="$gap" "BEGIN {exit !(g >= 0.55)}" || fail "follower started $gap s after maker, before its file"
+  grep -q "started maker .*touch $tmp/logs/[0-9TZ-]*/made;" "$tmp/launch.err" || fail "\${run_dir} not expanded"
+  kill -TERM $launcher; wait $launcher || fail "ready profile: exit $? after SIGTERM"
+  sed -i "s/sleep 0.6; touch/sleep 600; touch/; s/ready: \"file/ready_timeout_s: 1\n    ready: \"file/" "$tmp/ready.yaml"
+  timeout 20 "$launch" "$tmp/ready.yaml" --log-dir "$tmp/logs" >/dev/null 2>"$tmp/launch.err"; code=$?
+  [ $code -eq 1 ] && grep -q "maker not ready after 1.0 s (no file $tmp/logs/.*/made): stopping the profile" "$tmp/launch.err" &&
+    ! grep -q "started follower" "$tmp/launch.err" || fail "readiness timeout: exit $code"
+  echo "ok: a ready file holds the next process back (${gap} s), and a timeout stops the profile"
+
   cat >"$tmp/missing.yaml" <<PROFILE
 processes:
   - name: motion
@@ -143,6 +166,30 @@ PROFILE
   [ $code -eq 2 ] && grep -q "build directory /nonexistent does not exist" "$tmp/launch.err" ||
     fail "launch.sh with a wrong build directory: exit $code"
   echo "ok: unknown profiles and wrong launch.sh arguments are explained"
+
+  # The board profile: the real firmware under simavr, the controller on its pty.
+  if [ -x "$build/bin/ardop-board-sim" ] && [ -x "$build/bin/ardop-controller" ] && [ -f "$build/firmware/ardop_firmware.elf" ]; then
+    "$launch" board --no-record --log-dir "$tmp/logs" >/dev/null 2>"$tmp/launch.err" & launcher=$!
+    "$probe" heartbeat ardop-controller --timeout 20 >/dev/null 2>&1 || fail "board profile: no controller heartbeat"
+    grep -q "started controller (pid [0-9]*), log .*: [^ ]*/ardop-controller --port /dev/pts/[0-9]* --no-realtime$" "$tmp/launch.err" ||
+      fail "the controller did not get the pty path from the board"
+    kill -KILL "$(pid_of controller)"
+    wait_for_line "controller killed by signal 9 (SIGKILL) .* left down (policy manual). Start it by hand: .*/ardop-controller --port /dev/pts/" 5 ||
+      fail "the controller was not left down for an operator"
+    kill -TERM $launcher; wait $launcher; code=$?
+    [ $code -eq 0 ] || fail "board profile: exit $code after SIGTERM"
+    grep -q "stopped board (pid [0-9]*): exited with status 0" "$tmp/launch.err" || fail "board not stopped cleanly"
+    echo "ok: the board profile hands the pty to the controller; a dead controller stays down"
+  else
+    echo "skip: board profile (ardop-board-sim, ardop-controller or the firmware not built)"
+  fi
+
+  url="udpm://239.255.76.67:7669?ttl=0"
+  "$launch" motion --lcm-url "$url" --no-record --log-dir "$tmp/logs" >/dev/null 2>"$tmp/launch.err" & launcher=$!
+  "$probe" heartbeat ardop-motion --lcm-url "$url" --timeout 5 >/dev/null 2>&1 ||
+    fail "the launcher did not hand --lcm-url to ardop-motion"
+  kill -TERM $launcher; wait $launcher
+  echo "ok: the children use the launcher'"'"'s --lcm-url"
 
   bash "$source_dir/tools/launch.sh" motion "$build" --log-dir "$tmp/logs" >/dev/null 2>"$tmp/launch.err" & launcher=$!
   "$probe" heartbeat ardop-motion --timeout 5 >/dev/null 2>&1 || fail "tools/launch.sh motion: no heartbeat"
