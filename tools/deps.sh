@@ -21,6 +21,8 @@ packages=(
   liborocos-kdl-dev
   # firmware toolchain and simulator (pkg-config simavr needs libelf-dev)
   gcc-avr avr-libc binutils-avr avrdude simavr libsimavr-dev libsimavrparts1 libelf-dev
+  # ardop-view: JSON, three.js for the page (served locally), headless Chromium for its tests
+  nlohmann-json3-dev libjs-three chromium
   # isolated test bus
   iproute2 util-linux procps
 )

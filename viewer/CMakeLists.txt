@@ -1,0 +1,30 @@
+# viewer/: ardop-view (issue 13), the browser view of the robot.
+#   ardop_viewer_core    protocol and state: WebSocket codec, scene tree, poses,
+#                        voxels, plans, page commands (no sockets, no LCM instance)
+#   ardop_viewer_server  HTTP + WebSocket server on POSIX sockets
+#   ardop-view           the process (build/bin/ardop-view)
+#   bench_view           build/bench/view.json
+find_package(nlohmann_json 3 REQUIRED)
+find_package(octomap REQUIRED)
+# three.js comes from Debian's libjs-three; nothing is fetched at run time.
+find_path(ARDOP_THREE_DIR three.min.js PATHS /usr/share/javascript/three NO_DEFAULT_PATH)
+if(NOT ARDOP_THREE_DIR)
+  message(WARNING "three.min.js not found (apt-get install libjs-three, or make deps): the page will not draw")
+  set(ARDOP_THREE_DIR /usr/share/javascript/three)
+endif()
+set(ARDOP_VIEWER_WEB_DIR ${CMAKE_CURRENT_SOURCE_DIR}/web)
+
+add_library(ardop_viewer_core core/src/websocket.cpp core/src/viewer_state.cpp)
+target_include_directories(ardop_viewer_core PUBLIC core/include)
+target_include_directories(ardop_viewer_core SYSTEM PRIVATE ${OCTOMAP_INCLUDE_DIRS})
+target_link_libraries(ardop_viewer_core PUBLIC ardop_planning ardop_lcmtypes nlohmann_json::nlohmann_json
+  PRIVATE ${OCTOMAP_LIBRARIES})
+
+add_library(ardop_viewer_server server/src/server.cpp)
+target_include_directories(ardop_viewer_server PUBLIC server/include)
+target_link_libraries(ardop_viewer_server PUBLIC ardop_viewer_core ardop_runtime)
+
+add_executable(ardop-view ardop_view_main.cpp)
+target_link_libraries(ardop-view PRIVATE ardop_viewer_server ardop_runtime)
+target_compile_definitions(ardop-view PRIVATE
+  ARDOP_VIEWER_WEB_DIR="${ARDOP_VIEWER_WEB_DIR}" ARDOP_THREE_DIR="${ARDOP_THREE_DIR}")
