@@ -28,3 +28,10 @@ add_executable(ardop-view ardop_view_main.cpp)
 target_link_libraries(ardop-view PRIVATE ardop_viewer_server ardop_runtime)
 target_compile_definitions(ardop-view PRIVATE
   ARDOP_VIEWER_WEB_DIR="${ARDOP_VIEWER_WEB_DIR}" ARDOP_THREE_DIR="${ARDOP_THREE_DIR}")
+
+# Test and benchmark support: WebSocket client, child processes, DevTools, PNG.
+find_package(PNG REQUIRED)
+add_library(ardop_viewer_testing testing/src/testing.cpp)
+target_include_directories(ardop_viewer_testing PUBLIC testing/include)
+target_link_libraries(ardop_viewer_testing PUBLIC ardop_viewer_core nlohmann_json::nlohmann_json
+  PRIVATE PNG::PNG)

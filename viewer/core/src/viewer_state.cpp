@@ -190,6 +190,10 @@ void ViewerState::rebuild(const RobotDescription& robot) {
   has_ground_truth_ = false;
 }
 
+void ViewerState::note_bus_time(int64_t utime) {
+  if (!has_bus_joint_state_) bus_utime_ = utime;
+}
+
 bool ViewerState::reject(const std::string& channel, const std::string& why, std::string* error) {
   ++rejected_[channel];
   if (error) *error = why;
@@ -381,7 +385,8 @@ bool ViewerState::on_joint_state(const joint_state_t& msg, double now_s, PageMes
     any = true;
   }
   if (!any) return reject("ARDOP_JOINT_STATE", "no joint of the robot description", error);
-  bus_utime_ = std::max(bus_utime_, msg.utime);
+  bus_utime_ = msg.utime;  // the robot's time: the log's during a replay
+  has_bus_joint_state_ = true;
   joint_state_s_ = now_s;
   std::vector<NamedPose> poses;
   robot_poses(q_, "/robot", &poses);
@@ -409,7 +414,7 @@ bool ViewerState::on_ground_truth(const sim_ground_truth_t& msg, PageMessage* ou
   }
   if (!any) return reject("SIM_GROUND_TRUTH", "no joint of the robot description", error);
   has_ground_truth_ = true;
-  bus_utime_ = std::max(bus_utime_, msg.utime);
+  note_bus_time(msg.utime);
   std::vector<NamedPose> poses;
   robot_poses(truth, "/ghost", &poses);
   last_ghost_ = poses_json("ghost", msg.utime, poses);
@@ -478,7 +483,7 @@ bool ViewerState::on_octomap(const octomap_t& msg, PageMessage* out, std::string
   for (const auto& entry : voxels_) {
     if (entry.second.id >= first_new_id) added.push_back(&entry.second);
   }
-  bus_utime_ = std::max(bus_utime_, msg.utime);
+  note_bus_time(msg.utime);
   *out = {true, voxels_binary(reset, added, removed)};
   return true;
 }
@@ -511,7 +516,7 @@ bool ViewerState::on_detections(const detections_t& msg, PageMessage* out, std::
                      {"sigma", {sigma.x(), sigma.y(), sigma.z()}},
                      {"quat", {q.w(), q.x(), q.y(), q.z()}}});
   }
-  bus_utime_ = std::max(bus_utime_, msg.utime);
+  note_bus_time(msg.utime);
   last_detections_ = json{
       {"type", "detections"},
       {"utime", msg.utime},
@@ -573,7 +578,7 @@ bool ViewerState::on_image(const image_t& msg, PageMessage* out, std::string* er
   } else {
     return reject("KINECT_RGB", "unknown compression", error);
   }
-  bus_utime_ = std::max(bus_utime_, msg.utime);
+  note_bus_time(msg.utime);
   last_thumbnail_ = s;
   *out = {true, s};
   return true;
@@ -724,7 +729,7 @@ bool ViewerState::on_plan_response(const plan_response_t& msg, PageMessage* out,
   plan_.request_id = msg.request_id;
   plan_.source = "plan_response";
   plan_.trajectory = msg.trajectory;
-  bus_utime_ = std::max(bus_utime_, msg.utime);
+  note_bus_time(msg.utime);
   if (!plan_message(msg.trajectory, "plan_response", out, error)) {
     plan_ = previous;
     return false;
@@ -747,7 +752,7 @@ bool ViewerState::on_trajectory(const joint_trajectory_t& msg, PageMessage* out,
       previous.trajectory.trajectory_id == msg.trajectory_id ? previous.request_id : 0;
   plan_.source = "trajectory";
   plan_.trajectory = msg;
-  bus_utime_ = std::max(bus_utime_, msg.utime);
+  note_bus_time(msg.utime);
   if (!plan_message(msg, "trajectory", out, error)) {
     plan_ = previous;
     return false;
@@ -762,7 +767,7 @@ bool ViewerState::on_controller_status(const controller_status_t& msg, double no
   }
   status_ = msg;
   status_s_ = now_s;
-  bus_utime_ = std::max(bus_utime_, msg.utime);
+  note_bus_time(msg.utime);
   last_controller_ = json{{"type", "controller"},
                           {"utime", msg.utime},
                           {"mode", msg.mode},
@@ -806,7 +811,6 @@ void ViewerState::on_heartbeat(const heartbeat_t& msg, double now_s) {
   }
   entry.latest = msg;
   entry.received_s = now_s;
-  bus_utime_ = std::max(bus_utime_, msg.utime);
   // Processes that stopped long ago leave the table.
   for (auto it = health_.begin(); it != health_.end();) {
     it = now_s - it->second.received_s > 60.0 ? health_.erase(it) : std::next(it);

@@ -150,6 +150,7 @@ class ViewerState {
   };
 
   void rebuild(const RobotDescription& robot);
+  void note_bus_time(int64_t utime);
   bool reject(const std::string& channel, const std::string& why, std::string* error);
   std::string poses_json(const char* set, int64_t utime, const std::vector<NamedPose>& poses) const;
   bool plan_message(const joint_trajectory_t& trajectory, const std::string& source,
@@ -173,7 +174,10 @@ class ViewerState {
   double joint_state_s_ = -1e9;  // monotonic time of the latest joint state
   bool has_ground_truth_ = false;
   std::string last_poses_, last_ghost_;
-  int64_t bus_utime_ = 0;  // newest utime seen on the bus (the log's time in a replay)
+  // The bus time shown: the utime of the latest joint state (the log's time in
+  // a replay), or of any other robot data before the first joint state.
+  int64_t bus_utime_ = 0;
+  bool has_bus_joint_state_ = false;
 
   std::unordered_map<uint64_t, Voxel> voxels_;  // octree key and depth -> voxel
   uint32_t next_voxel_id_ = 1;
