@@ -2,17 +2,24 @@
 // decoding, heartbeat and description publishing, timers, and the poll loop.
 #include "ardop/runtime/node.hpp"
 
+#include <dirent.h>
 #include <fcntl.h>
 #include <poll.h>
 #include <signal.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cerrno>
+#include <climits>
+#include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <set>
 
 #include "ardop/robot_description_t.hpp"
+#include "ardop/sim_clock_t.hpp"
+#include "ardop/sim_sync_t.hpp"
 
 namespace ardop::runtime {
 namespace {
@@ -20,7 +27,12 @@ namespace {
 constexpr double kHeartbeatPeriod_s = 1.0;
 constexpr double kDescriptionPeriod_s = 5.0;
 constexpr std::chrono::seconds kDecodeErrorLogInterval{1};
+constexpr double kDecodeErrorReportPeriod_s = 0.25;  // how often pending errors are checked
 constexpr int kMaxMessagesPerWake = 1000;  // bound the drain so timers still run under flood
+constexpr int64_t kUnset = INT64_MIN;      // a timer deadline before the clock has time
+constexpr const char* kDefaultLcmUrl = "udpm://239.255.76.67:7667?ttl=0";  // LCM's own default
+constexpr int kReceiveBufferBytes = 4 * 1024 * 1024;
+constexpr int kSubscriptionQueueCapacity = 100000;  // messages, bounded by memory, not time
 
 std::atomic<int> g_signal{0};
 int g_wake_pipe[2] = {-1, -1};
@@ -46,6 +58,18 @@ void install_signal_handlers() {
   signal(SIGPIPE, SIG_IGN);
 }
 
+// A udpm URL without recv_buf_size gets one big enough for the catalogue's
+// traffic (a 30 Hz depth stream is ~18 MB/s; bursts of requests): LCM's default
+// is the kernel's, ~200 KB, and lets requests vanish under load.
+std::string with_receive_buffer(const std::string& url) {
+  const std::string base = url.empty() ? std::string(kDefaultLcmUrl) : url;
+  if (base.rfind("udpm://", 0) != 0 || base.find("recv_buf_size=") != std::string::npos) {
+    return base;
+  }
+  const char separator = base.find('?') == std::string::npos ? '?' : '&';
+  return base + separator + "recv_buf_size=" + std::to_string(kReceiveBufferBytes);
+}
+
 // Starts LCM with its stderr chatter captured, so a failure is explained in
 // one line with the fix instead of LCM's multi-line message.
 std::unique_ptr<lcm::LCM> start_lcm(const std::string& url) {
@@ -65,8 +89,19 @@ std::unique_ptr<lcm::LCM> start_lcm(const std::string& url) {
     while ((n = std::fread(buffer, 1, sizeof buffer, captured)) > 0) chatter.append(buffer, n);
     std::fclose(captured);
   }
-  if (instance->good()) return instance;
-  const std::string shown = url.empty() ? "the default URL (udpm://239.255.76.67:7667)" : url;
+  if (instance->good()) {
+    // LCM warns when the kernel grants less than recv_buf_size (net.core.rmem_max).
+    if (chatter.find("smaller than requested") != std::string::npos ||
+        chatter.find("smaller than reqested") != std::string::npos) {
+      ARDOP_LOG_WARN(
+          "the kernel limits LCM's receive buffer below %d bytes: messages may be lost under "
+          "load (counted as kernel_drops in the heartbeat). Fix: `sudo sysctl -w "
+          "net.core.rmem_max=%d` (tools/ardop-sysctl.conf)",
+          kReceiveBufferBytes, kReceiveBufferBytes);
+    }
+    return instance;
+  }
+  const std::string shown = url;
   if (chatter.find("multicast route") != std::string::npos ||
       chatter.find("No route") != std::string::npos ||
       chatter.find("unreachable") != std::string::npos) {
@@ -93,11 +128,24 @@ Node::Node(const CommandLine& cli) : name_(cli.program()), start_(Clock::now()) 
   set_log_name(name_);
   robot_ = load_robot_description(cli.config_path());
   install_signal_handlers();
-  lcm_ = start_lcm(cli.lcm_url());
+  lcm_ = start_lcm(with_receive_buffer(cli.lcm_url()));
+  if (cli.sim_time()) {
+    runtime_clock().use_simulated_time();
+    subscribe<sim_clock_t>(channels::kSimClock, [](const sim_clock_t& msg) {
+      if (!runtime_clock().on_sim_clock(msg.utime, msg.step, msg.lockstep)) {
+        ARDOP_LOG_WARN("SIM_CLOCK went backwards (utime %lld < %lld): ignored",
+                       static_cast<long long>(msg.utime),
+                       static_cast<long long>(runtime_clock().now_utime()));
+      }
+    });
+    ARDOP_LOG_INFO("time from %s (--sim-time): nothing runs until the simulator publishes it",
+                   channels::kSimClock);
+  }
   every(kHeartbeatPeriod_s, [this] { publish_heartbeat(); });
+  every(kDecodeErrorReportPeriod_s, [this] { report_decode_errors(); });
   every(kDescriptionPeriod_s, [this] { publish_description(); });
   ARDOP_LOG_INFO("started: robot description %s, LCM %s", robot_.source_path.c_str(),
-                 cli.lcm_url().empty() ? "default URL" : cli.lcm_url().c_str());
+                 with_receive_buffer(cli.lcm_url()).c_str());
 }
 
 Node::~Node() = default;
@@ -110,15 +158,80 @@ void Node::on_message(const lcm::ReceiveBuffer* buffer, const std::string& chann
   if (subscriber->decode_and_handle(*buffer, channel)) return;
   ++counters.decode_errors;
   ++subscriber->errors_since_log;
+  subscriber->last_error_bytes = buffer->data_size;
+  // The first error of a quiet period is logged at once; the rest of a burst
+  // is summed and reported by report_decode_errors() once a second.
+  if (Clock::now() - subscriber->last_error_log >= kDecodeErrorLogInterval) {
+    node.report_decode_errors();
+  }
+}
+
+void Node::report_decode_errors() {
   const Clock::time_point now = Clock::now();
-  if (now - subscriber->last_error_log >= kDecodeErrorLogInterval) {
-    ARDOP_LOG_WARN(
-        "%s: dropped %lld malformed or wrong-type message(s) (%u bytes last), %lld in all",
-        channel.c_str(), static_cast<long long>(subscriber->errors_since_log), buffer->data_size,
-        static_cast<long long>(counters.decode_errors));
+  for (auto& subscriber : subscribers_) {
+    if (subscriber->errors_since_log == 0) continue;
+    if (now - subscriber->last_error_log < kDecodeErrorLogInterval) continue;  // at most 1 line/s
+    // A pattern subscription logs under its pattern; the heartbeat has the per-channel split.
+    const auto found = counters_.find(subscriber->channel);
+    const int64_t total = found != counters_.end() ? found->second.decode_errors : -1;
+    if (total >= 0) {
+      ARDOP_LOG_WARN(
+          "%s: dropped %lld malformed or wrong-type message(s) (%u bytes last), %lld since start",
+          subscriber->channel.c_str(), static_cast<long long>(subscriber->errors_since_log),
+          subscriber->last_error_bytes, static_cast<long long>(total));
+    } else {
+      ARDOP_LOG_WARN("%s: dropped %lld malformed or wrong-type message(s) (%u bytes last)",
+                     subscriber->channel.c_str(),
+                     static_cast<long long>(subscriber->errors_since_log),
+                     subscriber->last_error_bytes);
+    }
     subscriber->errors_since_log = 0;
     subscriber->last_error_log = now;
   }
+}
+
+void Node::count_published(const std::string& channel) {
+  auto found = counters_.find(channel);
+  if (found == counters_.end()) found = counters_.emplace(channel, ChannelCounters{}).first;
+  ++found->second.published;
+}
+
+int64_t Node::kernel_drops() const {
+  // Our sockets' inodes from /proc/self/fd, then their `drops` column in /proc/net/udp{,6}.
+  std::set<unsigned long> inodes;
+  if (DIR* dir = opendir("/proc/self/fd")) {
+    while (const dirent* entry = readdir(dir)) {
+      char path[300];
+      char target[64] = {0};
+      std::snprintf(path, sizeof path, "/proc/self/fd/%s", entry->d_name);
+      const ssize_t n = readlink(path, target, sizeof target - 1);
+      unsigned long inode = 0;
+      if (n > 0 && std::sscanf(target, "socket:[%lu]", &inode) == 1) inodes.insert(inode);
+    }
+    closedir(dir);
+  }
+  int64_t drops = 0;
+  for (const char* table : {"/proc/net/udp", "/proc/net/udp6"}) {
+    FILE* file = std::fopen(table, "r");
+    if (file == nullptr) continue;
+    char line[512];
+    if (std::fgets(line, sizeof line, file) == nullptr) {  // header
+      std::fclose(file);
+      continue;
+    }
+    while (std::fgets(line, sizeof line, file) != nullptr) {
+      unsigned long inode = 0;
+      long long socket_drops = 0;
+      // sl local rem st tx:rx tr:tm retrnsmt uid timeout inode ref pointer drops
+      if (std::sscanf(line, "%*s %*s %*s %*s %*s %*s %*s %*s %*s %lu %*s %*s %lld", &inode,
+                      &socket_drops) == 2 &&
+          inodes.count(inode) != 0) {
+        drops += socket_drops;
+      }
+    }
+    std::fclose(file);
+  }
+  return drops;
 }
 
 void Node::subscribe_raw(const std::string& channel_regex, RawHandler handler) {
@@ -126,7 +239,11 @@ void Node::subscribe_raw(const std::string& channel_regex, RawHandler handler) {
   subscriber->node = this;
   subscriber->channel = channel_regex;
   subscriber->decode_and_handle = std::move(handler);
-  lcm_->subscribeFunction(channel_regex, &Node::on_message, subscriber.get());
+  lcm::Subscription* subscription =
+      lcm_->subscribeFunction(channel_regex, &Node::on_message, subscriber.get());
+  // LCM's default queue of 30 messages per subscription drops silently when a
+  // burst arrives between two handle() calls; the socket buffer is the limit instead.
+  if (subscription != nullptr) subscription->setQueueCapacity(kSubscriptionQueueCapacity);
   // A plain channel name is listed in the heartbeat from the start; channels
   // matched by a pattern appear as their messages arrive.
   if (channel_regex.find_first_of(".*+?[]()|^$\\") == std::string::npos) counters_[channel_regex];
@@ -134,9 +251,10 @@ void Node::subscribe_raw(const std::string& channel_regex, RawHandler handler) {
 }
 
 void Node::every(double period_s, std::function<void()> fn) {
-  const auto period =
-      std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::duration<double>(period_s));
-  timers_.push_back(Timer{period, Clock::now(), std::move(fn)});
+  const int64_t period_ns = std::max<int64_t>(1, std::llround(period_s * 1e9));
+  const RuntimeClock& clock = runtime_clock();
+  timers_.push_back(
+      Timer{period_ns, clock.has_time() ? clock.timer_now_ns() : kUnset, std::move(fn)});
 }
 
 void Node::set_state(int8_t state, const std::string& status_text) {
@@ -169,8 +287,10 @@ void Node::publish_heartbeat() {
     beat.received.push_back(counters.received);
     beat.decode_errors.push_back(counters.decode_errors);
     beat.dropped.push_back(counters.dropped ? counters.dropped() : 0);
+    beat.published.push_back(counters.published);
   }
   beat.num_channels = static_cast<int32_t>(beat.channel.size());
+  beat.kernel_drops = kernel_drops();
   publish(channels::kHealth, beat);
 }
 
@@ -184,27 +304,34 @@ void Node::publish_description() {
 }
 
 void Node::run_due_timers() {
-  const Clock::time_point now = Clock::now();
+  const RuntimeClock& clock = runtime_clock();
+  if (!clock.has_time()) return;
+  const int64_t now = clock.timer_now_ns();
   for (Timer& timer : timers_) {
-    if (now < timer.deadline) continue;
+    if (timer.deadline_ns == kUnset) timer.deadline_ns = now;
+    if (now < timer.deadline_ns) continue;
     timer.fn();
     // Next absolute deadline after now: a late tick does not cause a burst.
-    do {
-      timer.deadline += timer.period;
-    } while (timer.deadline <= now);
+    timer.deadline_ns += ((now - timer.deadline_ns) / timer.period_ns + 1) * timer.period_ns;
   }
 }
 
-bool Node::spin_once(double timeout_s) {
-  if (stopping()) return false;
-  if (state_ == heartbeat_t::STATE_STARTING) state_ = heartbeat_t::STATE_RUNNING;
-  Clock::time_point wake = Clock::now() + std::chrono::duration_cast<Clock::duration>(
-                                              std::chrono::duration<double>(timeout_s));
-  for (const Timer& timer : timers_) wake = std::min(wake, timer.deadline);
-  const auto wait = std::chrono::duration_cast<std::chrono::milliseconds>(wake - Clock::now());
+int64_t Node::next_timer_deadline_ns() const {
+  int64_t next = INT64_MAX;
+  const RuntimeClock& clock = runtime_clock();
+  for (const Timer& timer : timers_) {
+    const int64_t deadline = timer.deadline_ns == kUnset
+                                 ? (clock.has_time() ? clock.timer_now_ns() : INT64_MAX)
+                                 : timer.deadline_ns;
+    next = std::min(next, deadline);
+  }
+  return next;
+}
+
+void Node::poll_input(double timeout_s) {
   pollfd fds[2] = {{lcm_->getFileno(), POLLIN, 0}, {g_wake_pipe[0], POLLIN, 0}};
   // Round up so we never wake just before a deadline and spin.
-  const int wait_ms = wait.count() < 0 ? 0 : static_cast<int>(wait.count()) + 1;
+  const int wait_ms = timeout_s <= 0.0 ? 0 : static_cast<int>(std::ceil(timeout_s * 1e3));
   const int ready = poll(fds, 2, wait_ms);
   if (ready > 0 && (fds[0].revents & POLLIN)) {
     for (int i = 0; i < kMaxMessagesPerWake && lcm_->handleTimeout(0) > 0; ++i) {
@@ -215,7 +342,41 @@ bool Node::spin_once(double timeout_s) {
     while (read(g_wake_pipe[0], drain, sizeof drain) > 0) {
     }
   }
+}
+
+bool Node::sync_lockstep(int64_t other_deadline_ns) {
+  const RuntimeClock& clock = runtime_clock();
+  if (!clock.lockstep() || !clock.has_time()) return false;
+  const int64_t done_utime = clock.now_utime();
+  if (done_utime <= last_synced_utime_) return false;
+  const int64_t next_ns = std::min(next_timer_deadline_ns(), other_deadline_ns);
+  sim_sync_t sync;
+  sync.utime = done_utime;
+  sync.process = name_;
+  sync.pid = getpid();
+  sync.done_utime = done_utime;
+  sync.next_deadline_utime = next_ns == INT64_MAX ? -1 : clock.timer_ns_to_utime(next_ns);
+  publish(channels::kSimSync, sync);
+  last_synced_utime_ = done_utime;
+  ++sim_syncs_sent_;
+  return true;
+}
+
+bool Node::spin_once(double timeout_s) {
+  if (stopping()) return false;
+  if (state_ == heartbeat_t::STATE_STARTING) state_ = heartbeat_t::STATE_RUNNING;
+  const RuntimeClock& clock = runtime_clock();
+  double wait_s = timeout_s;
+  // On simulated time only a message (SIM_CLOCK) can make a deadline come.
+  if (!clock.simulated()) {
+    const int64_t next = next_timer_deadline_ns();
+    if (next != INT64_MAX) {
+      wait_s = std::min(wait_s, std::max(0.0, (next - clock.timer_now_ns()) * 1e-9));
+    }
+  }
+  poll_input(wait_s);
   run_due_timers();
+  sync_lockstep();
   return !stopping();
 }
 

@@ -7,9 +7,13 @@
 //  - a 1 Hz heartbeat on ARDOP_HEALTH with per-channel received, decode-error
 //    and dropped counts, and the robot description on ARDOP_ROBOT_DESCRIPTION
 //    every 5 s, so every log carries the configuration it was made with;
-//  - timers with absolute deadlines, and a loop that sleeps in poll() on the
-//    LCM file descriptor until the next message or deadline (no busy-spinning);
+//  - timers with absolute deadlines on the runtime clock (clock.hpp: wall, or
+//    SIM_CLOCK with --sim-time), and a loop that sleeps in poll() on the LCM
+//    file descriptor until the next message or deadline (no busy-spinning);
+//  - the lock-step participant side of simulated time: once every timer due
+//    at the SIM_CLOCK time has run, one SIM_SYNC (sync_lockstep());
 //  - clean shutdown on SIGINT/SIGTERM.
+// A fixed-rate control loop uses ControlLoop (control_loop.hpp) instead of spin().
 //
 //   int main(int argc, char** argv) {
 //     CommandLine cli("ardop-foo", "What it does.");
@@ -32,6 +36,7 @@
 
 #include "ardop/description.hpp"
 #include "ardop/heartbeat_t.hpp"
+#include "ardop/runtime/clock.hpp"
 #include "ardop/runtime/command_line.hpp"
 #include "ardop/runtime/log.hpp"
 
@@ -98,6 +103,7 @@ class Mailbox {
 struct ChannelCounters {
   int64_t received = 0;
   int64_t decode_errors = 0;
+  int64_t published = 0;             // messages this process sent on the channel
   std::function<int64_t()> dropped;  // from the channel's mailbox, if any
 };
 
@@ -131,10 +137,31 @@ class Node {
   template <class Msg>
   void publish(const std::string& channel, const Msg& msg) {
     lcm_->publish(channel, &msg);
+    count_published(channel);
   }
 
-  // Calls fn every period_s seconds on absolute deadlines (missed ones are skipped, not bunched).
+  // Calls fn every period_s seconds of the runtime clock on absolute deadlines
+  // (missed ones are skipped, not bunched). Under --sim-time the first call is
+  // at the first SIM_CLOCK.
   void every(double period_s, std::function<void()> fn);
+
+  RuntimeClock& clock() { return runtime_clock(); }
+
+  // Building blocks of spin_once() for loops of their own (ControlLoop):
+  // waits at most timeout_s (0: does not block) for bus input or a signal and
+  // handles every message that is ready (bounded per call).
+  void poll_input(double timeout_s);
+  // Runs every timer whose deadline has come on the runtime clock.
+  void run_due_timers();
+  // The earliest timer deadline, runtime-clock timer ns (INT64_MAX if none).
+  int64_t next_timer_deadline_ns() const;
+  // Lock-step participant: under --sim-time, when the latest SIM_CLOCK asked
+  // for lock-step and no SIM_SYNC answered it yet, publishes SIM_SYNC with
+  // done_utime = the clock's time and next_deadline_utime = the earlier of the
+  // timers' next deadline and other_deadline_ns. Call it only once everything
+  // due at that time is done. Returns true if it published.
+  bool sync_lockstep(int64_t other_deadline_ns = INT64_MAX);
+  int64_t sim_syncs_sent() const { return sim_syncs_sent_; }
 
   // What the heartbeat reports (heartbeat_t::STATE_*), with one line of status.
   void set_state(int8_t state, const std::string& status_text);
@@ -150,12 +177,15 @@ class Node {
   void shut_down();
 
   double uptime_s() const;
-  const std::map<std::string, ChannelCounters>& counters() const { return counters_; }
+  const std::map<std::string, ChannelCounters, std::less<>>& counters() const { return counters_; }
+  // UDP datagrams the kernel dropped on this process's sockets since start
+  // (receive buffer full): the loss LCM itself cannot see.
+  int64_t kernel_drops() const;
 
  private:
   struct Timer {
-    std::chrono::nanoseconds period;
-    Clock::time_point deadline;
+    int64_t period_ns;
+    int64_t deadline_ns;  // runtime-clock timer ns; kUnset until the clock has time
     std::function<void()> fn;
   };
   struct Subscriber {
@@ -163,14 +193,16 @@ class Node {
     std::string channel;
     RawHandler decode_and_handle;  // false: malformed
     Clock::time_point last_error_log{};
-    int64_t errors_since_log = 0;
+    int64_t errors_since_log = 0;  // decode errors not yet reported in a log line
+    uint32_t last_error_bytes = 0;
   };
   static void on_message(const lcm::ReceiveBuffer* buffer, const std::string& channel,
                          Subscriber* subscriber);
 
+  void count_published(const std::string& channel);
+  void report_decode_errors();
   void publish_heartbeat();
   void publish_description();
-  void run_due_timers();
 
   std::string name_;
   RobotDescription robot_;
@@ -178,10 +210,12 @@ class Node {
   Clock::time_point start_;
   std::vector<Timer> timers_;
   std::vector<std::unique_ptr<Subscriber>> subscribers_;
-  std::map<std::string, ChannelCounters> counters_;
+  std::map<std::string, ChannelCounters, std::less<>> counters_;
   int8_t state_ = heartbeat_t::STATE_STARTING;
   std::string status_text_;
   bool stop_requested_ = false;
+  int64_t last_synced_utime_ = -1;
+  int64_t sim_syncs_sent_ = 0;
 };
 
 // Parses the command line, builds the Node and runs body(node). Start-up
