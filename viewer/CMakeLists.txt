@@ -35,3 +35,9 @@ add_library(ardop_viewer_testing testing/src/testing.cpp)
 target_include_directories(ardop_viewer_testing PUBLIC testing/include)
 target_link_libraries(ardop_viewer_testing PUBLIC ardop_viewer_core nlohmann_json::nlohmann_json
   PRIVATE PNG::PNG)
+
+ardop_bench(view SOURCES bench/bench_view.cpp LIBS ardop_viewer_testing ardop_runtime)
+target_include_directories(bench_view SYSTEM PRIVATE ${OCTOMAP_INCLUDE_DIRS})
+target_link_libraries(bench_view PRIVATE ${OCTOMAP_LIBRARIES})
+target_compile_definitions(bench_view PRIVATE ARDOP_VIEW_BINARY="$<TARGET_FILE:ardop-view>")
+add_dependencies(bench_view ardop-view)
