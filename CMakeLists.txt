@@ -40,6 +40,7 @@ add_subdirectory(firmware)
 add_subdirectory(controller)
 add_subdirectory(vision)
 add_subdirectory(sim_ode)
+add_subdirectory(viewer)
 add_subdirectory(tools)
 add_subdirectory(tests)
 
