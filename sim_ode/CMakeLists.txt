@@ -1,1 +1,26 @@
-# sim_ode: see docs/architecture.md; its process is not built yet.
+# sim_ode/: the ODE simulator that impersonates the hardware (ardop-sim).
+#   ardop_sim_physics  the world: robot from the description, servos, objects, grasp (ODE)
+pkg_check_modules(ODE REQUIRED IMPORTED_TARGET ode)
+
+add_library(ardop_sim_physics physics/src/world.cpp physics/src/scene_objects.cpp)
+target_include_directories(ardop_sim_physics PUBLIC physics/include)
+target_link_libraries(ardop_sim_physics PUBLIC ardop_description ardop_scene Eigen3::Eigen
+  PRIVATE ardop_kinematics PkgConfig::ODE)
+
+# ardop_sim_board: the board on the pty, by firmware/logic or by the real firmware in simavr.
+set(sim_board_sources board/src/logic_board.cpp board/src/pty_port.cpp)
+if(TARGET ardop_fw_sim)
+  list(APPEND sim_board_sources board/src/firmware_board.cpp)
+endif()
+add_library(ardop_sim_board ${sim_board_sources})
+target_include_directories(ardop_sim_board PUBLIC board/include)
+target_link_libraries(ardop_sim_board PRIVATE ardop_fw_logic ardop_fw_limits)
+if(TARGET ardop_fw_sim)
+  target_link_libraries(ardop_sim_board PRIVATE ardop_fw_sim)
+  target_compile_definitions(ardop_sim_board PUBLIC ARDOP_SIM_HAVE_FIRMWARE=1)
+endif()
+
+# ardop_sim_render: the Kinect's depth and colour by ray casting, and its noise model.
+add_library(ardop_sim_render render/src/renderer.cpp)
+target_include_directories(ardop_sim_render PUBLIC render/include)
+target_link_libraries(ardop_sim_render PUBLIC ardop_sim_physics ardop_description Eigen3::Eigen)

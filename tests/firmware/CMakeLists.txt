@@ -12,11 +12,16 @@ ardop_gtest(test_fw_limits_header LABEL firmware
 if(TARGET ardop_fw_sim)
   ardop_gtest(test_fw_sim LABEL firmware
     SOURCES test_sim_firmware.cpp
-    LIBS ardop_fw_sim ardop_protocol ardop_fw_limits Threads::Threads)
+    LIBS ardop_fw_sim ardop_protocol ardop_fw_limits ardop_fw_board Threads::Threads)
 endif()
 if(ARDOP_FUZZER)
   # A brief libFuzzer run (15 s); the ten-minute run is `cmake --build build --target
   # fuzz_protocol_decoder_long`.
   ardop_script_test(fuzz_protocol_decoder_brief LABEL firmware TIMEOUT 120
     COMMAND ${ARDOP_FUZZER} -max_total_time=15 -max_len=512 -seed=1)
+endif()
+if(TARGET ardop_fw_sim)
+  ardop_gtest(test_fw_sim_load LABEL firmware
+    SOURCES test_sim_load.cpp
+    LIBS ardop_fw_sim ardop_protocol ardop_fw_limits ardop_fw_board)
 endif()

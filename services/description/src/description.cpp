@@ -113,7 +113,7 @@ using Node = YAML::Node;
 constexpr std::initializer_list<const char*> kTopKeys = {
     "format_version", "lengths",        "arm_dh", "head_dh",   "arms",     "camera_optical_in_h2",
     "joint_defaults", "servo_defaults", "joints", "collision", "dynamics", "camera",
-    "serial"};
+    "serial",         "gripper"};
 
 DhRow read_dh_row(const Reader& reader, const Node& row, const std::string& key,
                   const Lengths& lengths) {
@@ -323,9 +323,10 @@ void read_arms_and_head(const Reader& reader, const Node& top, RobotDescription&
 
 Dynamics read_dynamics(const Reader& reader, const Node& top) {
   const Node dyn = reader.required(top, "", "dynamics");
-  reader.expect_map(dyn, "dynamics",
-                    {"servo_mass", "link_mass_per_length", "payload_mass", "stall_torque_kgcm",
-                     "efficiency", "worst_case_factor"});
+  reader.expect_map(
+      dyn, "dynamics",
+      {"servo_mass", "link_mass_per_length", "payload_mass", "stall_torque_kgcm", "efficiency",
+       "worst_case_factor", "servo_no_load_speed", "servo_position_gain", "kinect_mass"});
   Dynamics d{};
   d.servo_mass = reader.positive(dyn, "dynamics", "servo_mass");
   d.link_mass_per_length = reader.positive(dyn, "dynamics", "link_mass_per_length");
@@ -333,7 +334,25 @@ Dynamics read_dynamics(const Reader& reader, const Node& top) {
   d.stall_torque_kgcm = reader.positive(dyn, "dynamics", "stall_torque_kgcm");
   d.efficiency = reader.positive(dyn, "dynamics", "efficiency");
   d.worst_case_factor = reader.positive(dyn, "dynamics", "worst_case_factor");
+  d.servo_no_load_speed = reader.positive(dyn, "dynamics", "servo_no_load_speed");
+  d.servo_position_gain = reader.positive(dyn, "dynamics", "servo_position_gain");
+  d.kinect_mass = reader.positive(dyn, "dynamics", "kinect_mass");
   return d;
+}
+
+GripperDescription read_gripper(const Reader& reader, const Node& top, const Lengths& l) {
+  const Node grip = reader.required(top, "", "gripper");
+  reader.expect_map(
+      grip, "gripper",
+      {"mass", "open_gap", "finger_length", "finger_width", "finger_thickness", "horn_radius"});
+  GripperDescription g{};
+  g.mass = reader.positive(grip, "gripper", "mass");
+  g.open_gap = reader.positive(grip, "gripper", "open_gap", &l);
+  g.finger_length = reader.positive(grip, "gripper", "finger_length", &l);
+  g.finger_width = reader.positive(grip, "gripper", "finger_width", &l);
+  g.finger_thickness = reader.positive(grip, "gripper", "finger_thickness", &l);
+  g.horn_radius = reader.positive(grip, "gripper", "horn_radius", &l);
+  return g;
 }
 
 CameraDescription read_camera(const Reader& reader, const Node& top, const Lengths& l) {
@@ -478,6 +497,7 @@ RobotDescription parse_robot_description(const std::string& yaml_text,
   read_joints(reader, top, robot);
   read_arms_and_head(reader, top, robot);
   robot.dynamics = read_dynamics(reader, top);
+  robot.gripper = read_gripper(reader, top, robot.lengths);
   robot.camera = read_camera(reader, top, robot.lengths);
   robot.collision = read_collision(reader, top, robot.lengths);
   robot.serial = read_serial(reader, top);
