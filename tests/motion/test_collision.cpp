@@ -292,8 +292,8 @@ TEST(CollisionChecker, RefusalsNameTheLinkWhatItTouchesAndByHowMuch) {
 TEST(CollisionChecker, BodyContactIsNamedAfterTheDescription) {
   const CollisionChecker checker(robot(), body(), ArmSide::kLeft);
   JointVector q = JointVector::Zero();
-  q[0] = M_PI / 2;  // the pose of ArmSwungInwardAtShoulderHeightHitsTheBody
-  q[1] = M_PI / 2;
+  q[0] = -M_PI / 2;  // the pose of ArmSwungInwardAtShoulderHeightHitsTheBody
+  q[1] = -2 * M_PI / 3;
   const ContactReport report = checker.explain(q, 0.0);
   ASSERT_EQ(report.contact, Contact::kBody);
   EXPECT_LT(report.distance_m, 0.0);

@@ -323,10 +323,10 @@ void read_arms_and_head(const Reader& reader, const Node& top, RobotDescription&
 
 Dynamics read_dynamics(const Reader& reader, const Node& top) {
   const Node dyn = reader.required(top, "", "dynamics");
-  reader.expect_map(dyn, "dynamics",
-                    {"servo_mass", "link_mass_per_length", "payload_mass", "stall_torque_kgcm",
-                     "efficiency", "worst_case_factor", "servo_no_load_speed",
-                     "servo_position_gain", "kinect_mass"});
+  reader.expect_map(
+      dyn, "dynamics",
+      {"servo_mass", "link_mass_per_length", "payload_mass", "stall_torque_kgcm", "efficiency",
+       "worst_case_factor", "servo_no_load_speed", "servo_position_gain", "kinect_mass"});
   Dynamics d{};
   d.servo_mass = reader.positive(dyn, "dynamics", "servo_mass");
   d.link_mass_per_length = reader.positive(dyn, "dynamics", "link_mass_per_length");
@@ -342,9 +342,9 @@ Dynamics read_dynamics(const Reader& reader, const Node& top) {
 
 GripperDescription read_gripper(const Reader& reader, const Node& top, const Lengths& l) {
   const Node grip = reader.required(top, "", "gripper");
-  reader.expect_map(grip, "gripper",
-                    {"mass", "open_gap", "finger_length", "finger_width", "finger_thickness",
-                     "horn_radius"});
+  reader.expect_map(
+      grip, "gripper",
+      {"mass", "open_gap", "finger_length", "finger_width", "finger_thickness", "horn_radius"});
   GripperDescription g{};
   g.mass = reader.positive(grip, "gripper", "mass");
   g.open_gap = reader.positive(grip, "gripper", "open_gap", &l);
