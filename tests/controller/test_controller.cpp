@@ -165,7 +165,9 @@ TEST(Controller, DisarmedFollowsTheBoardsPulsesSoArmingStartsThere) {
   rig.board.status_utime = rig.now;
   rig.tick();
   EXPECT_EQ(rig.command.target_half_us[s1], 3400);
-  EXPECT_NEAR(rig.commanded("left_s1"), 400 / 2 / (2000 / M_PI), 1e-9);
+  // The description's one calibration, whatever zero_us the joint has.
+  EXPECT_NEAR(rig.commanded("left_s1"),
+              ardop::pulse_units_to_position(rig.robot.joints[static_cast<size_t>(s1)], 3400), 1e-9);
 }
 
 TEST(Controller, FollowsATrajectoryWithinPulseRoundingAndReportsProgress) {
@@ -298,7 +300,10 @@ TEST(Controller, ANewTrajectoryReplacesOnlyTheGroupsItNames) {
   EXPECT_EQ(rig.controller.state().trajectory_id, 4);
   rig.ticks(110);
   EXPECT_NEAR(rig.commanded("left_s0"), 0.2, 1e-12);
-  EXPECT_NEAR(rig.commanded("left_s1"), 0.0, 1e-12);  // unnamed in its group: held
+  // Unnamed in its group: held where it started (0 rad rounded to a whole pulse unit).
+  const ardop::JointDescription& s1 = rig.robot.joints[static_cast<size_t>(rig.id("left_s1"))];
+  EXPECT_NEAR(rig.commanded("left_s1"),
+              ardop::pulse_units_to_position(s1, ardop::position_to_pulse_units(s1, 0.0)), 1e-12);
   EXPECT_EQ(rig.controller.state().commands_limited, 0);
 }
 

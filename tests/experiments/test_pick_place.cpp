@@ -4,6 +4,7 @@
 // above the table, on one IK branch from pre-pose to pose, straight down
 // whenever straight down is reachable; the handover is reached by both arms;
 // placements out of reach are refused with a reason.
+#include <cstdio>
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -27,6 +28,9 @@ const scene::Scene& default_scene() {
 const double kTableTopZ_m = default_scene().table->top_z;
 const double kBallRadius_m = default_scene().ball->radius;
 const double kCupHeight_m = default_scene().cup->height;
+// A ball resting on the table, and the cup's rim, at the default table height.
+const double kBallOnTableZ_m = kTableTopZ_m + kBallRadius_m;
+const double kCupRimZ_m = kTableTopZ_m + kCupHeight_m;
 
 const RobotDescription& robot() {
   static const RobotDescription r = load_robot_description(ARDOP_ROBOT_DESCRIPTION);
@@ -151,26 +155,28 @@ TEST(PickPlace, RandomPlacementsGiveReachedPlansOrReasons) {
 }
 
 TEST(PickPlace, FarOrImpossiblePlacementsAreRefusedWithAReason) {
-  const Scene far_ball{{1.5, 0.3, -0.78}, kBallRadius_m, {0.35, -0.25, -0.75}, kTableTopZ_m};
+  const Scene far_ball{{1.5, 0.3, kBallOnTableZ_m}, kBallRadius_m, {0.35, -0.25, kCupRimZ_m}, kTableTopZ_m};
   PlanResult result = planner().plan(far_ball);
   ASSERT_FALSE(result.plan);
-  EXPECT_NE(result.reason.find("ball out of reach of the left arm: (1.500, 0.300, -0.780) m is "),
+  char where[64];
+  std::snprintf(where, sizeof where, "(1.500, 0.300, %.3f) m is ", kBallOnTableZ_m);
+  EXPECT_NE(result.reason.find(std::string("ball out of reach of the left arm: ") + where),
             std::string::npos)
       << result.reason;
   EXPECT_NE(result.reason.find("beyond the arm's reach of 0.500 m"), std::string::npos)
       << result.reason;
 
-  const Scene far_cup{{0.35, 0.25, -0.78}, kBallRadius_m, {0.35, -1.5, -0.75}, kTableTopZ_m};
+  const Scene far_cup{{0.35, 0.25, kBallOnTableZ_m}, kBallRadius_m, {0.35, -1.5, kCupRimZ_m}, kTableTopZ_m};
   result = planner().plan(far_cup);
   ASSERT_FALSE(result.plan);
   EXPECT_EQ(result.reason.rfind("cup out of reach of the right arm: ", 0), 0u) << result.reason;
 
-  const Scene sunk{{0.35, 0.25, -0.90}, kBallRadius_m, {0.35, -0.25, -0.75}, kTableTopZ_m};
+  const Scene sunk{{0.35, 0.25, -0.90}, kBallRadius_m, {0.35, -0.25, kCupRimZ_m}, kTableTopZ_m};
   result = planner().plan(sunk);
   ASSERT_FALSE(result.plan);
   EXPECT_NE(result.reason.find("below the table top"), std::string::npos);
 
-  const Scene nan{{NAN, 0.25, -0.78}, kBallRadius_m, {0.35, -0.25, -0.75}, kTableTopZ_m};
+  const Scene nan{{NAN, 0.25, kBallOnTableZ_m}, kBallRadius_m, {0.35, -0.25, kCupRimZ_m}, kTableTopZ_m};
   EXPECT_FALSE(planner().plan(nan).plan);
 }
 
@@ -179,7 +185,7 @@ TEST(PickPlace, JointRangesComeFromTheDescription) {
   // ball the full range reaches only by turning S0 becomes unreachable.
   RobotDescription narrow = robot();
   auto& s0 = narrow.joints[narrow.arm(ArmSide::kLeft).joint_ids[0]].limits;
-  const Eigen::Vector3d ball(0.30, 0.45, -0.78);
+  const Eigen::Vector3d ball(0.30, 0.45, kBallOnTableZ_m);
   std::string why;
   ASSERT_TRUE(planner().best_approach(ArmSide::kLeft, ball, planner().downward_approaches(),
                                       kTableTopZ_m, &why))
@@ -202,7 +208,7 @@ TEST(PickPlace, JointRangesComeFromTheDescription) {
   }
   const PickPlacePlanner stuck(narrow);
   EXPECT_FALSE(stuck.handover());
-  const Scene scene{{0.35, 0.25, -0.78}, kBallRadius_m, {0.35, -0.25, -0.75}, kTableTopZ_m};
+  const Scene scene{{0.35, 0.25, kBallOnTableZ_m}, kBallRadius_m, {0.35, -0.25, kCupRimZ_m}, kTableTopZ_m};
   const PlanResult result = stuck.plan(scene);
   EXPECT_FALSE(result.plan);
   EXPECT_NE(result.reason.find("no handover point"), std::string::npos) << result.reason;

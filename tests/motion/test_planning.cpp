@@ -197,9 +197,12 @@ TEST_F(TabletopPlanning, ExhaustedTimeBudgetIsATimeout) {
 }
 
 TEST_F(TabletopPlanning, PlanOfTheIssueReproStartsAndStopsWithinTheJerkLimit) {
-  // Issue 7, item 1: left arm, this start, the pose goal below, the table-top map.
+  // Issue 7, item 1: left arm, the pose goal below, the table-top map. The issue's
+  // start had the elbow at -0.90 rad, outside today's elbow range: the same
+  // arm with the elbow bent the other way (shoulder 0.26 rad further up) starts
+  // left of the cube as well.
   JointVector q0;
-  q0 << 0.643501, -0.442168, -0.902922, 0, 1.345090, -1.045821;
+  q0 << 0.643501, -0.7, 0.902922, 0, 1.345090, -1.045821;
   Eigen::Isometry3d goal = Eigen::Isometry3d::Identity();
   goal.translation() = Eigen::Vector3d(0.295438227, 0.273869618, -0.766821268);
   goal.linear() = Eigen::Quaterniond(0, 0.891240792, -0.453530429, 0).normalized().matrix();
