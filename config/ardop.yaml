@@ -128,7 +128,11 @@ joints:
   - {name: right_s5,  channel: 12, direction: -1}
   - {name: right_grip, channel: 13, position: [0.0, 1.2]}
   - {name: head_pan,  channel: 14}
-  - {name: head_tilt, channel: 15, position: [-pi/4, pi/4]}
+  # Tilt: the Kinect (vertical half field of view 24.6 deg) must see the table
+  # in front of the arms, 0.73 m below it at x = 0.25-0.30 m (70 deg down): at
+  # -pi/3 the view spans 35-85 deg down. Further down it would look at the
+  # shoulder bar; up to pi/4 it sees a person standing in front of the robot.
+  - {name: head_tilt, channel: 15, position: [-pi/3, pi/4]}
 
 # Collision shapes for the motion planner (services/motion/planning). The arm
 # capsules run along the DH frame origins of the arm; this section adds their

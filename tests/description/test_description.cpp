@@ -239,7 +239,7 @@ TEST(Description, ErrorsNameTheKeyAsWrittenInTheFile) {
 
 TEST(Description, JointCountIsTheBoardsChannelCount) {
   const std::string error =
-      error_after_edit("  - {name: head_tilt, channel: 15, position: [-pi/4, pi/4]}\n", "");
+      error_after_edit("  - {name: head_tilt, channel: 15, position: [-pi/3, pi/4]}\n", "");
   EXPECT_NE(error.find("joints: must list the 16 servo channels"), std::string::npos) << error;
 }
 
