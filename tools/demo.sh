@@ -51,5 +51,5 @@ else
   echo "demo: nothing was recorded (lcm-logger's stderr: $log.logger.stderr)" >&2
   status=${status/#0/1}
 fi
-echo "demo: the simulator is not built yet, so nothing moves: the task was planned, not executed"
+echo "demo: the task was planned, not executed: running it on ardop-sim and ardop-controller is not wired into the demo yet"
 exit $status

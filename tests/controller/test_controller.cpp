@@ -167,7 +167,8 @@ TEST(Controller, DisarmedFollowsTheBoardsPulsesSoArmingStartsThere) {
   EXPECT_EQ(rig.command.target_half_us[s1], 3400);
   // The description's one calibration, whatever zero_us the joint has.
   EXPECT_NEAR(rig.commanded("left_s1"),
-              ardop::pulse_units_to_position(rig.robot.joints[static_cast<size_t>(s1)], 3400), 1e-9);
+              ardop::pulse_units_to_position(rig.robot.joints[static_cast<size_t>(s1)], 3400),
+              1e-9);
 }
 
 TEST(Controller, FollowsATrajectoryWithinPulseRoundingAndReportsProgress) {

@@ -4,10 +4,10 @@
 // above the table, on one IK branch from pre-pose to pose, straight down
 // whenever straight down is reachable; the handover is reached by both arms;
 // placements out of reach are refused with a reason.
-#include <cstdio>
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <random>
 
 #include "ardop/experiments/pick_place.hpp"
@@ -155,7 +155,8 @@ TEST(PickPlace, RandomPlacementsGiveReachedPlansOrReasons) {
 }
 
 TEST(PickPlace, FarOrImpossiblePlacementsAreRefusedWithAReason) {
-  const Scene far_ball{{1.5, 0.3, kBallOnTableZ_m}, kBallRadius_m, {0.35, -0.25, kCupRimZ_m}, kTableTopZ_m};
+  const Scene far_ball{
+      {1.5, 0.3, kBallOnTableZ_m}, kBallRadius_m, {0.35, -0.25, kCupRimZ_m}, kTableTopZ_m};
   PlanResult result = planner().plan(far_ball);
   ASSERT_FALSE(result.plan);
   char where[64];
@@ -166,7 +167,8 @@ TEST(PickPlace, FarOrImpossiblePlacementsAreRefusedWithAReason) {
   EXPECT_NE(result.reason.find("beyond the arm's reach of 0.500 m"), std::string::npos)
       << result.reason;
 
-  const Scene far_cup{{0.35, 0.25, kBallOnTableZ_m}, kBallRadius_m, {0.35, -1.5, kCupRimZ_m}, kTableTopZ_m};
+  const Scene far_cup{
+      {0.35, 0.25, kBallOnTableZ_m}, kBallRadius_m, {0.35, -1.5, kCupRimZ_m}, kTableTopZ_m};
   result = planner().plan(far_cup);
   ASSERT_FALSE(result.plan);
   EXPECT_EQ(result.reason.rfind("cup out of reach of the right arm: ", 0), 0u) << result.reason;
@@ -176,7 +178,8 @@ TEST(PickPlace, FarOrImpossiblePlacementsAreRefusedWithAReason) {
   ASSERT_FALSE(result.plan);
   EXPECT_NE(result.reason.find("below the table top"), std::string::npos);
 
-  const Scene nan{{NAN, 0.25, kBallOnTableZ_m}, kBallRadius_m, {0.35, -0.25, kCupRimZ_m}, kTableTopZ_m};
+  const Scene nan{
+      {NAN, 0.25, kBallOnTableZ_m}, kBallRadius_m, {0.35, -0.25, kCupRimZ_m}, kTableTopZ_m};
   EXPECT_FALSE(planner().plan(nan).plan);
 }
 
@@ -208,7 +211,8 @@ TEST(PickPlace, JointRangesComeFromTheDescription) {
   }
   const PickPlacePlanner stuck(narrow);
   EXPECT_FALSE(stuck.handover());
-  const Scene scene{{0.35, 0.25, kBallOnTableZ_m}, kBallRadius_m, {0.35, -0.25, kCupRimZ_m}, kTableTopZ_m};
+  const Scene scene{
+      {0.35, 0.25, kBallOnTableZ_m}, kBallRadius_m, {0.35, -0.25, kCupRimZ_m}, kTableTopZ_m};
   const PlanResult result = stuck.plan(scene);
   EXPECT_FALSE(result.plan);
   EXPECT_NE(result.reason.find("no handover point"), std::string::npos) << result.reason;

@@ -130,6 +130,26 @@ PROFILE
     ! grep -q "started follower" "$tmp/launch.err" || fail "readiness timeout: exit $code"
   echo "ok: a ready file holds the next process back (${gap} s), and a timeout stops the profile"
 
+  # @file: of a symbolic link (ardop-sim --pty-link makes one) gives the link
+  # target, like a file holding the path (ardop-board-sim --pty-link).
+  cat >"$tmp/link.yaml" <<"PROFILE"
+record: false
+processes:
+  - name: linker
+    binary: /bin/sh
+    args: [-c, "ln -s /dev/null ${run_dir}/port.link; echo /dev/zero >${run_dir}/port.file; exec sleep 600"]
+    ready: "file:${run_dir}/port.file"
+  - name: user
+    binary: /bin/sleep
+    args: ["600", "@file:${run_dir}/port.link", "@file:${run_dir}/port.file"]
+PROFILE
+  "$launch" "$tmp/link.yaml" --log-dir "$tmp/logs" >/dev/null 2>"$tmp/launch.err" & launcher=$!
+  wait_for_line "started user" 5 || fail "user not started after the link appeared"
+  grep -q "started user .*: /bin/sleep 600 /dev/null /dev/zero" "$tmp/launch.err" ||
+    fail "@file: of a link or a file not resolved to its path: $(grep "started user" "$tmp/launch.err")"
+  kill -TERM $launcher; wait $launcher || fail "link profile: exit $? after SIGTERM"
+  echo "ok: @file: gives a symbolic link target and a file first line"
+
   cat >"$tmp/missing.yaml" <<PROFILE
 processes:
   - name: motion

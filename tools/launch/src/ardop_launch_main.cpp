@@ -271,7 +271,18 @@ class Supervisor {
         child.log_path.c_str(), command_line(args).c_str());
   }
 
+  // An @file: argument names a file holding a path (ardop-board-sim --pty-link)
+  // or a symbolic link to it (ardop-sim --pty-link): a link gives its target,
+  // never the first line read through it (that would read from the pty).
   static bool read_first_line(const std::string& path, std::string* line) {
+    struct stat info {};
+    if (lstat(path.c_str(), &info) == 0 && S_ISLNK(info.st_mode)) {
+      char target[4096];
+      const ssize_t n = readlink(path.c_str(), target, sizeof target - 1);
+      if (n <= 0) return false;
+      *line = std::string(target, static_cast<size_t>(n));
+      return true;
+    }
     std::ifstream file(path);
     return static_cast<bool>(std::getline(file, *line));
   }
