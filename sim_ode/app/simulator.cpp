@@ -10,7 +10,6 @@
 #include <cstdio>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
-#include <sstream>
 #include <stdexcept>
 #include <thread>
 
@@ -35,16 +34,6 @@ constexpr double kMaxLockstepAdvance_s = 0.01;
 constexpr int kMaxCatchUpSteps = 50;
 // Lock-step: how long to wait for pty bytes a participant wrote before its SIM_SYNC, ms.
 constexpr int kLateBytesWait_ms = 2;
-
-std::vector<std::string> split(const std::string& text, char separator) {
-  std::vector<std::string> parts;
-  std::stringstream in(text);
-  std::string part;
-  while (std::getline(in, part, separator)) {
-    if (!part.empty()) parts.push_back(part);
-  }
-  return parts;
-}
 
 // Optical frame of a camera at eye looking at target (x right, y down, z forward).
 Eigen::Isometry3d look_at(const Eigen::Vector3d& eye, const Eigen::Vector3d& target) {
@@ -115,7 +104,7 @@ Simulator::Simulator(runtime::Node& node, const SimulatorOptions& options)
       }
     }
   }
-  for (const std::string& text : split(options.objects, ';')) {
+  for (const std::string& text : ardop::runtime::split_list(options.objects, ';')) {
     ObjectSpec spec;
     try {
       spec = parse_object_argument(text);
@@ -154,7 +143,8 @@ Simulator::Simulator(runtime::Node& node, const SimulatorOptions& options)
   info_msg_.depth_min = cam.depth_min;
   info_msg_.depth_max = cam.depth_max;
 
-  for (const std::string& name : split(options.participants, ',')) participants_[name] = {};
+  for (const std::string& name : ardop::runtime::split_list(options.participants))
+    participants_[name] = {};
 
   node.subscribe<sim_command_t>(ch::kSimCommand, [this](const sim_command_t& c) { on_command(c); });
   node.subscribe<sim_sync_t>(ch::kSimSync, [this](const sim_sync_t& sync) {

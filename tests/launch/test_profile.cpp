@@ -180,10 +180,4 @@ TEST(LaunchProfile, FileArgumentsBecomeTheFilesFirstLine) {
   EXPECT_THROW(resolve_argument("@file:/run/servo.pty", empty), ProfileError);
 }
 
-TEST(LaunchProfile, SplitListSkipsEmptyItems) {
-  EXPECT_EQ(split_list("a,b,,c"), (std::vector<std::string>{"a", "b", "c"}));
-  EXPECT_TRUE(split_list("").empty());
-  EXPECT_EQ(split_list("one"), (std::vector<std::string>{"one"}));
-}
-
 }  // namespace

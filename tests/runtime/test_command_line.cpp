@@ -100,4 +100,12 @@ TEST(CommandLine, NumberOptionsRefuseNonFiniteAndOutOfRangeValues) {
   EXPECT_EQ(unit.text(), "> 0 and <= 1");
 }
 
+TEST(CommandLine, SplitListSkipsEmptyItems) {
+  using ardop::runtime::split_list;
+  EXPECT_EQ(split_list("a,b,,c"), (std::vector<std::string>{"a", "b", "c"}));
+  EXPECT_TRUE(split_list("").empty());
+  EXPECT_EQ(split_list("one"), (std::vector<std::string>{"one"}));
+  EXPECT_EQ(split_list("x;y;", ';'), (std::vector<std::string>{"x", "y"}));
+}
+
 }  // namespace

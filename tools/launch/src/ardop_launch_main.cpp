@@ -77,7 +77,7 @@ std::string resolve_binary(const std::string& binary, const std::string& bin_dir
   std::string path_list = std::getenv("PATH") != nullptr ? std::getenv("PATH") : "";
   for (auto& c : path_list) c = c == ':' ? ',' : c;
   *searched += " and $PATH";
-  for (const auto& dir : split_list(path_list)) {
+  for (const auto& dir : ardop::runtime::split_list(path_list)) {
     if (is_executable_file(dir + "/" + binary)) return dir + "/" + binary;
   }
   return "";
@@ -503,7 +503,8 @@ int main(int argc, char** argv) {
       profile_name.resize(profile_name.size() - 5);
     }
     profile = parse_profile(text.str(), profile_path, profile_name);
-    if (!only_text.empty()) profile = select_processes(profile, split_list(only_text));
+    if (!only_text.empty())
+      profile = select_processes(profile, ardop::runtime::split_list(only_text));
   } catch (const ProfileError& e) {
     std::fprintf(stderr, "ardop-launch: error: %s\n", e.what());
     return 2;

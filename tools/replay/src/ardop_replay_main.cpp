@@ -28,18 +28,6 @@ namespace {
 using namespace ardop;
 using ardop::runtime::Node;
 
-std::vector<std::string> split(const std::string& text) {
-  std::vector<std::string> items;
-  size_t start = 0;
-  while (start <= text.size()) {
-    size_t comma = text.find(',', start);
-    if (comma == std::string::npos) comma = text.size();
-    if (comma > start) items.push_back(text.substr(start, comma - start));
-    start = comma + 1;
-  }
-  return items;
-}
-
 std::vector<replay::Event> read_log(const std::string& path) {
   lcm::LogFile log(path, "r");
   if (!log.good()) throw runtime::StartupError(path + ": cannot open the LCM log");
@@ -72,7 +60,8 @@ int main(int argc, char** argv) {
   cli.add_flag("--allow-motion-commands", &allow_motion,
                "also send ARDOP_TRAJECTORY, ARDOP_JOINT_TARGET and ARDOP_ARM");
   return runtime::run_process(cli, argc, argv, [&](Node& node) {
-    const auto inputs = split(inputs_text), outputs = split(outputs_text);
+    const auto inputs = ardop::runtime::split_list(inputs_text),
+               outputs = ardop::runtime::split_list(outputs_text);
     if (inputs.empty() || outputs.empty()) {
       throw runtime::StartupError("--inputs and --outputs must each name at least one channel");
     }

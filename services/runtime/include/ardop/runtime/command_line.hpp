@@ -78,4 +78,8 @@ class CommandLine {
   size_t positional_max_ = 0;
 };
 
+// The items of a list-valued option ("a,b,,c" -> {"a", "b", "c"}): empty
+// items are skipped, so trailing and doubled separators are harmless.
+std::vector<std::string> split_list(const std::string& text, char separator = ',');
+
 }  // namespace ardop::runtime

@@ -93,7 +93,5 @@ std::string resolve_argument(
     const std::string& arg,
     const std::function<bool(const std::string&, std::string*)>& read_first_line);
 
-// Splits "a,b,,c" into {"a","b","c"}.
-std::vector<std::string> split_list(const std::string& text);
 
 }  // namespace ardop::launch
