@@ -149,6 +149,8 @@ int main(int argc, char** argv) {
   detections.bbox = {{{300, 200, 40, 40}}};
   detections.position = {{{0.45, 0.2, -0.75}}};
   detections.covariance = {{{4e-4, 0, 0, 0, 1e-4, 0, 0, 0, 9e-4}}};
+  detections.size = {{{0.06, 0.06, 0.06}}};
+  detections.cell = {-1};
   lcm.publish(runtime::channels::kDetections, &detections);
   joint_trajectory_t trajectory{};
   trajectory.trajectory_id = 1;
