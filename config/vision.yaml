@@ -28,6 +28,23 @@ map:
   publish_period: 1.0       # s, ARDOP_OCTOMAP at least this often
   min_change_interval: 0.1  # s, and on change at most this often
 
+# Where the head looks for the table-top experiments (sections 3.1 and 3.2):
+# the experiment programs and the simulator tests point it here. The paper
+# gives no pose. Pan 0 keeps the view symmetric about the robot's middle, so
+# the ball (y = +0.36) and the cup (y = -0.36) of pick_and_place.yaml at
+# x = 0.28 are both in view (columns ~70 and ~575 of 640), and the strip of
+# localization.yaml (x 0.30-0.60) lies in the middle. Tilt -1.0 rad (57
+# degrees down, 0.047 rad inside the head_tilt limit -pi/3 of ardop.yaml, so
+# the servo never rests against its end) spans 33-82 degrees down: at the
+# table (0.78 m below the camera) from x = 0.13 m to 1.2 m; the objects at
+# x = 0.28 m sit at rows ~360-400 of 480, with the arms (hanging at x ~ 0)
+# out of view. Checked with the simulator's camera by tests/vision
+# (test_vision_sim.sh). The Tic-Tac-Toe board (y 0.18-0.60) needs the head
+# panned towards it: that pose belongs to the Tic-Tac-Toe experiment.
+table_view:
+  pan: 0.0                  # rad
+  tilt: -1.0                # rad
+
 self_filter:
   # Added to every collision shape of the description before removing depth
   # points: covers the Kinect's depth noise at 1 m and cables on the arms.
@@ -47,13 +64,24 @@ depth_noise:
 detection:
   min_area_px: 40           # smaller colour blobs are noise (a 3 cm token at 1.5 m is ~200 px)
   max_depth_rejection: 0.05 # m, blob pixels farther than this from the blob's median depth are background
-  ball:   {radius: 0.03,  hsv_min: [5, 150, 80],   hsv_max: [20, 255, 255]}     # orange, section 3.2
-  cup:    {radius: 0.035, hsv_min: [100, 150, 60], hsv_max: [125, 255, 255]}    # blue, section 3.2
+  # The ball, cup and strip colours are those of config/scenes/*.yaml (the world
+  # the simulator renders; the robot's own objects must be painted to match):
+  # ball [220,60,40] (H 3 S 209), cup [40,90,200] (H 110-111 S 204), strip
+  # [25,25,112] (H 120 S 196-200). The simulator's headlight shading keeps H and
+  # S (to a unit) and scales V by 0.35..1, so V floors sit below 0.35 x the
+  # colour's V. Neighbours they must not catch: the O token (H 0: ball from H 2),
+  # the X token (H 115: cup to H 112, strip from H 118), the table [150,111,71]
+  # (H 15 S 132-134: S floor 150), the simulator's background (H 120 S 36).
+  # tests/vision/test_scene_colours.cpp checks every scene colour at every shade.
+  # Where hues are shared by design (ball and O, cup and X), shape tells them
+  # apart: a ball or cup blob must stand out of the table (detectors.cpp).
+  ball:   {radius: 0.03,  hsv_min: [2, 150, 40],   hsv_max: [10, 255, 255]}     # red-orange, section 3.2
+  cup:    {radius: 0.035, hsv_min: [105, 150, 50], hsv_max: [112, 255, 255]}    # blue, section 3.2
   board:  {width: 0.297, length: 0.42, cell_width: 0.09, cell_length: 0.13,
            hsv_min: [0, 0, 200], hsv_max: [179, 40, 255]}                       # white A3 sheet, section 3.3
   token_o: {radius: 0.035, hsv_min: [0, 150, 80], hsv_max: [4, 255, 255]}       # red discs, section 3.3
   token_x: {side: 0.03,   hsv_min: [40, 120, 60], hsv_max: [80, 255, 255]}      # green squares, section 3.3
-  strip:  {hsv_min: [140, 120, 60], hsv_max: [170, 255, 255]}                   # magenta strip, section 3.1
+  strip:  {hsv_min: [118, 150, 25], hsv_max: [123, 255, 255]}                   # navy card strip, section 3.1
   # Further colour classes by name, reported as class "blob:<name>".
   blobs:
     - {name: yellow, hsv_min: [22, 150, 80], hsv_max: [35, 255, 255]}

@@ -194,6 +194,6 @@ TEST(VisionConfig, RejectsUnknownMissingAndInvalidKeys) {
   text = good + "extra_section: 1\n";
   expect_error(text, "extra_section: unknown key");
   text = good;
-  text.replace(text.find("hsv_min: [5, 150, 80]"), 21, "hsv_min: [50, 150, 80]");
+  text.replace(text.find("hsv_min: [2, 150, 40]"), 21, "hsv_min: [50, 150, 40]");
   expect_error(text, "detection.ball.hsv_min");
 }

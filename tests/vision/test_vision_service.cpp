@@ -78,11 +78,19 @@ TEST(VisionService, MapsAFrameAndLocatesTheBallOnceTheJointStateAfterItArrives) 
   ASSERT_TRUE(service.process(1'021'000, &out));
   EXPECT_EQ(out.utime, 1'010'000);
   EXPECT_EQ(out.frame, "base");
-  ASSERT_EQ(out.num_detections, 1);
-  EXPECT_EQ(out.class_name[0], "ball");
-  EXPECT_NEAR(out.position[0][0], 0.6, 0.005);
-  EXPECT_NEAR(out.position[0][1], 0.1, 0.005);
-  EXPECT_NEAR(out.position[0][2], synthetic::kTableTopZ + 0.03, 0.005);
+  // The ball, once (a token class sharing its hue may report it too: tokens
+  // count only on the board).
+  int ball = -1, balls = 0;
+  for (int i = 0; i < out.num_detections; ++i) {
+    if (out.class_name[i] == "ball") {
+      ball = i;
+      ++balls;
+    }
+  }
+  ASSERT_EQ(balls, 1);
+  EXPECT_NEAR(out.position[ball][0], 0.6, 0.005);
+  EXPECT_NEAR(out.position[ball][1], 0.1, 0.005);
+  EXPECT_NEAR(out.position[ball][2], synthetic::kTableTopZ + 0.03, 0.005);
   EXPECT_FALSE(out.board_found);
   EXPECT_GT(service.take_map_changes(), 0u);
   const octomap_t map = service.map_message(0);

@@ -54,17 +54,19 @@ int main(int argc, char** argv) {
     node.subscribe<camera_info_t>(channels::kKinectInfo, [&](const camera_info_t& msg) {
       log_rejection(channels::kKinectInfo, service.on_camera_info(msg));
     });
-    double last_map_publish_s = -1e9;
+    // Publication times on the runtime clock (simulated time under --sim-time).
+    auto clock_s = [] { return 1e-6 * static_cast<double>(now_utime()); };
+    double last_map_publish_s = -1e18;
     auto publish_map = [&] {
       node.publish(channels::kOctomap, service.map_message(now_utime()));
-      last_map_publish_s = node.uptime_s();
+      last_map_publish_s = clock_s();
     };
     node.every(0.005, [&] {
       detections_t detections;
       if (service.process(now_utime(), &detections)) {
         node.publish(channels::kDetections, detections);
       }
-      const double now_s = node.uptime_s();
+      const double now_s = clock_s();
       if (service.frames_mapped() > 0 &&
           ((now_s - last_map_publish_s >= config.map.min_change_interval_s &&
             service.take_map_changes() > 0) ||

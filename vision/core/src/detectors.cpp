@@ -204,7 +204,18 @@ void Detector::detect(const cv::Mat& rgb, const DepthView& depth,
         static_cast<float>(std::min(1.0, static_cast<double>(b.points.size()) / (4.0 * min_area)));
     return d;
   };
+  // Height of a blob's surface above its lowest point (base z is up): a ball or
+  // a cup stands out of the table, a flat card of the same hue (a token) does not.
+  auto relief = [](const Blob& b) {
+    double lo = 1e9, hi = -1e9;
+    for (const auto& p : b.points) {
+      lo = std::min(lo, p.z());
+      hi = std::max(hi, p.z());
+    }
+    return hi - lo;
+  };
   for (const Blob& b : blobs(hsv, config_.ball, depth, base_from_optical, min_area)) {
+    if (relief(b) < 0.5 * config_.ball_radius_m) continue;
     Detection d = base("ball", b);
     d.position = fit_sphere(b.points, config_.ball_radius_m, camera);
     d.covariance = covariance(b, base_from_optical, std::sqrt(b.points.size()));
@@ -212,6 +223,7 @@ void Detector::detect(const cv::Mat& rgb, const DepthView& depth,
     out->detections.push_back(d);
   }
   for (const Blob& b : blobs(hsv, config_.cup, depth, base_from_optical, min_area)) {
+    if (relief(b) < 0.5 * config_.cup_radius_m) continue;
     Detection d = base("cup", b);
     double top = -1e9;
     for (const auto& p : b.points) top = std::max(top, p.z());

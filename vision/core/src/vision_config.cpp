@@ -137,6 +137,11 @@ VisionConfig parse_vision_config(const std::string& yaml_text, const std::string
     map.min_change_interval_s = m.number("min_change_interval", 0.0, 3600);
   }
   {
+    Reader v = top.sub("table_view");
+    config.table_view.pan_rad = v.number("pan", -M_PI, M_PI);
+    config.table_view.tilt_rad = v.number("tilt", -M_PI / 2, M_PI / 2);
+  }
+  {
     Reader s = top.sub("self_filter");
     config.self_filter.padding_m = s.number("padding", 0.0, 0.5);
     config.self_filter.max_joint_state_gap_s = s.number("max_joint_state_gap", 0.001, 10);

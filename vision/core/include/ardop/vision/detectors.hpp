@@ -6,6 +6,8 @@
 // its own pixels through eq. 18 and a shape model:
 //   ball     sphere of the configured radius fitted to its surface points: the centre
 //   cup      top of the cup (its highest points): the rim centre
+//   (a ball or cup blob whose surface rises less than half the radius is a flat
+//   card of the same hue, e.g. a Tic-Tac-Toe token, and is not reported)
 //   token_o, token_x, blob:<name>   centroid of the visible surface
 //   board    plane fitted to the sheet, image corners intersected with it: the centre
 //   strip, strip_corner   the same for the strip: its centre and its four corners

@@ -83,8 +83,16 @@ struct DetectionConfig {
   YoloConfig yolo;
 };
 
+// Where the head looks for the table-top experiments (sections 3.1, 3.2):
+// the pose the experiment programs and the simulator tests point it to.
+struct HeadView {
+  double pan_rad = 0.0;
+  double tilt_rad = -1.0;
+};
+
 struct VisionConfig {
   std::string source_path;
+  HeadView table_view;
   MapConfig map;
   SelfFilterConfig self_filter;
   DepthNoiseConfig depth_noise;

@@ -55,15 +55,16 @@ struct Frame {
 void render(const Scene& scene, const Intrinsics& intrinsics,
             const Eigen::Isometry3d& base_from_optical, const Noise& noise, Frame* out);
 
-// Colours of the paper's objects as config/vision.yaml expects them.
+// Colours of the paper's objects: those of config/scenes/*.yaml, which the
+// simulator renders and config/vision.yaml detects.
 namespace colours {
-inline constexpr Rgb kTable{125, 105, 85};
-inline constexpr Rgb kBall{255, 110, 0};
-inline constexpr Rgb kCup{20, 60, 220};
+inline constexpr Rgb kTable{150, 111, 71};  // config/scenes/*.yaml
+inline constexpr Rgb kBall{220, 60, 40};    // config/scenes/pick_and_place.yaml
+inline constexpr Rgb kCup{40, 90, 200};     // config/scenes/pick_and_place.yaml
 inline constexpr Rgb kBoard{235, 235, 235};
 inline constexpr Rgb kTokenO{220, 10, 10};
 inline constexpr Rgb kTokenX{20, 200, 40};
-inline constexpr Rgb kStrip{220, 20, 200};
+inline constexpr Rgb kStrip{25, 25, 112};  // config/scenes/localization.yaml
 inline constexpr Rgb kYellow{240, 220, 20};
 }  // namespace colours
 
