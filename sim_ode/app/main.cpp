@@ -29,6 +29,10 @@ int main(int argc, char** argv) {
   cli.add_option("--seed", &o.seed, "seed of the depth noise");
   cli.add_flag("--exact-depth", &o.exact_depth, "depth without the Kinect v1 noise model");
   cli.add_flag("--no-camera", &o.no_camera, "do not render or publish the Kinect");
+  cli.add_option("--camera-rate", &o.camera_rate_hz,
+                 "Hz of the Kinect frames (0: the description's camera.rate); a lower rate "
+                 "makes lock-step runs that need few frames faster",
+                 ardop::runtime::NumberRange::non_negative());
   cli.add_option("--snapshot", &o.snapshot_dir,
                  "DIR: write PNGs of the Kinect view and an overview camera there");
   cli.add_option("--snapshot-every", &o.snapshot_every_s,

@@ -32,6 +32,7 @@ struct SimulatorOptions {
   double snapshot_every_s = 0;   // s of simulated time, 0 = at start and on request only
   bool exact_depth = false;      // noise model off
   bool no_camera = false;        // no Kinect rendering (physics and board only)
+  double camera_rate_hz = 0;     // Hz of the Kinect frames, 0 = the description's camera.rate
   std::string participants;      // lock-step: comma-separated names to wait for
   double sync_timeout_s = 10.0;  // s of wall-clock silence before a participant is declared dead
   double duration_s = 0;         // s of simulated time, 0 = until stopped

@@ -6,3 +6,17 @@ if(TARGET ardop-arm-design)
 endif()
 ardop_gtest(test_tictactoe LABEL experiments SOURCES test_tictactoe.cpp LIBS ardop_tictactoe)
 ardop_gtest(test_pick_place LABEL experiments SOURCES test_pick_place.cpp LIBS ardop_pick_place ardop_scene)
+
+# The experiments' shared library: its pure logic, and the closed loop end to
+# end (motion -> controller -> simulator in lock-step, on an isolated bus).
+ardop_gtest(test_experiment_logic LABEL experiments SOURCES test_experiment_logic.cpp
+  LIBS ardop_experiment_logic ardop_trajectory)
+if(TARGET ardop-sim AND TARGET ardop-controller AND TARGET ardop-motion)
+  add_executable(loop_test loop_test.cpp)
+  target_link_libraries(loop_test PRIVATE ardop_experiment ardop_kinematics)
+  set_target_properties(loop_test PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+  add_dependencies(loop_test ardop-sim ardop-controller ardop-motion)
+  ardop_script_test(test_closed_loop LABEL experiments TIMEOUT 300
+    COMMAND ${CMAKE_SOURCE_DIR}/tools/netns-run ${CMAKE_BINARY_DIR}/tests/loop_test --sim --fast
+            --config ${ARDOP_ROBOT_DESCRIPTION})
+endif()

@@ -1,5 +1,6 @@
 # tools/experiments/: the paper's experiments (section 2.3 and 3) as libraries
 # of pure logic and the programs around them.
+add_subdirectory(common)
 add_subdirectory(arm_design)
 add_subdirectory(tictactoe)
 add_subdirectory(pick_place)
