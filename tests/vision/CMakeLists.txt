@@ -11,3 +11,22 @@ ardop_gtest(test_vision_scene_colours LABEL vision SOURCES test_scene_colours.cp
 add_executable(vision_sim_probe vision_sim_probe.cpp)
 target_link_libraries(vision_sim_probe PRIVATE ardop_vision ardop_scene ardop_runtime ardop_lcmtypes)
 set_target_properties(vision_sim_probe PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+target_link_libraries(vision_sim_probe PRIVATE ardop_experiment)
+add_dependencies(vision_sim_probe ardop-sim ardop-controller ardop-vision)
+# Tolerances (the paper's 0.4 cm for section 3.1; the issue's 2 mm median goal
+# for the ball; the cup's rim from its wall, 4 mm), with and without the noise
+# model. Measured (lock-step, deterministic): ball 0.3 mm, cup 2.3 mm, strip
+# corners 1.4 mm, strip size 0.5 mm (docs/performance.md, vision).
+foreach(noise noisy exact)
+  if(noise STREQUAL "exact")
+    set(noise_flag --exact-depth)
+  else()
+    set(noise_flag)
+  endif()
+  foreach(scene pick_and_place localization)
+    ardop_script_test(test_vision_sim_${scene}_${noise} LABEL vision TIMEOUT 240
+      COMMAND ${CMAKE_SOURCE_DIR}/tools/netns-run ${CMAKE_BINARY_DIR}/tests/vision_sim_probe
+        --sim --fast --scene ${CMAKE_SOURCE_DIR}/config/scenes/${scene}.yaml ${noise_flag}
+        --frames 10 --ball-mm 2 --cup-mm 4 --corner-mm 4 --size-mm 4)
+  endforeach()
+endforeach()

@@ -1,24 +1,25 @@
-// vision_sim_probe: the client side of tests/vision/test_vision_sim.sh. On a
-// simulated stack (ardop-sim, ardop-controller on its pty, ardop-vision; all on
-// --sim-time, usually in lock-step) it arms the controller, points the head
-// at the table, waits for the head to settle, collects ARDOP_DETECTIONS over
-// some frames and scores every object of the scene that vision owns (ball,
-// cup, strip and its corners) against SIM_GROUND_TRUTH (scoring only).
-// Prints one line per object and exits 0 if every error is within its
-// tolerance, 1 otherwise (2 on a usage error).
+// vision_sim_probe: ardop-vision on the simulator's camera, scored. With --sim
+// it starts the simulated stack on an isolated bus (SimStack: ardop-sim with
+// the scene, ardop-controller on its pty, ardop-vision; --fast: lock-step, all
+// on simulated time, so the result does not depend on the machine's speed),
+// arms the controller, points the head at the table (vision.yaml's
+// table_view), lets it settle, collects ARDOP_DETECTIONS over some frames and
+// scores every object of the scene that vision owns (ball, cup, the strip's
+// size and corners) against SIM_GROUND_TRUTH (scoring only). One line per
+// object; exit 0 if every error is within its tolerance, 1 otherwise.
 //
-//   vision_sim_probe --sim-time --scene config/scenes/pick_and_place.yaml
-//       --frames 5 --ball-mm 4 --cup-mm 6 --corner-mm 4 --size-mm 4
+//   vision_sim_probe --sim --fast --scene config/scenes/pick_and_place.yaml
+//       [--exact-depth] --frames 5 --ball-mm 4 --cup-mm 6 --corner-mm 4 --size-mm 4
+#include <unistd.h>
+
 #include <algorithm>
 #include <cmath>
-#include <map>
+#include <cstdio>
 #include <optional>
 
-#include "ardop/arm_request_t.hpp"
-#include "ardop/controller_status_t.hpp"
 #include "ardop/detections_t.hpp"
-#include "ardop/joint_state_t.hpp"
-#include "ardop/joint_target_t.hpp"
+#include "ardop/experiments/session.hpp"
+#include "ardop/experiments/sim_stack.hpp"
 #include "ardop/runtime/node.hpp"
 #include "ardop/scene/scene.hpp"
 #include "ardop/sim_ground_truth_t.hpp"
@@ -26,15 +27,9 @@
 
 using namespace ardop;
 using namespace ardop::runtime;
+using namespace ardop::experiments;
 
 namespace {
-
-enum class Phase { kArm, kPoint, kSettle, kCollect, kDone };
-
-struct Truth {
-  std::map<std::string, Eigen::Isometry3d> poses;
-  bool have = false;
-};
 
 std::optional<Eigen::Isometry3d> pose_of(const sim_ground_truth_t& gt, const std::string& name) {
   for (int i = 0; i < gt.num_objects; ++i) {
@@ -52,13 +47,18 @@ std::optional<Eigen::Isometry3d> pose_of(const sim_ground_truth_t& gt, const std
 }  // namespace
 
 int main(int argc, char** argv) {
-  CommandLine cli(
-      "vision_sim_probe",
-      "Scores ardop-vision's ball, cup and strip against the simulator's ground truth.");
+  ExperimentArgs args = prepare_experiment(argc, argv);
+  CommandLine cli("vision_sim_probe",
+                  "Scores ardop-vision's ball, cup and strip on the simulator's camera against its "
+                  "ground truth.");
+  bool sim = false, fast = false, exact_depth = false;
   std::string scene_path, vision_config_path;
   int frames = 5;
-  double ball_mm = 4, cup_mm = 6, corner_mm = 4, size_mm = 4, timeout_s = 30;
-  cli.add_option("--scene", &scene_path, "FILE: the scene ardop-sim was started with");
+  double ball_mm = 4, cup_mm = 6, corner_mm = 4, size_mm = 4;
+  cli.add_flag("--sim", &sim, "start the simulated stack on an isolated bus");
+  cli.add_flag("--fast", &fast, "lock-step");
+  cli.add_flag("--exact-depth", &exact_depth, "ardop-sim without the depth noise model");
+  cli.add_option("--scene", &scene_path, "FILE: the scene to simulate and score");
   cli.add_option(
       "--vision-config", &vision_config_path,
       "vision settings (its table_view head pose); default: vision.yaml next to --config");
@@ -71,40 +71,43 @@ int main(int argc, char** argv) {
                  NumberRange::positive());
   cli.add_option("--size-mm", &size_mm, "mm, tolerance of the strip's length and width",
                  NumberRange::positive());
-  cli.add_option("--timeout", &timeout_s, "s of runtime-clock time for the whole probe",
-                 NumberRange::positive());
-  int exit_code = 0;  // stays 0 after --help
-  const int run = run_process(cli, argc, argv, [&](Node& node) {
-    exit_code = 1;
+  return run_process(cli, args.argc(), args.argv(), [&](Node& node) {
+    if (!sim) throw StartupError("--sim is required (the probe scores the simulator's world)");
     if (scene_path.empty()) throw StartupError("--scene FILE is required");
     if (vision_config_path.empty())
       vision_config_path = vision::default_vision_config_path(cli.config_path());
     const vision::VisionConfig config = vision::load_vision_config(vision_config_path);
     const scene::Scene scene = scene::load_scene(scene_path);
-    const double pan = config.table_view.pan_rad, tilt = config.table_view.tilt_rad;
-
-    Phase phase = Phase::kArm;
-    std::optional<controller_status_t> status;
-    std::optional<joint_state_t> joints;
-    std::optional<sim_ground_truth_t> truth;
-    int64_t start_utime = 0, last_send_utime = 0, settle_until_utime = 0;
+    SimStackOptions options;
+    options.bin_dir = own_bin_dir() + "/../bin";
+    options.config_path = cli.config_path();
+    options.run_dir = "/tmp/ardop-vision-probe-" + std::to_string(getpid());
+    options.fast = fast;
+    options.scene = scene_path;
+    options.exact_depth = exact_depth;
+    options.motion = false;
+    SimStack stack(options);
+    Session session(node, &stack);
+    std::string why;
+    if (!session.wait_for_processes(stack.process_names(), 60, &why) || !session.arm(20, &why) ||
+        !session.point_head(config.table_view.pan_rad, config.table_view.tilt_rad, 20, &why) ||
+        !session.pause(0.5, &why)) {  // the true head settles behind the servo model
+      ARDOP_LOG_ERROR("%s (logs in %s)", why.c_str(), options.run_dir.c_str());
+      return 1;
+    }
     std::vector<detections_t> collected;
-    node.subscribe<controller_status_t>(channels::kControllerStatus,
-                                        [&](const controller_status_t& m) { status = m; });
-    node.subscribe<joint_state_t>(channels::kJointState,
-                                  [&](const joint_state_t& m) { joints = m; });
-    node.subscribe<sim_ground_truth_t>(channels::kSimGroundTruth,
-                                       [&](const sim_ground_truth_t& m) { truth = m; });
-    node.subscribe<detections_t>(channels::kDetections, [&](const detections_t& m) {
-      if (phase == Phase::kCollect && m.utime > settle_until_utime) collected.push_back(m);
+    const int64_t settled_utime = session.now_utime();
+    session.on_detections([&](const detections_t& d) {
+      if (d.utime > settled_utime) collected.push_back(d);
     });
-    auto joint = [&](const std::string& name) -> double {
-      if (!joints) return NAN;
-      for (int i = 0; i < joints->num_joints; ++i)
-        if (joints->name[i] == name) return joints->position[i];
-      return NAN;
-    };
-
+    if (!session.wait_until([&] { return static_cast<int>(collected.size()) >= frames; }, 30,
+                            &why) ||
+        !session.fresh_ground_truth(5, &why)) {
+      ARDOP_LOG_ERROR("%zu of %d frames: %s (logs in %s)", collected.size(), frames, why.c_str(),
+                      options.run_dir.c_str());
+      return 1;
+    }
+    const sim_ground_truth_t* truth = &*session.ground_truth();
     auto evaluate = [&]() {
       bool ok = true;
       auto report = [&](const char* what, double error_mm, double tolerance_mm) {
@@ -137,7 +140,13 @@ int main(int argc, char** argv) {
           ok = false;
         }
         double worst = found.empty() ? NAN : 0;
-        for (const auto& p : found) worst = std::max(worst, 1e3 * (p - expected).norm());
+        Eigen::Vector3d mean_error = Eigen::Vector3d::Zero();
+        for (const auto& p : found) {
+          worst = std::max(worst, 1e3 * (p - expected).norm());
+          mean_error += 1e3 * (p - expected) / static_cast<double>(found.size());
+        }
+        std::printf("%-14s mean error x %+.2f y %+.2f z %+.2f mm\n", cls, mean_error.x(),
+                    mean_error.y(), mean_error.z());
         report(cls, worst, tol);
       };
       if (scene.ball) {
@@ -194,68 +203,9 @@ int main(int argc, char** argv) {
       return ok;
     };
 
-    node.every(0.02, [&] {
-      const int64_t now = node.clock().now_utime();
-      if (start_utime == 0) start_utime = now;
-      if ((now - start_utime) * 1e-6 > timeout_s) {
-        ARDOP_LOG_ERROR("timed out in phase %d (status %s, head %.3f %.3f, %zu frames)",
-                        static_cast<int>(phase), status ? "seen" : "none", joint("head_pan"),
-                        joint("head_tilt"), collected.size());
-        node.stop();
-        return;
-      }
-      const bool resend = now - last_send_utime > 500'000;
-      switch (phase) {
-        case Phase::kArm:
-          if (status && status->mode == controller_status_t::MODE_HOLDING) {
-            phase = Phase::kPoint;
-            ARDOP_LOG_INFO("controller armed; pointing the head at pan %.3f tilt %.3f rad", pan,
-                           tilt);
-          } else if (status && status->link_state != controller_status_t::LINK_DOWN && resend) {
-            arm_request_t arm;
-            arm.utime = now;
-            arm.arm = true;
-            arm.source = "vision_sim_probe";
-            node.publish(channels::kArm, arm);
-            last_send_utime = now;
-          }
-          break;
-        case Phase::kPoint:
-          if (std::fabs(joint("head_pan") - pan) < 0.003 &&
-              std::fabs(joint("head_tilt") - tilt) < 0.003) {
-            // The servo model and the simulated servo settle within a few
-            // servo frames of each other: give the true head time to follow.
-            settle_until_utime = now + 500'000;
-            phase = Phase::kSettle;
-          } else if (resend) {
-            joint_target_t target;
-            target.utime = now;
-            target.num_joints = 2;
-            target.name = {"head_pan", "head_tilt"};
-            target.position = {pan, tilt};
-            target.max_velocity = {0, 0};
-            node.publish(channels::kJointTarget, target);
-            last_send_utime = now;
-          }
-          break;
-        case Phase::kSettle:
-          if (now > settle_until_utime) {
-            ARDOP_LOG_INFO("head settled; collecting %d frames", frames);
-            phase = Phase::kCollect;
-          }
-          break;
-        case Phase::kCollect:
-          if (static_cast<int>(collected.size()) >= frames && truth) {
-            phase = Phase::kDone;
-            exit_code = evaluate() ? 0 : 1;
-            node.stop();
-          }
-          break;
-        case Phase::kDone:
-          break;
-      }
-    });
-    return node.spin();
+    const bool ok = evaluate();
+    std::printf("vision_sim_probe: %s, %s depth, %zu frames: %s\n", scene.name.c_str(),
+                exact_depth ? "exact" : "noisy", collected.size(), ok ? "ok" : "FAILED");
+    return ok ? 0 : 1;
   });
-  return run != 0 ? run : exit_code;
 }

@@ -38,6 +38,58 @@ Eigen::Vector3d fit_sphere(const std::vector<Eigen::Vector3d>& points, double ra
   return c;
 }
 
+// Axis (x, y) of a vertical cylinder of known radius through the points
+// (Gauss-Newton on the horizontal distances, trimmed): the wall of a cup. The
+// start is the points' centroid pushed away from the camera, behind the
+// visible front wall.
+Eigen::Vector3d fit_vertical_cylinder(const std::vector<Eigen::Vector3d>& points, double radius,
+                                      const Eigen::Vector3d& camera) {
+  const Eigen::Vector3d m = mean(points);
+  Eigen::Vector2d away = (m - camera).head<2>();
+  away = away.norm() > 1e-9 ? away.normalized() : Eigen::Vector2d::Zero();
+  Eigen::Vector2d c = m.head<2>() + 0.5 * radius * away;
+  for (int iteration = 0; iteration < 15; ++iteration) {
+    Eigen::Matrix2d JtJ = Eigen::Matrix2d::Zero();
+    Eigen::Vector2d Jtr = Eigen::Vector2d::Zero();
+    const double trim = iteration < 3 ? radius : radius / 3;
+    for (const auto& p : points) {
+      const Eigen::Vector2d d = c - p.head<2>();
+      const double n = d.norm();
+      if (n < 1e-9 || std::fabs(n - radius) > trim) continue;
+      const Eigen::Vector2d J = d / n;
+      JtJ += J * J.transpose();
+      Jtr += J * (n - radius);
+    }
+    if (JtJ.determinant() < 1e-12) break;
+    const Eigen::Vector2d step = JtJ.ldlt().solve(-Jtr);
+    c += step;
+    if (step.norm() < 1e-7) break;
+  }
+  // The near side shows the outer wall, the far side the inner one, a wall's
+  // thickness closer to the axis: with the radius fixed the axis would move
+  // half a wall towards the camera. A circle of free radius through the same
+  // inliers (algebraic fit) has no such bias; it is kept when its radius is
+  // plausible (both walls seen), else the fixed-radius axis stands.
+  Eigen::Matrix3d AtA = Eigen::Matrix3d::Zero();
+  Eigen::Vector3d Atb = Eigen::Vector3d::Zero();
+  int inliers = 0;
+  for (const auto& p : points) {
+    const Eigen::Vector2d q = p.head<2>() - c;  // centred: well conditioned
+    if (std::fabs(q.norm() - radius) > radius / 3) continue;
+    const Eigen::Vector3d a(q.x(), q.y(), 1.0);
+    AtA += a * a.transpose();
+    Atb += a * (-q.squaredNorm());
+    ++inliers;
+  }
+  if (inliers >= 10 && std::fabs(AtA.determinant()) > 1e-18) {
+    const Eigen::Vector3d def = AtA.ldlt().solve(Atb);
+    const Eigen::Vector2d centre(-0.5 * def.x(), -0.5 * def.y());
+    const double r2 = centre.squaredNorm() - def.z();
+    if (r2 > 0 && std::sqrt(r2) > 0.8 * radius && std::sqrt(r2) < 1.05 * radius) c += centre;
+  }
+  return Eigen::Vector3d(c.x(), c.y(), m.z());
+}
+
 // Four sub-pixel corners of a quadrilateral contour (a rectangle seen in
 // perspective): polygon approximation for the sides, a line fitted to each
 // side's middle part, adjacent lines intersected. The contour runs through the
@@ -225,14 +277,19 @@ void Detector::detect(const cv::Mat& rgb, const DepthView& depth,
   for (const Blob& b : blobs(hsv, config_.cup, depth, base_from_optical, min_area)) {
     if (relief(b) < 0.5 * config_.cup_radius_m) continue;
     Detection d = base("cup", b);
-    double top = -1e9;
-    for (const auto& p : b.points) top = std::max(top, p.z());
-    std::vector<Eigen::Vector3d> rim;
-    for (const auto& p : b.points)
-      if (p.z() > top - 0.005) rim.push_back(p);
-    d.position = mean(rim);
+    // The rim's height: a high quantile of the wall, not its highest point (a
+    // noise outlier). Its centre: the axis of a vertical cylinder of the cup's
+    // radius through the wall points (the visible outer and inner walls both
+    // lie within a wall's thickness of it); points off it by more than a
+    // third of the radius (the bottom seen through the opening) are dropped.
+    std::vector<double> heights;
+    for (const auto& p : b.points) heights.push_back(p.z());
+    const size_t q = std::min(heights.size() - 1, static_cast<size_t>(0.97 * heights.size()));
+    std::nth_element(heights.begin(), heights.begin() + q, heights.end());
+    const double top = heights[q];
+    d.position = fit_vertical_cylinder(b.points, config_.cup_radius_m, camera);
     d.position.z() = top;
-    d.covariance = covariance(b, base_from_optical, std::sqrt(rim.size()));
+    d.covariance = covariance(b, base_from_optical, std::sqrt(b.points.size()));
     d.size = Eigen::Vector3d(2 * config_.cup_radius_m, 2 * config_.cup_radius_m, 0);
     out->detections.push_back(d);
   }

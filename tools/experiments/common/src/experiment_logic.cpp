@@ -63,6 +63,7 @@ std::vector<ProcessCommand> sim_stack_commands(const SimStackOptions& o) {
                                number_text(o.sync_timeout_s)});
     }
     if (!o.camera) argv.push_back("--no-camera");
+    if (o.camera && o.exact_depth) argv.push_back("--exact-depth");
     if (o.camera && o.camera_rate_hz > 0) {
       argv.insert(argv.end(), {"--camera-rate", number_text(o.camera_rate_hz)});
     }

@@ -33,6 +33,7 @@ struct SimStackOptions {
   std::string objects;           // ardop-sim --objects TEXT, "" = none
   std::string snapshot_dir;      // ardop-sim --snapshot DIR, "" = none
   int seed = 1;                  // ardop-sim --seed (depth noise)
+  bool exact_depth = false;      // ardop-sim --exact-depth: the depth noise model off
   bool motion = true;            // run ardop-motion
   std::string record_path;       // lcm-logger writes the whole bus here, "" = not recorded
   double sync_timeout_s = 30.0;  // s, ardop-sim --sync-timeout (a stalled participant)
