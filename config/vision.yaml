@@ -19,14 +19,20 @@ map:
   bounds_max: [1.40, 1.00, 0.30]
   prob_hit: 0.7             # OctoMap's defaults (Hornung et al. 2013), tuned for Kinect-class sensors
   prob_miss: 0.4
-  clamping_min: 0.1192
+  # Free space is clamped at 0.2 (log-odds -1.39) instead of OctoMap's 0.1192
+  # (-2.0): an obstacle put into space seen free then needs 2 consecutive
+  # frames to be occupied instead of 3, so it reaches the map and the planner
+  # within issue 11's 200 ms (bench_vision_obstacle), while one frame's noise
+  # (a single stray hit) still leaves free space free.
+  clamping_min: 0.2
   clamping_max: 0.971
   # false: rays stop at the first voxel another ray of the same frame already
   # cleared (agreement with OctoMap's own insert measured in bench_vision);
   # true: every ray is traversed to the camera, exactly like insertPointCloud.
   exact_rays: false
   publish_period: 1.0       # s, ARDOP_OCTOMAP at least this often
-  min_change_interval: 0.1  # s, and on change at most this often
+  min_change_interval: 0.03 # s, and on change at most this often: every Kinect frame (30 Hz)
+                            # that changed it, so a new obstacle is not held back
 
 # Where the head looks for the table-top experiments (sections 3.1 and 3.2):
 # the experiment programs and the simulator tests point it here. The paper

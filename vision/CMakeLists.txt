@@ -24,6 +24,12 @@ target_include_directories(ardop_vision_synthetic PUBLIC synthetic/include)
 target_link_libraries(ardop_vision_synthetic PUBLIC ardop_vision)
 
 ardop_bench(vision SOURCES bench/bench_vision.cpp bench/bench_detect.cpp LIBS ardop_vision_synthetic)
+# The end-to-end obstacle latency (frame -> ARDOP_OCTOMAP -> ardop-motion's
+# plans) on the simulated stack it starts itself; also run in lock-step by
+# tests/vision.
+ardop_bench(vision_obstacle SOURCES bench/bench_obstacle.cpp
+  LIBS ardop_experiment ardop_vision ardop_scene ardop_kinematics)
+add_dependencies(bench_vision_obstacle ardop-sim ardop-controller ardop-motion ardop-vision)
 
 add_library(ardop_vision_service process/src/vision_service.cpp)
 target_include_directories(ardop_vision_service PUBLIC process/include)

@@ -30,3 +30,11 @@ foreach(noise noisy exact)
         --frames 10 --ball-mm 2 --cup-mm 4 --corner-mm 4 --size-mm 4)
   endforeach()
 endforeach()
+
+# Issue 11's end to end check in simulated time (lock-step, so the machine's
+# speed does not matter): an obstacle placed by SIM_COMMAND is in ARDOP_OCTOMAP
+# and makes ardop-motion refuse a plan into it within 200 ms of the first frame
+# that shows it (measured 60-75 ms to the map, 70-90 ms to the plan).
+ardop_script_test(test_vision_obstacle_to_plan LABEL vision TIMEOUT 300
+  COMMAND ${CMAKE_SOURCE_DIR}/tools/netns-run ${CMAKE_BINARY_DIR}/bench/bin/bench_vision_obstacle
+    --fast --trials 2 --limit-ms 200)
