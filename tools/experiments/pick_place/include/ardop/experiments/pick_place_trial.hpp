@@ -1,0 +1,110 @@
+// The trials of the pick-and-place experiment (paper section 3.2) around the
+// placement planner (pick_place.hpp): placements from the command line or
+// drawn at random within the arms' reach, where the head looks, how a trial
+// is scored, and the report lines. Pure, no I/O.
+//
+// Scoring (our definition; the paper gives only the maxima e_x < 0.1,
+// e_y < 0.7, e_z < 1 cm "of the manipulation system"): the error of a trial
+// is the true position of the ball when the right gripper lets go of it minus
+// the intended release point, one ball radius plus the drop clearance above
+// the centre of the TRUE cup rim. It measures the whole chain: vision's
+// estimate of ball and cup, the grasp, the handover, kinematics, controller
+// and servos. The trial succeeds when the ball ends inside the cup (its centre
+// within the cup's radius of the axis and between base and rim) and every arm
+// motion completed.
+#pragma once
+
+#include <Eigen/Core>
+#include <optional>
+#include <random>
+#include <string>
+
+#include "ardop/experiments/pick_place.hpp"
+
+namespace ardop::experiments::pick_place {
+
+// "x,y" or "x,y,z" (m, base frame); empty and *why set on anything else.
+std::optional<Eigen::Vector3d> parse_point(const std::string& text, std::string* why);
+
+// Where the objects stand for one trial (base frame, m).
+struct Placement {
+  Eigen::Vector3d ball_m;      // ball centre
+  Eigen::Vector3d cup_base_m;  // centre of the cup's bottom face
+};
+
+// The table and the objects of the scene (from the scene file).
+struct TrialGeometry {
+  double table_top_z_m;
+  double ball_radius_m;
+  double cup_radius_m;
+  double cup_height_m;
+  Eigen::Vector2d ball_home;  // m, the scene's ball on the table: centre of the random square
+  Eigen::Vector2d cup_home;   // m, the scene's cup on the table
+  double random_half_side_m = 0.06;  // m, placements drawn within this of home in x and y
+};
+
+// A placement from --ball x,y[,z] and --cup x,y[,z]: without z the ball rests
+// on the table (centre one radius above the top) and the cup stands on it.
+Placement placement_from(const TrialGeometry& g, const Eigen::Vector3d& ball, bool ball_has_z,
+                         const Eigen::Vector3d& cup_base, bool cup_has_z);
+
+// The planner's view of a placement: ball centre and cup rim centre.
+Scene planner_scene(const TrialGeometry& g, const Eigen::Vector3d& ball_m,
+                    const Eigen::Vector3d& cup_base_m);
+
+// Draws placements uniformly within random_half_side_m of the homes until the
+// planner plans one (at most max_draws; empty then). Deterministic per seed.
+class RandomPlacements {
+ public:
+  RandomPlacements(const TrialGeometry& geometry, uint32_t seed);
+  std::optional<Placement> next(const PickPlacePlanner& planner, int max_draws = 200);
+
+ private:
+  TrialGeometry geometry_;
+  std::mt19937 rng_;
+};
+
+// The intended release point over a cup standing at cup_base.
+Eigen::Vector3d release_point(const TrialGeometry& g, const Eigen::Vector3d& cup_base_m,
+                              const PlanParams& params);
+// The ball rests in the cup: its centre within the cup's radius of the axis,
+// above the base and below the rim (only inside the cup can it be there).
+bool ball_in_cup(const TrialGeometry& g, const Eigen::Vector3d& ball_m,
+                 const Eigen::Vector3d& cup_base_m);
+
+struct TrialResult {
+  bool success = false;
+  bool scored = false;                                // the ball was released: errors exist
+  Eigen::Vector3d error_m = Eigen::Vector3d::Zero();  // m, true release minus intended
+  std::string failure;                                // why not, "" on success
+};
+
+// Per-trial and maximum errors, and the report's last line.
+class TrialSummary {
+ public:
+  void add(const TrialResult& result);
+  int trials() const { return trials_; }
+  int succeeded() const { return succeeded_; }
+  Eigen::Vector3d max_abs_error_m() const { return max_error_m_; }  // over scored trials
+  // "pick-place: K/N succeeded, max error e_x=A e_y=B e_z=C cm"
+  std::string last_line() const;
+
+ private:
+  int trials_ = 0;
+  int succeeded_ = 0;
+  Eigen::Vector3d max_error_m_ = Eigen::Vector3d::Zero();
+};
+// "trial 3: ok, e_x=0.12 e_y=-0.05 e_z=0.30 cm" or "trial 3: FAILED (why)".
+std::string trial_line(int index, const TrialResult& result);
+
+// Pan and tilt (rad, within the head's limits) that point the camera's
+// optical axis closest to `target_m` (base frame); searched on a grid refined
+// twice, to ~0.1 degree.
+struct HeadAim {
+  double pan_rad;
+  double tilt_rad;
+  double off_axis_rad;  // rad, angle between the optical axis and the target
+};
+HeadAim aim_head(const RobotDescription& robot, const Eigen::Vector3d& target_m);
+
+}  // namespace ardop::experiments::pick_place

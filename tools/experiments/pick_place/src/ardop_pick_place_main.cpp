@@ -1,0 +1,517 @@
+// ardop-pick-place: the paper's workspace-aware manipulation experiment
+// (section 3.2) on the running stack. The left arm picks the ball that
+// ardop-vision finds, sets it on the handover stand; the right arm takes it
+// and drops it into the cup that ardop-vision finds. Every arm motion is
+// planned by ardop-motion around the OctoMap (contact allowed only where the
+// grasped ball is or was) and executed by ardop-controller. Perception never
+// comes from SIM_GROUND_TRUTH: it only scores the trial (pick_place_trial.hpp).
+//
+// With --sim it starts the simulated stack itself on an isolated bus (--fast:
+// lock-step) and places ball and cup through SIM_COMMAND: --ball/--cup, or
+// --trials N random placements in reach. Without --sim it works against a
+// running stack (ardop-launch sim, or the robot, where nothing is placed or
+// scored). A placement out of reach ends with the planner's reason and exit
+// status 3 before anything moves.
+#include <dirent.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdio>
+#include <ctime>
+#include <memory>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "ardop/experiments/pick_place.hpp"
+#include "ardop/experiments/pick_place_trial.hpp"
+#include "ardop/experiments/session.hpp"
+#include "ardop/experiments/sim_stack.hpp"
+#include "ardop/runtime/node.hpp"
+#include "ardop/scene/scene.hpp"
+
+namespace {
+
+using namespace ardop;
+using namespace ardop::experiments;
+using namespace ardop::experiments::pick_place;
+using runtime::Node;
+
+constexpr int kExitOutOfReach = 3;
+constexpr double kStartup_s = 60.0;        // s for the stack's heartbeats
+constexpr double kArmTimeout_s = 10.0;     // s to arm
+constexpr double kPlanTimeout_s = 20.0;    // s for one plan's answer
+constexpr double kMotionSlack_s = 20.0;    // s beyond a trajectory's duration
+constexpr double kHeadTimeout_s = 10.0;    // s for the head to get there
+constexpr double kHeadSettle_s = 0.4;      // s for the true head to catch up with the estimate
+constexpr int kLookFrames = 4;             // detections combined per object
+constexpr double kGripperTimeout_s = 5.0;  // s
+constexpr double kGripperSettle_s = 0.4;   // s for the fingers (servo speed) to close or open
+constexpr double kDropSettle_s = 1.0;      // s for the dropped ball to come to rest
+constexpr double kVelocityScale = 0.6;     // of the joint velocity limits
+constexpr double kAllowedMargin_m = 0.03;  // m around the ball for its allowed-contact box
+constexpr double kMaxSightingOffset_m =
+    0.10;  // m: vision's ball/cup this far from the placement: warn
+
+struct Options {
+  bool sim = false, fast = false;
+  std::string ball_text, cup_text;
+  int trials = 1;
+  int seed = 0;  // 0: the scene's placement for one trial, seed 1 for more
+  std::string scene_path = std::string(ARDOP_SOURCE_DIR) + "/config/scenes/pick_and_place.yaml";
+  double camera_rate_hz = 5.0;
+  std::string record_path;
+  std::string snapshot_dir;
+  std::string run_dir;
+};
+
+std::string format_point(const Eigen::Vector3d& p) {
+  char buffer[96];
+  std::snprintf(buffer, sizeof buffer, "(%.3f, %.3f, %.3f)", p.x(), p.y(), p.z());
+  return buffer;
+}
+
+std::string utc_stamp() {
+  char buffer[32];
+  const std::time_t now = std::time(nullptr);
+  std::strftime(buffer, sizeof buffer, "%Y%m%dT%H%M%SZ", std::gmtime(&now));
+  return buffer;
+}
+
+// One box where the ball is or was: its map voxels may touch the gripper and forearm.
+struct AllowedBox {
+  std::string name;
+  Eigen::Vector3d min_m, max_m;
+};
+
+AllowedBox ball_box(const std::string& name, const Eigen::Vector3d& center, double radius,
+                    double below_m) {
+  const Eigen::Vector3d half = Eigen::Vector3d::Constant(radius + kAllowedMargin_m);
+  AllowedBox box{name, center - half, center + half};
+  box.min_m.z() = center.z() - radius - below_m;
+  return box;
+}
+
+class Experiment {
+ public:
+  Experiment(Session& session, const Options& options, const scene::Scene& scene,
+             const TrialGeometry& geometry, const PickPlacePlanner& planner, bool simulated)
+      : session_(session),
+        options_(options),
+        scene_(scene),
+        geometry_(geometry),
+        planner_(planner),
+        simulated_(simulated),
+        robot_(session.node().robot()) {}
+
+  // One trial at `placement` (moved there first in simulation).
+  TrialResult run(int index, const Placement& placement);
+
+ private:
+  bool look_at(const Eigen::Vector3d& target, std::string* why);
+  bool gripper(ArmSide arm, bool open, std::string* why);
+  bool move_arm(ArmSide arm, const motion::JointVector& goal,
+                const std::vector<AllowedBox>& allowed, const std::string& what, std::string* why);
+  bool go_home(std::string* why);
+  void snapshot(const std::string& label);
+  std::optional<Eigen::Vector3d> true_cup_base() const;
+
+  Session& session_;
+  const Options& options_;
+  const scene::Scene& scene_;
+  const TrialGeometry& geometry_;
+  const PickPlacePlanner& planner_;
+  bool simulated_;
+  const RobotDescription& robot_;
+  std::set<std::string> snapshots_done_;
+};
+
+bool Experiment::look_at(const Eigen::Vector3d& target, std::string* why) {
+  const HeadAim aim = aim_head(robot_, target);
+  if (!session_.point_head(aim.pan_rad, aim.tilt_rad, kHeadTimeout_s, why)) {
+    *why = "pointing the head: " + *why;
+    return false;
+  }
+  return session_.pause(kHeadSettle_s, why);
+}
+
+bool Experiment::gripper(ArmSide arm, bool open, std::string* why) {
+  const JointDescription& joint =
+      robot_.joints[robot_.find_joint(arm == ArmSide::kLeft ? "left_grip" : "right_grip")];
+  // Closing commands the fully closed angle: the fingers stop on the ball and
+  // squeeze it with the servo's torque (the simulator's grasp engages then).
+  const double target = open ? joint.limits.max_position : joint.limits.min_position;
+  if (!session_.move_joints({joint.name}, {target}, 0.01, kGripperTimeout_s, why)) {
+    *why = std::string(open ? "opening " : "closing ") + joint.name + ": " + *why;
+    return false;
+  }
+  return session_.pause(kGripperSettle_s, why);
+}
+
+bool Experiment::move_arm(ArmSide arm, const motion::JointVector& goal,
+                          const std::vector<AllowedBox>& allowed, const std::string& what,
+                          std::string* why) {
+  plan_request_t request{};
+  request.arm = arm == ArmSide::kLeft ? plan_request_t::ARM_LEFT : plan_request_t::ARM_RIGHT;
+  request.goal_type = plan_request_t::GOAL_JOINTS;
+  for (int k = 0; k < 6; ++k) request.joint_goal[k] = goal[k];
+  request.orientation[0] = 1.0;
+  request.avoid_obstacles = true;
+  request.velocity_scale = kVelocityScale;
+  for (const AllowedBox& box : allowed) {
+    request.allowed_names.push_back(box.name);
+    request.allowed_min.push_back({box.min_m.x(), box.min_m.y(), box.min_m.z()});
+    request.allowed_max.push_back({box.max_m.x(), box.max_m.y(), box.max_m.z()});
+    request.allowed_links.push_back(plan_request_t::LINK_GRIPPER | plan_request_t::LINK_FOREARM);
+  }
+  request.num_allowed = static_cast<int8_t>(request.allowed_names.size());
+  const auto answer = session_.plan(request, kPlanTimeout_s, why);
+  if (!answer) {
+    *why = what + ": " + *why;
+    return false;
+  }
+  if (answer->error_code != plan_response_t::OK) {
+    *why = what + ": ardop-motion refused (" + std::to_string(answer->error_code) +
+           "): " + answer->error_message;
+    return false;
+  }
+  const Execution run = session_.execute(answer->trajectory, answer->duration_s + kMotionSlack_s);
+  if (!run.ok()) {
+    *why = what + ": " + to_string(run.state) + (run.why.empty() ? "" : ": " + run.why);
+    return false;
+  }
+  ARDOP_LOG_INFO("%s: done in %.2f s (planned %.2f s)", what.c_str(), run.duration_s,
+                 answer->duration_s);
+  return true;
+}
+
+bool Experiment::go_home(std::string* why) {
+  for (ArmSide arm : {ArmSide::kLeft, ArmSide::kRight}) {
+    std::vector<std::string> names;
+    for (int id : robot_.arm(arm).joint_ids) names.push_back(robot_.joints[id].name);
+    const std::vector<double> q = session_.joint_positions(names);
+    double far = 0;
+    for (double v : q) far = std::max(far, std::fabs(v));
+    if (!q.empty() && far < 0.01) continue;
+    if (!move_arm(arm, motion::JointVector::Zero(), {},
+                  std::string(arm == ArmSide::kLeft ? "left" : "right") + " arm home", why)) {
+      return false;
+    }
+  }
+  return true;
+}
+
+void Experiment::snapshot(const std::string& label) {
+  if (options_.snapshot_dir.empty() || snapshots_done_.count(label)) return;
+  snapshots_done_.insert(label);
+  auto overview_files = [&] {
+    std::set<std::string> files;
+    if (DIR* dir = ::opendir(options_.snapshot_dir.c_str())) {
+      while (const dirent* entry = ::readdir(dir)) {
+        const std::string name = entry->d_name;
+        if (name.size() > 13 && name.compare(name.size() - 13, 13, "_overview.png") == 0 &&
+            name[0] >= '0' && name[0] <= '9') {
+          files.insert(name);
+        }
+      }
+      ::closedir(dir);
+    }
+    return files;
+  };
+  const std::set<std::string> before = overview_files();
+  session_.snapshot();
+  std::string why;
+  std::string fresh;
+  session_.wait_until(
+      [&] {
+        for (const std::string& f : overview_files()) {
+          if (!before.count(f)) fresh = f;
+        }
+        return !fresh.empty();
+      },
+      5.0, &why);
+  if (fresh.empty()) {
+    ARDOP_LOG_WARN("snapshot '%s': no new PNG in %s (%s)", label.c_str(),
+                   options_.snapshot_dir.c_str(), why.c_str());
+    return;
+  }
+  const std::string prefix = fresh.substr(0, fresh.size() - 12);  // keeps the trailing '_'
+  for (const char* kind : {"overview", "kinect_rgb", "kinect_depth_mm"}) {
+    const std::string from = options_.snapshot_dir + "/" + prefix + kind + ".png";
+    const std::string to = options_.snapshot_dir + "/" + label + "_" + kind + ".png";
+    ::unlink(to.c_str());
+    if (::link(from.c_str(), to.c_str()) != 0) ::rename(from.c_str(), to.c_str());
+  }
+  std::printf("snapshot %s: %s/%s_overview.png\n", label.c_str(), options_.snapshot_dir.c_str(),
+              label.c_str());
+}
+
+std::optional<Eigen::Vector3d> Experiment::true_cup_base() const {
+  const auto centre = session_.true_position(scene_.cup->name);
+  if (!centre) return std::nullopt;
+  return *centre - Eigen::Vector3d(0, 0, 0.5 * geometry_.cup_height_m);
+}
+
+TrialResult Experiment::run(int index, const Placement& placement) {
+  TrialResult result;
+  auto fail = [&](const std::string& why) {
+    result.failure = why;
+    return result;
+  };
+  std::string why;
+  const std::string ball_name = scene_.ball->name, cup_name = scene_.cup->name;
+  if (!go_home(&why)) return fail(why);
+  if (!gripper(ArmSide::kLeft, true, &why) || !gripper(ArmSide::kRight, true, &why))
+    return fail(why);
+  if (simulated_) {
+    session_.move_object(
+        cup_name, placement.cup_base_m + Eigen::Vector3d(0, 0, 0.5 * geometry_.cup_height_m));
+    session_.move_object(ball_name, placement.ball_m);
+    if (!session_.pause(0.3, &why)) return fail(why);
+  }
+
+  // 1. Perception: look at each object where it was placed; vision locates it.
+  if (!look_at(placement.ball_m, &why)) return fail(why);
+  snapshot("ball_view");
+  const auto ball = session_.observe("ball", kLookFrames, kLookFrames / 2, 10.0, &why);
+  if (!ball) return fail("ball: " + why);
+  if (!look_at(placement.cup_base_m, &why)) return fail(why);
+  const auto cup = session_.observe("cup", kLookFrames, kLookFrames / 2, 10.0, &why);
+  if (!cup) return fail("cup: " + why);
+  const Eigen::Vector3d handover = scene_.handover_point();
+  if (!look_at(handover, &why)) return fail(why);
+  // The map of the middle (the stand) before the arms move there.
+  if (!session_.pause(3.0 / options_.camera_rate_hz, &why)) return fail(why);
+  const Eigen::Vector3d cup_rim = cup->position_m;
+  std::printf("trial %d: vision: ball at %s (%d frames, spread %.1f mm), cup rim at %s\n", index,
+              format_point(ball->position_m).c_str(), ball->count, ball->spread_m * 1e3,
+              format_point(cup_rim).c_str());
+  if ((ball->position_m - placement.ball_m).norm() > kMaxSightingOffset_m) {
+    ARDOP_LOG_WARN("vision's ball %s is %.2f m from where it was placed %s",
+                   format_point(ball->position_m).c_str(),
+                   (ball->position_m - placement.ball_m).norm(),
+                   format_point(placement.ball_m).c_str());
+  }
+  snapshot("start");
+
+  // 2. The poses, from what vision saw.
+  const Scene seen{ball->position_m, geometry_.ball_radius_m, cup_rim, geometry_.table_top_z_m};
+  const PlanResult planned = planner_.plan(seen);
+  if (!planned.plan) return fail("out of reach: " + planned.reason);
+  std::string handover_why;
+  const auto stand = planner_.handover_at(handover, &handover_why);
+  if (!stand) return fail(handover_why);
+  const Plan& plan = *planned.plan;
+
+  // 3. Left arm: pick the ball, set it on the stand.
+  const double r = geometry_.ball_radius_m;
+  const AllowedBox at_ball = ball_box("ball on the table", ball->position_m, r, 0.01);
+  const AllowedBox at_stand = ball_box("ball on the stand", handover, r, 0.01);
+  if (!move_arm(ArmSide::kLeft, plan.grasp.before.q, {}, "left: over the ball", &why) ||
+      !move_arm(ArmSide::kLeft, plan.grasp.at.q, {at_ball}, "left: down to the ball", &why) ||
+      !gripper(ArmSide::kLeft, false, &why) ||
+      !move_arm(ArmSide::kLeft, plan.grasp.before.q, {at_ball}, "left: lift the ball", &why) ||
+      !move_arm(ArmSide::kLeft, stand->left.before.q, {at_ball}, "left: to the stand", &why) ||
+      !move_arm(ArmSide::kLeft, stand->left.at.q, {at_ball, at_stand}, "left: set it on the stand",
+                &why) ||
+      !gripper(ArmSide::kLeft, true, &why) ||
+      !move_arm(ArmSide::kLeft, stand->left.before.q, {at_stand}, "left: back off", &why) ||
+      !move_arm(ArmSide::kLeft, motion::JointVector::Zero(), {at_stand}, "left: home", &why)) {
+    return fail(why);
+  }
+  snapshot("handover");
+
+  // 4. Right arm: take it from the stand, drop it into the cup.
+  if (!move_arm(ArmSide::kRight, stand->right.before.q, {at_stand}, "right: to the stand", &why) ||
+      !move_arm(ArmSide::kRight, stand->right.at.q, {at_stand}, "right: grasp the ball", &why) ||
+      !gripper(ArmSide::kRight, false, &why) ||
+      !move_arm(ArmSide::kRight, stand->right.before.q, {at_stand}, "right: take it off the stand",
+                &why) ||
+      !move_arm(ArmSide::kRight, plan.drop.before.q, {at_stand}, "right: over the cup", &why) ||
+      !move_arm(ArmSide::kRight, plan.drop.at.q, {at_stand}, "right: down to the release point",
+                &why)) {
+    return fail(why);
+  }
+  // Score at the release: where the ball is against where it should be (truth).
+  if (simulated_ && session_.fresh_ground_truth(2.0, &why)) {
+    const auto true_ball = session_.true_position(ball_name);
+    const auto cup_base = true_cup_base();
+    if (true_ball && cup_base) {
+      result.error_m = *true_ball - release_point(geometry_, *cup_base, PlanParams{});
+      result.scored = true;
+    }
+  }
+  if (!gripper(ArmSide::kRight, true, &why)) return fail(why);
+  if (!session_.pause(kDropSettle_s, &why)) return fail(why);
+  snapshot("drop");
+  if (!move_arm(ArmSide::kRight, plan.drop.before.q, {}, "right: back off", &why) ||
+      !move_arm(ArmSide::kRight, motion::JointVector::Zero(), {}, "right: home", &why)) {
+    return fail(why);
+  }
+  if (!simulated_) {
+    result.success = true;  // every motion completed; nothing to score against
+    return result;
+  }
+  if (!session_.fresh_ground_truth(2.0, &why)) return fail("no ground truth to score: " + why);
+  const auto true_ball = session_.true_position(ball_name);
+  const auto cup_base = true_cup_base();
+  if (!true_ball || !cup_base) return fail("ground truth lacks the ball or the cup");
+  if (!ball_in_cup(geometry_, *true_ball, *cup_base)) {
+    return fail("the ball is not in the cup: ball at " + format_point(*true_ball) + ", cup at " +
+                format_point(*cup_base));
+  }
+  result.success = true;
+  return result;
+}
+
+TrialGeometry geometry_of(const scene::Scene& scene) {
+  TrialGeometry g{};
+  g.table_top_z_m = scene.table->top_z;
+  g.ball_radius_m = scene.ball->radius;
+  g.cup_radius_m = scene.cup->radius;
+  g.cup_height_m = scene.cup->height;
+  g.ball_home = scene.ball->center.head<2>();
+  g.cup_home = scene.cup->base_center.head<2>();
+  return g;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  ExperimentArgs args;
+  try {
+    args = prepare_experiment(argc, argv);
+  } catch (const StackError& e) {
+    std::fprintf(stderr, "ardop-pick-place: %s\n", e.what());
+    return 1;
+  }
+  runtime::CommandLine cli(
+      "ardop-pick-place",
+      "Section 3.2: the left arm picks the ball vision finds, hands it over on the stand, the "
+      "right arm drops it into the cup. Prints every trial's errors; last line "
+      "'pick-place: K/N succeeded, max error e_x=A e_y=B e_z=C cm'.");
+  Options o;
+  cli.add_flag("--sim", &o.sim, "start the simulated stack on an isolated bus");
+  cli.add_flag("--fast", &o.fast, "lock-step simulation, as fast as the machine allows");
+  cli.add_option("--ball", &o.ball_text,
+                 "x,y[,z]: ball centre, m, base frame (no z: on the table)");
+  cli.add_option("--cup", &o.cup_text, "x,y[,z]: centre of the cup's base, m (no z: on the table)");
+  cli.add_option("--trials", &o.trials,
+                 "number of trials (random placements without --ball/--cup)");
+  cli.add_option("--seed", &o.seed,
+                 "seed of the random placements (0: one trial at the scene's placement, "
+                 "several drawn with seed 1)");
+  cli.add_option("--scene", &o.scene_path, "scene file (table, ball, cup, handover stand)");
+  cli.add_option("--camera-rate", &o.camera_rate_hz, "Hz of the simulated Kinect (--sim)",
+                 runtime::NumberRange::positive());
+  cli.add_option("--record", &o.record_path, "FILE: lcm-logger records the bus there (--sim)");
+  cli.add_option("--snapshot", &o.snapshot_dir,
+                 "DIR: PNGs of the start, the handover and the drop (start_*.png, ...) (--sim)");
+  cli.add_option("--run-dir", &o.run_dir, "DIR for the stack's logs (--sim; default under /tmp)");
+  return runtime::run_process(cli, args.argc(), args.argv(), [&](Node& node) -> int {
+    if (o.trials < 1) throw runtime::StartupError("--trials: at least 1");
+    const scene::Scene scene = scene::load_scene(o.scene_path);
+    if (!scene.table || !scene.ball || !scene.cup || !scene.handover) {
+      throw runtime::StartupError(o.scene_path +
+                                  ": needs a table, a ball, a cup and a handover stand");
+    }
+    const TrialGeometry geometry = geometry_of(scene);
+    const PickPlacePlanner planner(node.robot());
+
+    // The placements: given, or drawn in reach. A given one out of reach stops here.
+    std::vector<Placement> placements;
+    if (!o.ball_text.empty() || !o.cup_text.empty()) {
+      std::string why;
+      const Eigen::Vector3d default_ball = scene.ball->center;
+      const Eigen::Vector3d default_cup = scene.cup->base_center;
+      std::optional<Eigen::Vector3d> b = o.ball_text.empty()
+                                             ? std::optional<Eigen::Vector3d>(default_ball)
+                                             : parse_point(o.ball_text, &why);
+      if (!b) throw runtime::StartupError("--ball " + why);
+      std::optional<Eigen::Vector3d> c = o.cup_text.empty()
+                                             ? std::optional<Eigen::Vector3d>(default_cup)
+                                             : parse_point(o.cup_text, &why);
+      if (!c) throw runtime::StartupError("--cup " + why);
+      const Placement p =
+          placement_from(geometry, *b, std::isfinite(b->z()), *c, std::isfinite(c->z()));
+      const PlanResult check = planner.plan(planner_scene(geometry, p.ball_m, p.cup_base_m));
+      if (!check.plan) {
+        std::printf("pick-place: placement out of reach, nothing moved: %s\n",
+                    check.reason.c_str());
+        return kExitOutOfReach;
+      }
+      placements.assign(static_cast<size_t>(o.trials), p);
+    } else if (o.trials == 1 && o.seed == 0) {
+      placements.push_back(
+          placement_from(geometry, scene.ball->center, true, scene.cup->base_center, true));
+    } else {
+      RandomPlacements random(geometry, static_cast<uint32_t>(o.seed == 0 ? 1 : o.seed));
+      for (int i = 0; i < o.trials; ++i) {
+        const auto p = random.next(planner);
+        if (!p) throw runtime::StartupError("no reachable random placement found");
+        placements.push_back(*p);
+      }
+    }
+
+    std::unique_ptr<SimStack> stack;
+    if (o.sim) {
+      SimStackOptions s;
+      s.bin_dir = own_bin_dir();
+      s.config_path = cli.config_path();
+      s.run_dir = o.run_dir.empty()
+                      ? "/tmp/ardop-pick-place-" + utc_stamp() + "-" + std::to_string(::getpid())
+                      : o.run_dir;
+      s.fast = o.fast;
+      s.camera_rate_hz = o.camera_rate_hz;
+      s.scene = o.scene_path;
+      s.snapshot_dir = o.snapshot_dir;
+      s.record_path = o.record_path;
+      stack = std::make_unique<SimStack>(s);
+      std::printf("stack: %s, logs in %s\n", o.fast ? "lock-step" : "real time", s.run_dir.c_str());
+    }
+    Session session(node, stack.get());
+    std::string why;
+    const std::vector<std::string> wanted =
+        stack ? stack->process_names()
+              : std::vector<std::string>{"ardop-controller", "ardop-motion", "ardop-vision"};
+    if (!session.wait_for_processes(wanted, kStartup_s, &why)) {
+      ARDOP_LOG_ERROR("%s", why.c_str());
+      return 1;
+    }
+    // The world is simulated when the simulator's ground truth is on the bus.
+    session.wait_until([&] { return session.ground_truth().has_value(); }, 2.0, &why);
+    const bool simulated = session.ground_truth().has_value();
+    if (!simulated) ARDOP_LOG_INFO("no SIM_GROUND_TRUTH: a real robot, nothing placed or scored");
+    if (!session.arm(kArmTimeout_s, &why)) {
+      ARDOP_LOG_ERROR("arming: %s", why.c_str());
+      return 1;
+    }
+    Experiment experiment(session, o, scene, geometry, planner, simulated);
+    TrialSummary summary;
+    const auto wall_start = std::chrono::steady_clock::now();
+    const int64_t sim_start = session.now_utime();
+    for (size_t i = 0; i < placements.size() && !node.stopping(); ++i) {
+      const Placement& p = placements[i];
+      std::printf("trial %zu: ball %s, cup base %s\n", i + 1, format_point(p.ball_m).c_str(),
+                  format_point(p.cup_base_m).c_str());
+      std::fflush(stdout);
+      const TrialResult result = experiment.run(static_cast<int>(i + 1), p);
+      summary.add(result);
+      std::printf("%s\n", trial_line(static_cast<int>(i + 1), result).c_str());
+      std::fflush(stdout);
+      const std::string problem = stack ? stack->check() : "";
+      if (!problem.empty()) {
+        ARDOP_LOG_ERROR("the stack failed: %s", problem.c_str());
+        break;
+      }
+    }
+    const double wall_s =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
+    std::printf("time: %.1f s of robot time in %.1f s wall\n",
+                static_cast<double>(session.now_utime() - sim_start) * 1e-6, wall_s);
+    if (stack) stack->stop();
+    while (summary.trials() < static_cast<int>(placements.size())) summary.add(TrialResult{});
+    std::printf("%s\n", summary.last_line().c_str());
+    return summary.succeeded() == summary.trials() ? 0 : 1;
+  });
+}

@@ -1,0 +1,151 @@
+// The pick-and-place experiment's trials (pick_place_trial.hpp).
+#include "ardop/experiments/pick_place_trial.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+
+#include "ardop/motion/kinematics.hpp"
+
+namespace ardop::experiments::pick_place {
+
+std::optional<Eigen::Vector3d> parse_point(const std::string& text, std::string* why) {
+  double v[3] = {0, 0, 0};
+  int count = 0;
+  const char* p = text.c_str();
+  while (*p != '\0') {
+    if (count == 3) {
+      *why = "'" + text + "': more than three numbers";
+      return std::nullopt;
+    }
+    char* end = nullptr;
+    v[count] = std::strtod(p, &end);
+    if (end == p || !std::isfinite(v[count])) {
+      *why = "'" + text + "': expected x,y or x,y,z in metres";
+      return std::nullopt;
+    }
+    ++count;
+    p = end;
+    if (*p == ',') {
+      ++p;
+      if (*p == '\0') {
+        *why = "'" + text + "': ends with a comma";
+        return std::nullopt;
+      }
+    } else if (*p != '\0') {
+      *why = "'" + text + "': expected x,y or x,y,z in metres";
+      return std::nullopt;
+    }
+  }
+  if (count < 2) {
+    *why = "'" + text + "': expected x,y or x,y,z in metres";
+    return std::nullopt;
+  }
+  // z NaN marks "not given" for placement_from's caller.
+  return Eigen::Vector3d(v[0], v[1], count == 3 ? v[2] : std::nan(""));
+}
+
+Placement placement_from(const TrialGeometry& g, const Eigen::Vector3d& ball, bool ball_has_z,
+                         const Eigen::Vector3d& cup_base, bool cup_has_z) {
+  Placement p;
+  p.ball_m = Eigen::Vector3d(ball.x(), ball.y(),
+                             ball_has_z ? ball.z() : g.table_top_z_m + g.ball_radius_m);
+  p.cup_base_m =
+      Eigen::Vector3d(cup_base.x(), cup_base.y(), cup_has_z ? cup_base.z() : g.table_top_z_m);
+  return p;
+}
+
+Scene planner_scene(const TrialGeometry& g, const Eigen::Vector3d& ball_m,
+                    const Eigen::Vector3d& cup_base_m) {
+  return Scene{ball_m, g.ball_radius_m, cup_base_m + Eigen::Vector3d(0, 0, g.cup_height_m),
+               g.table_top_z_m};
+}
+
+RandomPlacements::RandomPlacements(const TrialGeometry& geometry, uint32_t seed)
+    : geometry_(geometry), rng_(seed) {}
+
+std::optional<Placement> RandomPlacements::next(const PickPlacePlanner& planner, int max_draws) {
+  std::uniform_real_distribution<double> u(-geometry_.random_half_side_m,
+                                           geometry_.random_half_side_m);
+  for (int draw = 0; draw < max_draws; ++draw) {
+    const Eigen::Vector2d ball = geometry_.ball_home + Eigen::Vector2d(u(rng_), u(rng_));
+    const Eigen::Vector2d cup = geometry_.cup_home + Eigen::Vector2d(u(rng_), u(rng_));
+    const Placement p =
+        placement_from(geometry_, {ball.x(), ball.y(), 0}, false, {cup.x(), cup.y(), 0}, false);
+    if (planner.plan(planner_scene(geometry_, p.ball_m, p.cup_base_m)).plan) return p;
+  }
+  return std::nullopt;
+}
+
+Eigen::Vector3d release_point(const TrialGeometry& g, const Eigen::Vector3d& cup_base_m,
+                              const PlanParams& params) {
+  return cup_base_m +
+         Eigen::Vector3d(0, 0, g.cup_height_m + g.ball_radius_m + params.drop_clearance_m);
+}
+
+bool ball_in_cup(const TrialGeometry& g, const Eigen::Vector3d& ball_m,
+                 const Eigen::Vector3d& cup_base_m) {
+  const Eigen::Vector3d d = ball_m - cup_base_m;
+  return std::hypot(d.x(), d.y()) <= g.cup_radius_m && d.z() <= g.cup_height_m && d.z() >= 0.0;
+}
+
+void TrialSummary::add(const TrialResult& result) {
+  ++trials_;
+  if (result.success) ++succeeded_;
+  if (result.scored) max_error_m_ = max_error_m_.cwiseMax(result.error_m.cwiseAbs());
+}
+
+std::string TrialSummary::last_line() const {
+  char buffer[160];
+  std::snprintf(buffer, sizeof buffer,
+                "pick-place: %d/%d succeeded, max error e_x=%.2f e_y=%.2f e_z=%.2f cm", succeeded_,
+                trials_, max_error_m_.x() * 100, max_error_m_.y() * 100, max_error_m_.z() * 100);
+  return buffer;
+}
+
+std::string trial_line(int index, const TrialResult& r) {
+  char buffer[512];
+  if (r.success) {
+    std::snprintf(buffer, sizeof buffer, "trial %d: ok, e_x=%.2f e_y=%.2f e_z=%.2f cm", index,
+                  r.error_m.x() * 100, r.error_m.y() * 100, r.error_m.z() * 100);
+  } else if (r.scored) {
+    std::snprintf(buffer, sizeof buffer, "trial %d: FAILED (%s), e_x=%.2f e_y=%.2f e_z=%.2f cm",
+                  index, r.failure.c_str(), r.error_m.x() * 100, r.error_m.y() * 100,
+                  r.error_m.z() * 100);
+  } else {
+    std::snprintf(buffer, sizeof buffer, "trial %d: FAILED (%s)", index, r.failure.c_str());
+  }
+  return buffer;
+}
+
+HeadAim aim_head(const RobotDescription& robot, const Eigen::Vector3d& target) {
+  const motion::HeadKinematics head(robot);
+  const auto& limits = head.limits();
+  auto off_axis = [&](double pan, double tilt) {
+    const Eigen::Isometry3d camera = head.base_from_camera_optical(pan, tilt);
+    const Eigen::Vector3d to_target = (target - camera.translation()).normalized();
+    return std::acos(std::clamp(camera.linear().col(2).dot(to_target), -1.0, 1.0));
+  };
+  HeadAim best{0, 0, off_axis(0, 0)};
+  double pan_lo = limits[0].min_position, pan_hi = limits[0].max_position;
+  double tilt_lo = limits[1].min_position, tilt_hi = limits[1].max_position;
+  constexpr int kSteps = 40;
+  for (int round = 0; round < 3; ++round) {
+    const double pan_step = (pan_hi - pan_lo) / kSteps, tilt_step = (tilt_hi - tilt_lo) / kSteps;
+    for (int i = 0; i <= kSteps; ++i) {
+      for (int j = 0; j <= kSteps; ++j) {
+        const double pan = pan_lo + i * pan_step, tilt = tilt_lo + j * tilt_step;
+        const double a = off_axis(pan, tilt);
+        if (a < best.off_axis_rad) best = {pan, tilt, a};
+      }
+    }
+    pan_lo = std::max(limits[0].min_position, best.pan_rad - 2 * pan_step);
+    pan_hi = std::min(limits[0].max_position, best.pan_rad + 2 * pan_step);
+    tilt_lo = std::max(limits[1].min_position, best.tilt_rad - 2 * tilt_step);
+    tilt_hi = std::min(limits[1].max_position, best.tilt_rad + 2 * tilt_step);
+  }
+  return best;
+}
+
+}  // namespace ardop::experiments::pick_place
