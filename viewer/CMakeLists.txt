@@ -36,7 +36,7 @@ target_include_directories(ardop_viewer_testing PUBLIC testing/include)
 target_link_libraries(ardop_viewer_testing PUBLIC ardop_viewer_core nlohmann_json::nlohmann_json
   PRIVATE PNG::PNG)
 
-ardop_bench(view SOURCES bench/bench_view.cpp LIBS ardop_viewer_testing ardop_runtime)
+ardop_bench(view SOURCES bench/bench_view.cpp LIBS ardop_viewer_testing ardop_runtime ardop_scene)
 target_include_directories(bench_view SYSTEM PRIVATE ${OCTOMAP_INCLUDE_DIRS})
 target_link_libraries(bench_view PRIVATE ${OCTOMAP_LIBRARIES})
 target_compile_definitions(bench_view PRIVATE ARDOP_VIEW_BINARY="$<TARGET_FILE:ardop-view>")

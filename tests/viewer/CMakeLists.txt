@@ -20,3 +20,4 @@ viewer_bus_program(viewer_browser_client test_viewer_browser.cpp)
 ardop_script_test(test_viewer_browser LABEL viewer TIMEOUT 180
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_viewer_browser.sh)
 set_tests_properties(test_viewer_browser PROPERTIES SKIP_RETURN_CODE 77)
+ardop_gtest(test_viewer_testing LABEL viewer SOURCES test_viewer_testing.cpp LIBS ardop_viewer_testing)

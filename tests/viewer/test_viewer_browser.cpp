@@ -91,7 +91,7 @@ TEST(ViewerBrowser, ScreenshotShowsEachArmWhereTheDescriptionProjectsIt) {
   lcm::LCM lcm;
   Browser browser(kUrl, kWidth, kHeight, 9222, temp_dir());
   ASSERT_TRUE(browser.ok()) << browser.error();
-  ASSERT_TRUE(browser.wait_until("ardopView.sceneReceived && ardopView.frames > 2", 30.0))
+  ASSERT_TRUE(browser.wait_until("ardopView.sceneReceived && ardopView.frames >= 1", 30.0))
       << browser.error();
   browser.wait_until(
       "innerWidth === " + std::to_string(kWidth) + " && innerHeight === " + std::to_string(kHeight),

@@ -10,7 +10,11 @@ const params = new URLSearchParams(location.search);
 const testMode = params.get('test') === '1';
 if (testMode) document.body.classList.add('test');
 
+// Frames are drawn only when something changed (?render=always: every frame).
+let needsRender = true;
 const hooks = window.ardopView = {
+  renderAlways: params.get('render') === 'always',
+  renderMs: 0,  // mean time of renderer.render() in the page, ms (the GPU process works on)
   connected: false, sceneReceived: false, posesApplied: 0, lastBusUtime: 0, lastReply: null,
   latencies: [], fps: 0, frames: 0, voxelCount: 0, plan: null, controller: null,
   estopRect: () => document.getElementById('estop').getBoundingClientRect().toJSON(),
@@ -18,8 +22,11 @@ const hooks = window.ardopView = {
 
 // ---- three.js scene, base frame: x forward, y left, z up ------------------------------
 const container = document.getElementById('view');
-const renderer = new THREE.WebGLRenderer({antialias: !testMode, preserveDrawingBuffer: testMode});
-renderer.setPixelRatio(testMode ? 1 : window.devicePixelRatio);
+// Software WebGL (no GPU) pays per pixel and per triangle: antialiasing only
+// with ?aa=1, one pixel per CSS pixel unless ?ratio=device; see docs/performance.md.
+const renderer = new THREE.WebGLRenderer({antialias: params.get('aa') === '1',
+                                          preserveDrawingBuffer: testMode});
+renderer.setPixelRatio(params.get('ratio') === 'device' ? window.devicePixelRatio : 1);
 renderer.setClearColor(0x1b1d22);
 container.appendChild(renderer.domElement);
 const scene = new THREE.Scene();
@@ -33,6 +40,7 @@ const controls = new THREE.OrbitControls(camera, renderer.domElement);
 controls.target.set(camLook[0], camLook[1], camLook[2]);
 camera.lookAt(controls.target);
 controls.update();
+controls.addEventListener('change', () => { needsRender = true; });
 if (testMode) controls.enabled = false;
 
 scene.add(new THREE.HemisphereLight(0xffffff, 0x404050, 0.9));
@@ -45,6 +53,7 @@ function resize() {
   renderer.setSize(w, h);
   camera.aspect = w / h;
   camera.updateProjectionMatrix();
+  needsRender = true;
 }
 window.addEventListener('resize', resize);
 resize();
@@ -64,22 +73,28 @@ function material(style, name) {
                   : new THREE.MeshLambertMaterial({color: colour});
 }
 
-// A capsule along its local z axis, centred.
+// A capsule along its local z axis, centred: one lathed mesh (two hemispheres
+// and the cylinder between), 12 sides, about 200 triangles.
 function capsule(radius, length, mat) {
-  const group = new THREE.Group();
-  const cylinder = new THREE.Mesh(new THREE.CylinderBufferGeometry(radius, radius, length, 20), mat);
-  cylinder.rotation.x = Math.PI / 2;
-  group.add(cylinder);
-  for (const end of [-1, 1]) {
-    const ball = new THREE.Mesh(new THREE.SphereBufferGeometry(radius, 20, 12), mat);
-    ball.position.z = end * length / 2;
-    group.add(ball);
+  const outline = [];
+  const kArcSteps = 4;
+  for (let i = 0; i <= kArcSteps; ++i) {  // bottom hemisphere, from the pole
+    const a = -Math.PI / 2 + (i / kArcSteps) * Math.PI / 2;
+    outline.push(new THREE.Vector2(radius * Math.cos(a), -length / 2 + radius * Math.sin(a)));
   }
+  for (let i = 0; i <= kArcSteps; ++i) {  // top hemisphere, to the pole
+    const a = (i / kArcSteps) * Math.PI / 2;
+    outline.push(new THREE.Vector2(radius * Math.cos(a), length / 2 + radius * Math.sin(a)));
+  }
+  const mesh = new THREE.Mesh(new THREE.LatheBufferGeometry(outline, 12), mat);
+  mesh.geometry.rotateX(Math.PI / 2);  // lathe axis y -> z
+  const group = new THREE.Group();
+  group.add(mesh);
   return group;
 }
 
 function frustum(o) {
-  const far = Math.min(o.far, 2.0);  // the full depth range would hide the scene
+  const far = Math.min(o.far, 1.2);  // m; the full depth range would hide the scene
   const corners = (d) => [[0, 0], [o.width, 0], [o.width, o.height], [0, o.height]].map(
       ([u, v]) => [(u - o.cx) / o.fx * d, (v - o.cy) / o.fy * d, d]);
   const n = corners(o.near), f = corners(far);
@@ -137,6 +152,7 @@ function buildScene(msg) {
   goalBounds = msg.goal_bounds;
   sceneRoot.add(voxels.mesh, detectionGroup, planLines, goal);
   hooks.sceneReceived = true;
+  needsRender = true;
 }
 
 let pendingFrameUtime = 0;
@@ -148,6 +164,7 @@ function applyPoses(msg) {
     setPose(object, pose);
     if (show) object.visible = true;
   }
+  needsRender = true;
   if (msg.set === 'robot') {
     hooks.posesApplied++;
     hooks.lastBusUtime = msg.utime;
@@ -155,29 +172,24 @@ function applyPoses(msg) {
   }
 }
 
-// ---- occupied voxels: one instanced mesh, updated incrementally ----------------------
+// ---- occupied voxels: only their visible faces, merged into large quads --------------
+// ardop-view sends additions and removals by id. The page keeps the set and,
+// when it changed, rebuilds one mesh of the faces between occupied and free
+// space, merging coplanar neighbours into rectangles (greedy meshing). A map
+// of surfaces (what a depth camera sees) becomes a few thousand triangles
+// instead of 12 per voxel: software WebGL spends its time per triangle.
 const voxels = {
-  capacity: 0, count: 0, mesh: null, idToIndex: new Map(), indexToId: [],
-  geometry: new THREE.BoxBufferGeometry(1, 1, 1),
-  material: testMode ? new THREE.MeshBasicMaterial({color: 0x9a7bd0})
-                     : new THREE.MeshLambertMaterial({color: 0x9a7bd0}),
-  grow(needed) {
-    if (needed <= this.capacity && this.mesh) return;
-    let capacity = Math.max(1024, this.capacity);
-    while (capacity < needed) capacity *= 2;
-    const mesh = new THREE.InstancedMesh(this.geometry, this.material, capacity);
-    mesh.frustumCulled = false;
-    if (this.mesh) {
-      mesh.instanceMatrix.array.set(this.mesh.instanceMatrix.array.subarray(0, this.count * 16));
-      sceneRoot.remove(this.mesh);
-    }
-    sceneRoot.add(mesh);
-    this.mesh = mesh;
-    this.capacity = capacity;
-  },
+  byId: new Map(),      // id -> {size, key}
+  classes: new Map(),   // voxel size (m) -> Set of integer cell keys
+  count: 0, quads: 0, dirty: false,
+  mesh: new THREE.Mesh(new THREE.BufferGeometry(),
+      testMode ? new THREE.MeshBasicMaterial({color: 0x9a7bd0})
+               : new THREE.MeshLambertMaterial({vertexColors: THREE.VertexColors})),
 };
-voxels.grow(1024);
-const voxelMatrix = new THREE.Matrix4();
+voxels.mesh.frustumCulled = false;
+const kCellOffset = 32768, kCellSpan = 65536;  // cells -32768..32767 per axis
+const cellKey = (i, j, k) => ((i + kCellOffset) * kCellSpan + (j + kCellOffset)) * kCellSpan +
+                             (k + kCellOffset);
 
 function applyVoxels(view) {
   let at = 4;
@@ -186,35 +198,108 @@ function applyVoxels(view) {
   const reset = u32();
   f32();  // resolution, m
   const nAdd = u32(), nRemove = u32();
-  if (reset) { voxels.count = 0; voxels.idToIndex.clear(); voxels.indexToId.length = 0; }
+  if (reset) { voxels.byId.clear(); voxels.classes.clear(); }
   const removeAt = at + nAdd * 20;
-  voxels.grow(voxels.count + nAdd);
-  const m = voxels.mesh.instanceMatrix.array;
-  for (let k = 0; k < nRemove; ++k) {
-    const id = view.getUint32(removeAt + 4 * k, true);
-    const index = voxels.idToIndex.get(id);
-    if (index === undefined) continue;
-    const last = --voxels.count;
-    if (index !== last) {  // move the last instance into the hole
-      m.copyWithin(index * 16, last * 16, last * 16 + 16);
-      const movedId = voxels.indexToId[last];
-      voxels.indexToId[index] = movedId;
-      voxels.idToIndex.set(movedId, index);
-    }
-    voxels.indexToId.length = last;
-    voxels.idToIndex.delete(id);
-  }
   for (let k = 0; k < nAdd; ++k) {
     const id = u32(), x = f32(), y = f32(), z = f32(), size = f32();
-    const index = voxels.count++;
-    voxelMatrix.makeScale(size, size, size).setPosition(x, y, z);
-    voxelMatrix.toArray(m, index * 16);
-    voxels.idToIndex.set(id, index);
-    voxels.indexToId[index] = id;
+    const cells = voxels.classes.get(size) || new Set();
+    voxels.classes.set(size, cells);
+    // Cell indices of the centre: centres sit at (index + 0.5) * size.
+    const key = cellKey(Math.floor(x / size), Math.floor(y / size), Math.floor(z / size));
+    cells.add(key);
+    voxels.byId.set(id, {size, key});
   }
-  voxels.mesh.count = voxels.count;
-  voxels.mesh.instanceMatrix.needsUpdate = true;
+  for (let k = 0; k < nRemove; ++k) {
+    const id = view.getUint32(removeAt + 4 * k, true);
+    const voxel = voxels.byId.get(id);
+    if (!voxel) continue;
+    voxels.classes.get(voxel.size).delete(voxel.key);
+    voxels.byId.delete(id);
+  }
+  voxels.count = voxels.byId.size;
+  voxels.dirty = true;
   hooks.voxelCount = voxels.count;
+  needsRender = true;
+}
+
+// Height colours (blue low, yellow high), as rviz colours an OctoMap by z.
+function heightColour(z, out) {
+  const t = Math.min(1, Math.max(0, (z + 1.6) / 1.6));
+  out.setHSL(0.66 - 0.5 * t, 0.65, 0.45 + 0.15 * t);
+  return out;
+}
+
+function rebuildVoxelMesh() {
+  voxels.dirty = false;
+  const positions = [], normals = [], colours = [];
+  const colour = new THREE.Color();
+  let quads = 0;
+  for (const [size, cells] of voxels.classes) {
+    // Faces of this size class whose neighbour cell is free, grouped by
+    // direction and slice; each slice is merged into rectangles.
+    for (let axis = 0; axis < 3; ++axis) {
+      const u = (axis + 1) % 3, v = (axis + 2) % 3;
+      for (const side of [-1, 1]) {
+        const slices = new Map();  // layer -> Set of keys of (a, b) in the face plane
+        const step = [0, 0, 0];
+        step[axis] = side;
+        for (const key of cells) {
+          const k = key % kCellSpan, rest = (key - k) / kCellSpan;
+          const j = rest % kCellSpan, i = (rest - j) / kCellSpan;
+          const c = [i - kCellOffset, j - kCellOffset, k - kCellOffset];
+          if (cells.has(cellKey(c[0] + step[0], c[1] + step[1], c[2] + step[2]))) continue;
+          let slice = slices.get(c[axis]);
+          if (!slice) slices.set(c[axis], slice = new Set());
+          slice.add((c[u] + kCellOffset) * kCellSpan + (c[v] + kCellOffset));
+        }
+        for (const [layer, faces] of slices) {
+          const sorted = Array.from(faces).sort((p, q) => p - q);
+          for (const start of sorted) {
+            if (!faces.has(start)) continue;  // already merged into a rectangle
+            const b0 = start % kCellSpan, a0 = (start - b0) / kCellSpan;
+            let nb = 1;
+            while (faces.has(a0 * kCellSpan + b0 + nb)) ++nb;
+            let na = 1;
+            for (;; ++na) {
+              let full = true;
+              for (let b = 0; b < nb && full; ++b) full = faces.has((a0 + na) * kCellSpan + b0 + b);
+              if (!full) break;
+            }
+            for (let a = 0; a < na; ++a) {
+              for (let b = 0; b < nb; ++b) faces.delete((a0 + a) * kCellSpan + b0 + b);
+            }
+            // The rectangle's corners, counter-clockwise seen from outside.
+            const plane = (layer + (side > 0 ? 1 : 0)) * size;
+            const ua = (a0 - kCellOffset) * size, ub = ua + na * size;
+            const va = (b0 - kCellOffset) * size, vb = va + nb * size;
+            const corners = side > 0 ? [[ua, va], [ub, va], [ub, vb], [ua, vb]]
+                                     : [[ua, va], [ua, vb], [ub, vb], [ub, va]];
+            const p = corners.map(([cu, cv]) => {
+              const point = [0, 0, 0];
+              point[axis] = plane; point[u] = cu; point[v] = cv;
+              return point;
+            });
+            for (const index of [0, 1, 2, 0, 2, 3]) {
+              positions.push(p[index][0], p[index][1], p[index][2]);
+              normals.push(step[0], step[1], step[2]);
+              heightColour(p[index][2], colour);
+              colours.push(colour.r, colour.g, colour.b);
+            }
+            ++quads;
+          }
+        }
+      }
+    }
+  }
+  const geometry = new THREE.BufferGeometry();
+  geometry.setAttribute('position', new THREE.Float32BufferAttribute(positions, 3));
+  geometry.setAttribute('normal', new THREE.Float32BufferAttribute(normals, 3));
+  geometry.setAttribute('color', new THREE.Float32BufferAttribute(colours, 3));
+  voxels.mesh.geometry.dispose();
+  voxels.mesh.geometry = geometry;
+  voxels.quads = quads;
+  hooks.voxelQuads = quads;
+  hooks.voxelMeshesBuilt = (hooks.voxelMeshesBuilt || 0) + 1;
 }
 
 // ---- detections: labelled markers with their 1-sigma ellipsoid ------------------------
@@ -247,6 +332,8 @@ function applyDetections(msg) {
     detectionGroup.add(marker, ellipsoid, tag);
     lines.push(`${d.label} ${(d.confidence * 100).toFixed(0)}% at ${d.position.map((v) => v.toFixed(2)).join(', ')}`);
   }
+  hooks.detectionCount = msg.items.length;
+  needsRender = true;
   document.getElementById('detections').textContent = lines.length ? lines.join('\n') : 'no detections';
 }
 
@@ -283,8 +370,10 @@ function showPlanAt(fraction) {
     const object = objects.get(path);
     if (object) { setPose(object, pose); object.visible = true; }
   }
+  needsRender = true;
 }
 function applyPlan(msg) {
+  needsRender = true;
   plan = msg;
   hooks.plan = msg;
   planLines.remove(...planLines.children);
@@ -317,6 +406,7 @@ const dragger = new THREE.TransformControls(camera, renderer.domElement);
 dragger.attach(goal);
 dragger.setSize(0.6);
 if (!testMode) scene.add(dragger);
+dragger.addEventListener('change', () => { needsRender = true; });
 dragger.addEventListener('dragging-changed', (event) => {
   controls.enabled = !event.value;
   if (!event.value) requestPlan();
@@ -453,7 +543,7 @@ document.getElementById('plan-play').addEventListener('click', () => {
   planStart = performance.now();
 });
 
-let goalPlaced = false, fpsFrames = 0, fpsSince = performance.now();
+let goalPlaced = false, fpsFrames = 0, fpsSince = performance.now(), renderTotalMs = 0;
 function frame(now) {
   requestAnimationFrame(frame);
   if (planPlaying && plan && plan.ok) {
@@ -463,19 +553,27 @@ function frame(now) {
     if (fraction >= 1) planPlaying = false;
   }
   if (!goalPlaced && hooks.posesApplied > 0) { goalToGripper(); goalPlaced = true; }
+  if (voxels.dirty) { rebuildVoxelMesh(); needsRender = true; }
+  if (now - fpsSince >= 1000) {
+    hooks.fps = fpsFrames * 1000 / (now - fpsSince);
+    hooks.renderMs = fpsFrames ? renderTotalMs / fpsFrames : 0;
+    fpsFrames = 0;
+    renderTotalMs = 0;
+    fpsSince = now;
+    updateExecute();
+  }
+  if (!needsRender && !hooks.renderAlways) return;
+  needsRender = false;
+  const start = performance.now();
   renderer.render(scene, camera);
+  renderTotalMs += performance.now() - start;
   hooks.frames++;
+  fpsFrames++;
   if (pendingFrameUtime) {
     // Bus time (utime, wall clock of the publisher) to this frame, ms.
     hooks.latencies.push(performance.timeOrigin + performance.now() - pendingFrameUtime / 1000);
     if (hooks.latencies.length > 10000) hooks.latencies.shift();
     pendingFrameUtime = 0;
-  }
-  if (++fpsFrames, now - fpsSince >= 1000) {
-    hooks.fps = fpsFrames * 1000 / (now - fpsSince);
-    fpsFrames = 0;
-    fpsSince = now;
-    updateExecute();
   }
 }
 connect();

@@ -9,6 +9,7 @@
 #include <png.h>
 #include <poll.h>
 #include <signal.h>
+#include <sys/prctl.h>
 #include <sys/socket.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -210,8 +211,14 @@ void WsClient::close_abruptly() {
 
 Child::Child(const std::vector<std::string>& argv, const std::string& stderr_path)
     : stderr_path_(stderr_path) {
+  const pid_t parent = getpid();
   pid_ = fork();
   if (pid_ == 0) {
+    // Dies with the test or benchmark, even when that crashes before its
+    // destructors run (an orphaned ardop-view or Chromium would hold port
+    // 8765 and the CPU for the next run).
+    prctl(PR_SET_PDEATHSIG, SIGTERM);
+    if (getppid() != parent) _exit(127);
     const int err = ::open(stderr_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
     if (err >= 0) {
       dup2(err, STDERR_FILENO);

@@ -61,7 +61,8 @@ class WsClient {
   int close_code_ = 0;
 };
 
-// A child process; stderr goes to a file so tests can read its log.
+// A child process; stderr goes to a file so tests can read its log. It gets
+// SIGTERM when its parent dies, however that dies (PR_SET_PDEATHSIG).
 class Child {
  public:
   Child(const std::vector<std::string>& argv, const std::string& stderr_path);
