@@ -1,6 +1,8 @@
 // bench_sim: the simulator's figures (docs/performance.md), one flat JSON:
 //  physics_rtf      physics alone, full robot and 20 objects, steps as fast as possible
-//                   (lock-step without participants), simulated s per wall s (goal >= 20)
+//                   (lock-step without participants), simulated s per wall s (goal >= 20);
+//                   the resting objects sleep as in ardop-sim
+//  physics_rtf_no_sleep  the same with every object integrated every step
 //  render_hz        Kinect depth + colour at 640 x 480 on one core, frames/s (goal >= 60)
 //  camera_drops     frames ardop-sim published at 30 Hz and a subscriber did not receive
 //                   (goal 0); measured by tests/sim/camera_drops.sh, merged when given
@@ -66,29 +68,38 @@ int main(int argc, char** argv) {
   }
   const ardop::RobotDescription robot = ardop::load_robot_description(ARDOP_ROBOT_DESCRIPTION);
 
-  ardop::sim::World world(robot);
-  populate(world);
-  for (size_t id = 0; id < robot.joints.size(); ++id) world.set_target_rad(int(id), 0.0);
   // The arms swing while the objects rest: the solver sees moving chains.
   const int s1 = robot.find_joint("left_s1"), s0 = robot.find_joint("right_s0");
-  const int64_t steps = std::llround(physics_seconds / world.step_s());
-  auto t0 = Clock::now();
-  for (int64_t i = 0; i < steps; ++i) {
-    if (i % 1000 == 0) {
-      world.set_target_rad(s1, (i / 1000) % 2 ? -1.0 : 0.0);
-      world.set_target_rad(s0, (i / 1000) % 2 ? 0.5 : -0.5);
+  auto physics = [&](ardop::sim::World& world) {
+    populate(world);
+    for (size_t id = 0; id < robot.joints.size(); ++id) world.set_target_rad(int(id), 0.0);
+    const int64_t steps = std::llround(physics_seconds / world.step_s());
+    const auto t0 = Clock::now();
+    for (int64_t i = 0; i < steps; ++i) {
+      if (i % 1000 == 0) {
+        world.set_target_rad(s1, (i / 1000) % 2 ? -1.0 : 0.0);
+        world.set_target_rad(s0, (i / 1000) % 2 ? 0.5 : -0.5);
+      }
+      world.step();
     }
-    world.step();
+    return world.time_s() / std::chrono::duration<double>(Clock::now() - t0).count();
+  };
+  ardop::sim::WorldOptions no_sleep;
+  no_sleep.sleep_resting_objects = false;
+  double physics_rtf_no_sleep = 0;
+  {
+    ardop::sim::World world(robot, no_sleep);
+    physics_rtf_no_sleep = physics(world);
   }
-  const double physics_wall = std::chrono::duration<double>(Clock::now() - t0).count();
-  const double physics_rtf = world.time_s() / physics_wall;
+  ardop::sim::World world(robot);
+  const double physics_rtf = physics(world);
 
   ardop::sim::Renderer renderer(robot.camera, 1);
   std::vector<ardop::sim::RenderPrimitive> primitives;
   ardop::sim::Frame frame;
   world.set_target_rad(robot.find_joint("head_tilt"), -0.6);  // look down at the table
   for (int i = 0; i < 500; ++i) world.step();
-  t0 = Clock::now();
+  auto t0 = Clock::now();
   for (int i = 0; i < render_frames; ++i) {
     world.render_primitives(&primitives);
     renderer.render(primitives, world.base_from_camera_optical(), &frame);
@@ -97,6 +108,7 @@ int main(int argc, char** argv) {
   const double render_hz = render_frames / render_wall;
 
   std::string json = "{\"physics_rtf\": " + std::to_string(physics_rtf) +
+                     ", \"physics_rtf_no_sleep\": " + std::to_string(physics_rtf_no_sleep) +
                      ", \"physics_objects\": " + std::to_string(world.object_names().size()) +
                      ", \"render_hz\": " + std::to_string(render_hz) +
                      ", \"render_primitives\": " + std::to_string(primitives.size());

@@ -274,6 +274,51 @@ TEST(World, ObjectsRestOnATableAndCommandsAreChecked) {
   run(world, 0.1);  // still steps without the removed object
 }
 
+TEST(World, RestingObjectsSleepAndWakeWhenTheirSupportGoes) {
+  World world(robot());
+  power_all(world);
+  ObjectSpec table;
+  table.name = "table";
+  table.shape = ShapeKind::kBox;
+  table.size = Eigen::Vector3d(0.6, 1.2, 0.05);
+  table.pose.translation() = Eigen::Vector3d(0.45, 0, -0.835);
+  ASSERT_EQ(world.add_object(table), ardop::sim::ObjectResult::kOk);
+  ASSERT_EQ(world.add_object(sphere("ball", 0.03, 0.05, {0.35, 0.25, -0.779})),
+            ardop::sim::ObjectResult::kOk);
+  EXPECT_FALSE(world.object_sleeping("ball"));
+  run(world, 0.5);
+  EXPECT_TRUE(world.object_sleeping("ball"));
+  const double rest_z = world.object_pose("ball").translation().z();
+  EXPECT_NEAR(rest_z, -0.81 + 0.03, 0.002);
+  run(world, 0.5);
+  EXPECT_EQ(world.object_pose("ball").translation().z(), rest_z);  // asleep: not integrated
+  // The table goes: the ball wakes and falls.
+  ASSERT_EQ(world.remove_object("table"), ardop::sim::ObjectResult::kOk);
+  run(world, 0.2);
+  EXPECT_FALSE(world.object_sleeping("ball"));
+  EXPECT_LT(world.object_pose("ball").translation().z(), rest_z - 0.1);
+}
+
+TEST(World, SleepingChangesRestingPosesByLessThanAMillimetre) {
+  const ardop::scene::Scene scene = ardop::scene::load_scene(std::string(ARDOP_SOURCE_DIR) +
+                                                             "/config/scenes/pick_and_place.yaml");
+  std::vector<std::vector<Eigen::Vector3d>> rest;
+  for (bool sleep : {true, false}) {
+    ardop::sim::WorldOptions options;
+    options.sleep_resting_objects = sleep;
+    World world(robot(), options);
+    power_all(world);
+    for (const ObjectSpec& spec : ardop::sim::scene_objects(scene)) world.add_object(spec);
+    world.set_target_rad(joint("left_s1"), -1.0);  // an arm moves meanwhile
+    run(world, 1.5);
+    rest.emplace_back();
+    for (const auto& name : world.object_names())
+      rest.back().push_back(world.object_pose(name).translation());
+  }
+  ASSERT_EQ(rest[0].size(), rest[1].size());
+  for (size_t i = 0; i < rest[0].size(); ++i) EXPECT_LT((rest[0][i] - rest[1][i]).norm(), 1e-3);
+}
+
 TEST(World, SameInputsGiveBitIdenticalStates) {
   auto simulate = [] {
     World world(robot());

@@ -32,6 +32,13 @@ constexpr double kServoBox_m = 0.04;
 constexpr double kReleaseMargin_m = 0.002;
 // Closing command below the current gap that counts as squeezing, m.
 constexpr double kSqueezeMargin_m = 0.001;
+// Sleep of resting objects (ODE auto-disable): an object whose speeds, averaged
+// over kSleepSamples steps, stay below these for kSleepSteps steps (50 ms at
+// 1 kHz) sleeps. Tight enough that a ball rolling at 2 mm/s keeps rolling.
+constexpr double kSleepLinear_m_s = 0.002;
+constexpr double kSleepAngular_rad_s = 0.02;
+constexpr int kSleepSamples = 10;
+constexpr int kSleepSteps = 50;
 
 enum Category : unsigned long { kCatRobot = 1, kCatBody = 2, kCatObject = 4, kCatHead = 8 };
 
@@ -177,6 +184,7 @@ struct World::Impl {
   std::vector<JointServo> joints;                // by joint id
   std::vector<std::unique_ptr<Object>> objects;  // insertion order (determinism)
   std::vector<dGeomID> robot_geoms;              // drawn robot parts, in creation order
+  bool sleep_resting_objects = true;
   std::vector<std::unique_ptr<GeomInfo>> robot_infos;
   double finger_gain = 0.0, finger_speed = 0.0, finger_force = 0.0, open_gap = 0.0;
 
@@ -285,6 +293,14 @@ struct World::Impl {
       dJointAttach(joint, ba, bb);
     }
   }
+
+  // Wakes every sleeping object: the world changed under them (an object added,
+  // moved or removed, e.g. the table they rest on).
+  void wake_objects() {
+    for (const auto& object : objects) {
+      if (object->body != nullptr) dBodyEnable(object->body);
+    }
+  }
 };
 
 World::World(const RobotDescription& robot, const WorldOptions& options)
@@ -299,8 +315,11 @@ World::World(const RobotDescription& robot, const WorldOptions& options)
   dWorldSetERP(w.world, kGlobalErp);
   dWorldSetCFM(w.world, kGlobalCfm);
   dWorldSetContactSurfaceLayer(w.world, kSurfaceLayer_m);
-  w.space = dHashSpaceCreate(nullptr);
+  // A simple space: its pair tests cost less than hashing ~60 geoms every step
+  // (callgrind: 43k instead of 196k instructions per step).
+  w.space = dSimpleSpaceCreate(nullptr);
   w.contacts = dJointGroupCreate(0);
+  w.sleep_resting_objects = options.sleep_resting_objects;
 
   const Dynamics& dyn = robot.dynamics;
   const CollisionDescription& shapes = robot.collision;
@@ -599,6 +618,7 @@ void World::step() {
           dBodySetDynamic(arm.grasped->body);  // the human lets go once the gripper holds it
           arm.grasped->spec.held = false;
         }
+        dBodyEnable(arm.grasped->body);
         arm.weld = dJointCreateFixed(w.world, nullptr);
         dJointAttach(arm.weld, arm.grasped->body, arm.link[5]);
         dJointSetFixed(arm.weld);
@@ -713,8 +733,16 @@ ObjectResult World::add_object(const ObjectSpec& spec) {
     }
   }
   if (obj->body != nullptr && spec.held) dBodySetKinematic(obj->body);
+  if (obj->body != nullptr && w.sleep_resting_objects) {
+    dBodySetAutoDisableFlag(obj->body, 1);
+    dBodySetAutoDisableLinearThreshold(obj->body, kSleepLinear_m_s);
+    dBodySetAutoDisableAngularThreshold(obj->body, kSleepAngular_rad_s);
+    dBodySetAutoDisableAverageSamplesCount(obj->body, kSleepSamples);
+    dBodySetAutoDisableSteps(obj->body, kSleepSteps);
+    dBodySetAutoDisableTime(obj->body, 0);
+  }
   w.objects.push_back(std::move(object));
-  move_object(spec.name, spec.pose);
+  move_object(spec.name, spec.pose);  // also wakes every object
   return ObjectResult::kOk;
 }
 
@@ -747,6 +775,7 @@ ObjectResult World::move_object(const std::string& name, const Eigen::Isometry3d
         dGeomSetRotation(object->geoms[i], r);
       }
     }
+    impl_->wake_objects();
     return ObjectResult::kOk;
   }
   return ObjectResult::kUnknownName;
@@ -769,6 +798,7 @@ ObjectResult World::remove_object(const std::string& name) {
     for (dGeomID geom : (*it)->geoms) dGeomDestroy(geom);
     if ((*it)->body != nullptr) dBodyDestroy((*it)->body);
     objects.erase(it);
+    impl_->wake_objects();
     return ObjectResult::kOk;
   }
   return ObjectResult::kUnknownName;
@@ -801,6 +831,13 @@ Eigen::Isometry3d World::object_pose(const std::string& name) const {
     return object->body != nullptr ? body_pose(object->body) : object->spec.pose;
   }
   return Eigen::Isometry3d::Identity();
+}
+
+bool World::object_sleeping(const std::string& name) const {
+  for (const auto& object : impl_->objects) {
+    if (object->spec.name == name) return object->body != nullptr && !dBodyIsEnabled(object->body);
+  }
+  return false;
 }
 
 std::string World::grasped_object(ArmSide side) const {

@@ -3,7 +3,9 @@
 // clock, no files; the caller owns the loop and calls step() at the fixed
 // physics rate (default 1 kHz). Deterministic: the same description, objects,
 // commands and step count give the same state to the bit (ODE single-threaded,
-// geoms and contacts in insertion order).
+// geoms and contacts in insertion order; a simple space, whose pair order is
+// that order). Objects at rest sleep until something touches them (ODE
+// auto-disable), so a table full of objects costs little while the arms move.
 //
 // The robot: two 6-DOF arms (DH frames of the description, the planner's
 // capsule radii as collision shapes, link masses from eq. 3 of the paper plus
@@ -63,6 +65,10 @@ struct RenderPrimitive {
 struct WorldOptions {
   double step_s = 0.001;  // fixed physics step
   double gravity_m_s2 = 9.80665;
+  // Objects at rest sleep (ODE auto-disable): no integration and no contacts
+  // with the static world until the robot or a moving object touches them, or
+  // any object is added, moved or removed. false: every object every step.
+  bool sleep_resting_objects = true;
 };
 
 // Result codes of the run-time object commands (never thrown: SIM_COMMAND input).
@@ -111,6 +117,8 @@ class World {
   std::vector<std::string> object_names() const;
   bool has_object(const std::string& name) const;
   Eigen::Isometry3d object_pose(const std::string& name) const;  // identity if unknown
+  // True while a movable object sleeps (WorldOptions::sleep_resting_objects).
+  bool object_sleeping(const std::string& name) const;
   const ObjectSpec* object_spec(const std::string& name) const;
   // Name of the object welded to this gripper, "" if none.
   std::string grasped_object(ArmSide side) const;
