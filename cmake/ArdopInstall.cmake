@@ -24,7 +24,8 @@ set(ARDOP_INSTALLED_CONFIG ${CMAKE_INSTALL_FULL_DATADIR}/ardop/config)
 configure_file(${CMAKE_SOURCE_DIR}/tools/systemd/ardop-controller.service.in
   ${CMAKE_BINARY_DIR}/ardop-controller.service @ONLY)
 install(FILES ${CMAKE_BINARY_DIR}/ardop-controller.service DESTINATION lib/systemd/system)
-install(FILES ${CMAKE_SOURCE_DIR}/tools/udev/99-ardop-servo.rules DESTINATION lib/udev/rules.d)
+install(FILES ${CMAKE_SOURCE_DIR}/tools/udev/99-ardop-servo.rules
+  ${CMAKE_SOURCE_DIR}/tools/udev/99-ardop-kinect.rules DESTINATION lib/udev/rules.d)
 
 set(CPACK_GENERATOR DEB)
 set(CPACK_PACKAGE_NAME ardop)

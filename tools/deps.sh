@@ -17,6 +17,8 @@ packages=(
   libeigen3-dev libyaml-cpp-dev libgtest-dev libgmock-dev libbenchmark-dev
   # motion planning, mapping, physics, vision, serial
   libompl-dev liboctomap-dev libode-dev libopencv-dev libserialport-dev
+  # the real Kinect v1 (ardop-kinect)
+  libfreenect-dev
   # benchmark-only: KDL for the IK comparison
   liborocos-kdl-dev
   # firmware toolchain and simulator (pkg-config simavr needs libelf-dev)

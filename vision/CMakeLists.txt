@@ -31,3 +31,4 @@ target_link_libraries(ardop_vision_service PUBLIC ardop_vision ardop_lcmtypes)
 
 add_executable(ardop-vision process/ardop_vision_main.cpp)
 target_link_libraries(ardop-vision PRIVATE ardop_vision_service ardop_runtime)
+add_subdirectory(kinect)
