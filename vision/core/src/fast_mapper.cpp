@@ -167,12 +167,17 @@ MapUpdateStats FastMapper::insert(const float* xyz, size_t count, const Eigen::V
   const float max_range = static_cast<float>(config_.max_range_m);
   const float max_range2 = max_range * max_range;
   int last_far_key[3] = {-1, -1, -1};
+  int last_key[3] = {-1, -1, -1};  // the previous point's voxel: neighbouring pixels share it
   for (size_t i = 0; i < count; ++i) {
     const float* p = xyz + 3 * i;
     int key[3];
     if (!std::isfinite(p[0]) || !std::isfinite(p[1]) || !std::isfinite(p[2]) || !key_of(p, key)) {
       continue;
     }
+    // Same voxel as the previous point: same endpoint, same ray (or, beyond
+    // max_range, the same clipped ray, skipped below as well).
+    if (key[0] == last_key[0] && key[1] == last_key[1] && key[2] == last_key[2]) continue;
+    std::copy(key, key + 3, last_key);
     // The endpoint discretised to its voxel centre, as insertPointCloud(discretize=true).
     const float centre[3] = {static_cast<float>((key[0] - kKeyOffset + 0.5) * resolution_),
                              static_cast<float>((key[1] - kKeyOffset + 0.5) * resolution_),

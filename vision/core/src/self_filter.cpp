@@ -41,9 +41,24 @@ void SelfFilter::set_joints(const RobotJoints& joints) {
   for (const auto& box : body_.body_boxes) add_box(box.pose, box.half_size);
   add_box(head_.base_from_h2(joints.head_pan_rad, joints.head_tilt_rad) * body_.head_box.pose,
           body_.head_box.half_size);
+  bounds_.clear();
+  for (const PaddedCapsule& c : capsules_) {
+    const Eigen::Vector3f b = c.a + c.ab, r = Eigen::Vector3f::Constant(c.radius);
+    bounds_.push_back({c.a.cwiseMin(b) - r, c.a.cwiseMax(b) + r});
+  }
+  for (const PaddedBox& b : boxes_) {
+    // The box's extent along each base axis: |R| * half (R = base_from_box).
+    const Eigen::Vector3f extent = b.box_from_base.transpose().cwiseAbs() * b.half_size;
+    bounds_.push_back({b.centre - extent, b.centre + extent});
+  }
 }
 
 bool SelfFilter::shape_contains(size_t i, const Eigen::Vector3f& p) const {
+  const Bounds& box = bounds_[i];
+  if (p.x() < box.min.x() || p.x() > box.max.x() || p.y() < box.min.y() || p.y() > box.max.y() ||
+      p.z() < box.min.z() || p.z() > box.max.z()) {
+    return false;
+  }
   if (i < capsules_.size()) {
     const PaddedCapsule& c = capsules_[i];
     const Eigen::Vector3f ap = p - c.a;

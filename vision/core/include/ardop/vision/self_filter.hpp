@@ -55,6 +55,12 @@ class SelfFilter {
   };
   std::vector<PaddedCapsule> capsules_;
   std::vector<PaddedBox> boxes_;
+  // Per shape (capsules, then boxes): its axis-aligned bounding box in the
+  // base frame, m. A point outside it is rejected with six compares.
+  struct Bounds {
+    Eigen::Vector3f min, max;
+  };
+  std::vector<Bounds> bounds_;
 };
 
 }  // namespace ardop::vision
