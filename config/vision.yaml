@@ -47,8 +47,12 @@ table_view:
 
 self_filter:
   # Added to every collision shape of the description before removing depth
-  # points: covers the Kinect's depth noise at 1 m and cables on the arms.
-  padding: 0.02             # m
+  # points: covers the Kinect's depth noise at 1 m and cables on the arms, and
+  # the open gripper: its palm and fingers reach open_gap/2 + finger_thickness
+  # = 5.5 cm from the gripper axis, 2 cm beyond the 3.5 cm gripper capsule (at
+  # 2 cm padding the fingers left voxels that the planner then avoided, and a
+  # pick-and-place trial found no path next to its own hand).
+  padding: 0.04             # m
   # The head and arm joints at an image's time are interpolated between the two
   # joint states around it; samples farther apart than this are not trusted.
   max_joint_state_gap: 0.1  # s

@@ -351,6 +351,21 @@ TEST(Controller, JointTargetMovesWithinVelocityAccelerationAndJerkLimits) {
   EXPECT_EQ(rig.controller.state().mode, Mode::kHolding);
 }
 
+TEST(Controller, JointTargetSettlesAndHoldsAtAnyGoalInRange) {
+  // Close to the goal the braking profile stepped across it by its own error
+  // and oscillated forever at some goals (e.g. a head tilt near its limit):
+  // the controller then never left MODE_FOLLOWING.
+  for (const double goal : {-1.04719755, -1.0471975511965976, -0.3371, 0.123456789, 0.785}) {
+    Rig rig;
+    rig.arm();
+    ASSERT_EQ(rig.controller.submit_target(target(rig, {"head_tilt"}, {goal}), rig.now),
+              InputResult::kAccepted);
+    rig.ticks(400);
+    EXPECT_EQ(rig.commanded("head_tilt"), goal) << goal;
+    EXPECT_EQ(rig.controller.state().mode, Mode::kHolding) << goal;
+  }
+}
+
 TEST(Controller, NewestJointTargetWinsAndBadOnesAreRejectedWhole) {
   Rig rig;
   rig.arm();

@@ -404,7 +404,10 @@ void Controller::advance_target(int j, double dt_s, double& position, double& ve
   const double dv = std::clamp(v_wanted - target.profile_velocity, -step_a, step_a);
   target.profile_velocity += dv;
   target.profile_position += target.profile_velocity * dt_s;
-  if (std::fabs(target.goal - target.profile_position) < 1e-9 &&
+  // Snap onto the goal once it is within half of the smallest step: close to
+  // the goal v_brake ~ 2 |error| / dt, which steps across it by the error
+  // itself and would oscillate about it forever (a target never settled).
+  if (std::fabs(target.goal - target.profile_position) <= 0.5 * step_a * dt_s &&
       std::fabs(target.profile_velocity) <= step_a) {
     target.profile_position = target.goal;
     target.profile_velocity = 0.0;

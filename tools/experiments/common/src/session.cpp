@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 
 #include "ardop/arm_request_t.hpp"
 #include "ardop/estop_t.hpp"
@@ -271,8 +272,15 @@ Execution Session::execute(joint_trajectory_t trajectory, double timeout_s, doub
   result.progress = tracker.progress();
   result.statuses_seen = tracker.statuses_seen();
   result.duration_s = static_cast<double>(now_utime() - sent) * 1e-6;
-  result.why =
-      finished ? tracker.why() : why + " at progress " + std::to_string(tracker.progress());
+  if (finished) {
+    result.why = tracker.why();
+  } else {
+    char text[160];
+    std::snprintf(text, sizeof text, " at progress %.3f (controller mode %d, trajectory %lld)",
+                  tracker.progress(), status_ ? status_->mode : -1,
+                  static_cast<long long>(status_ ? status_->trajectory_id : 0));
+    result.why = why + text;
+  }
   return result;
 }
 

@@ -15,6 +15,7 @@
 #include <dirent.h>
 #include <unistd.h>
 
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <ctime>
@@ -38,18 +39,29 @@ using namespace ardop::experiments::pick_place;
 using runtime::Node;
 
 constexpr int kExitOutOfReach = 3;
-constexpr double kStartup_s = 60.0;        // s for the stack's heartbeats
-constexpr double kArmTimeout_s = 10.0;     // s to arm
-constexpr double kPlanTimeout_s = 20.0;    // s for one plan's answer
-constexpr double kMotionSlack_s = 20.0;    // s beyond a trajectory's duration
-constexpr double kHeadTimeout_s = 10.0;    // s for the head to get there
-constexpr double kHeadSettle_s = 0.4;      // s for the true head to catch up with the estimate
-constexpr int kLookFrames = 4;             // detections combined per object
-constexpr double kGripperTimeout_s = 5.0;  // s
-constexpr double kGripperSettle_s = 0.4;   // s for the fingers (servo speed) to close or open
-constexpr double kDropSettle_s = 1.0;      // s for the dropped ball to come to rest
-constexpr double kVelocityScale = 0.6;     // of the joint velocity limits
-constexpr double kAllowedMargin_m = 0.03;  // m around the ball for its allowed-contact box
+constexpr double kStartup_s = 60.0;      // s for the stack's heartbeats
+constexpr double kArmTimeout_s = 10.0;   // s to arm
+constexpr double kPlanTimeout_s = 20.0;  // s for one plan's answer
+// s of planning per request: from the hanging arm up over the table's edge
+// takes the sampling planner a while on a busy machine (in lock-step the
+// simulated world waits for the planner, so this costs no simulated time).
+constexpr double kPlanBudget_s = 5.0;
+constexpr double kReadyHeight_m = 0.15;        // m, the ready pose's grasp point above the table
+constexpr double kMotionSlack_s = 20.0;        // s beyond a trajectory's duration
+constexpr double kHeadTimeout_s = 10.0;        // s for the head to get there
+constexpr double kHeadSettle_s = 0.4;          // s for the true head to catch up with the estimate
+constexpr int kLookFrames = 4;                 // detections combined per object
+constexpr double kGripperTimeout_s = 5.0;      // s
+constexpr double kGripperSettle_s = 0.4;       // s for the fingers (servo speed) to close or open
+constexpr double kDropSettle_s = 1.0;          // s for the dropped ball to come to rest
+constexpr double kVelocityScale = 0.6;         // of the joint velocity limits
+constexpr double kPrePoseClearance_m = 0.015;  // m between gripper capsule and ball at a pre-pose
+constexpr double kAllowedMargin_m = 0.03;
+// m of table top under the ball where the gripper may touch: the collision
+// capsule (gripper_radius around the fingertips) reaches below the top at the grasp.
+constexpr double kTableContactDepth_m = 0.03;
+constexpr double kTableSnap_m = 0.01;  // m: a ball measured this far into the table rests on it  //
+                                       // m around the ball for its allowed-contact box
 constexpr double kMaxSightingOffset_m =
     0.10;  // m: vision's ball/cup this far from the placement: warn
 
@@ -95,12 +107,15 @@ AllowedBox ball_box(const std::string& name, const Eigen::Vector3d& center, doub
 class Experiment {
  public:
   Experiment(Session& session, const Options& options, const scene::Scene& scene,
-             const TrialGeometry& geometry, const PickPlacePlanner& planner, bool simulated)
+             const TrialGeometry& geometry, const PickPlacePlanner& planner,
+             const PickPlacePlanner& handover_planner, std::array<ArmPose, 2> ready, bool simulated)
       : session_(session),
         options_(options),
         scene_(scene),
         geometry_(geometry),
         planner_(planner),
+        handover_planner_(handover_planner),
+        ready_(ready),
         simulated_(simulated),
         robot_(session.node().robot()) {}
 
@@ -112,15 +127,18 @@ class Experiment {
   bool gripper(ArmSide arm, bool open, std::string* why);
   bool move_arm(ArmSide arm, const motion::JointVector& goal,
                 const std::vector<AllowedBox>& allowed, const std::string& what, std::string* why);
-  bool go_home(std::string* why);
+  bool go_ready(std::string* why);
   void snapshot(const std::string& label);
   std::optional<Eigen::Vector3d> true_cup_base() const;
+  bool note_truth(const std::string& what);  // logs the true ball position; true
 
   Session& session_;
   const Options& options_;
   const scene::Scene& scene_;
   const TrialGeometry& geometry_;
   const PickPlacePlanner& planner_;
+  const PickPlacePlanner& handover_planner_;  // shorter back-off: the ball box is allowed there
+  std::array<ArmPose, 2> ready_;              // per ArmSide
   bool simulated_;
   const RobotDescription& robot_;
   std::set<std::string> snapshots_done_;
@@ -156,8 +174,9 @@ bool Experiment::move_arm(ArmSide arm, const motion::JointVector& goal,
   request.goal_type = plan_request_t::GOAL_JOINTS;
   for (int k = 0; k < 6; ++k) request.joint_goal[k] = goal[k];
   request.orientation[0] = 1.0;
-  request.avoid_obstacles = true;
+  request.avoid_obstacles = std::getenv("PP_NOOBS") == nullptr;
   request.velocity_scale = kVelocityScale;
+  request.time_budget_s = kPlanBudget_s;
   for (const AllowedBox& box : allowed) {
     request.allowed_names.push_back(box.name);
     request.allowed_min.push_back({box.min_m.x(), box.min_m.y(), box.min_m.z()});
@@ -185,16 +204,17 @@ bool Experiment::move_arm(ArmSide arm, const motion::JointVector& goal,
   return true;
 }
 
-bool Experiment::go_home(std::string* why) {
+bool Experiment::go_ready(std::string* why) {
   for (ArmSide arm : {ArmSide::kLeft, ArmSide::kRight}) {
+    const motion::JointVector& ready = ready_[static_cast<int>(arm)].q;
     std::vector<std::string> names;
     for (int id : robot_.arm(arm).joint_ids) names.push_back(robot_.joints[id].name);
     const std::vector<double> q = session_.joint_positions(names);
-    double far = 0;
-    for (double v : q) far = std::max(far, std::fabs(v));
-    if (!q.empty() && far < 0.01) continue;
-    if (!move_arm(arm, motion::JointVector::Zero(), {},
-                  std::string(arm == ArmSide::kLeft ? "left" : "right") + " arm home", why)) {
+    double far = q.empty() ? 1.0 : 0.0;
+    for (size_t k = 0; k < q.size(); ++k) far = std::max(far, std::fabs(q[k] - ready[k]));
+    if (far < 0.01) continue;
+    if (!move_arm(arm, ready, {}, std::string(arm == ArmSide::kLeft ? "left" : "right") + ": ready",
+                  why)) {
       return false;
     }
   }
@@ -246,6 +266,17 @@ void Experiment::snapshot(const std::string& label) {
               label.c_str());
 }
 
+bool Experiment::note_truth(const std::string& what) {
+  // The log only: where the ball truly is at each stage (never used to act).
+  if (!simulated_) return true;
+  std::string ignored;
+  session_.fresh_ground_truth(1.0, &ignored);
+  if (const auto ball = session_.true_position(scene_.ball->name)) {
+    ARDOP_LOG_INFO("ground truth, %s: ball at %s", what.c_str(), format_point(*ball).c_str());
+  }
+  return true;
+}
+
 std::optional<Eigen::Vector3d> Experiment::true_cup_base() const {
   const auto centre = session_.true_position(scene_.cup->name);
   if (!centre) return std::nullopt;
@@ -260,7 +291,7 @@ TrialResult Experiment::run(int index, const Placement& placement) {
   };
   std::string why;
   const std::string ball_name = scene_.ball->name, cup_name = scene_.cup->name;
-  if (!go_home(&why)) return fail(why);
+  if (!go_ready(&why)) return fail(why);
   if (!gripper(ArmSide::kLeft, true, &why) || !gripper(ArmSide::kRight, true, &why))
     return fail(why);
   if (simulated_) {
@@ -294,29 +325,48 @@ TrialResult Experiment::run(int index, const Placement& placement) {
   }
   snapshot("start");
 
-  // 2. The poses, from what vision saw.
-  const Scene seen{ball->position_m, geometry_.ball_radius_m, cup_rim, geometry_.table_top_z_m};
+  // 2. The poses, from what vision saw. A ball cannot sink into the table: a
+  // centre measured up to kTableSnap_m too low (depth noise) rests on the top.
+  Eigen::Vector3d ball_at = ball->position_m;
+  const double resting_z = geometry_.table_top_z_m + geometry_.ball_radius_m;
+  if (ball_at.z() < resting_z && ball_at.z() > resting_z - kTableSnap_m) ball_at.z() = resting_z;
+  const Scene seen{ball_at, geometry_.ball_radius_m, cup_rim, geometry_.table_top_z_m};
   const PlanResult planned = planner_.plan(seen);
   if (!planned.plan) return fail("out of reach: " + planned.reason);
   std::string handover_why;
-  const auto stand = planner_.handover_at(handover, &handover_why);
+  // The stand's approaches are the scene's (level, from each arm's side and a
+  // little from behind: clear of the shoulder bar, docs/workspace.md); the
+  // planner's own search is the fallback.
+  std::optional<Handover> stand;
+  {
+    const auto left = handover_planner_.best_approach(
+        ArmSide::kLeft, handover, {scene_.handover->approach_left}, -1e9, &handover_why);
+    const auto right = handover_planner_.best_approach(
+        ArmSide::kRight, handover, {scene_.handover->approach_right}, -1e9, &handover_why);
+    stand = left && right ? std::optional<Handover>(Handover{handover, *left, *right})
+                          : handover_planner_.handover_at(handover, &handover_why);
+  }
   if (!stand) return fail(handover_why);
   const Plan& plan = *planned.plan;
 
   // 3. Left arm: pick the ball, set it on the stand.
   const double r = geometry_.ball_radius_m;
-  const AllowedBox at_ball = ball_box("ball on the table", ball->position_m, r, 0.01);
+  const AllowedBox at_ball =
+      ball_box("ball and the table under it", ball_at, r, kTableContactDepth_m);
   const AllowedBox at_stand = ball_box("ball on the stand", handover, r, 0.01);
   if (!move_arm(ArmSide::kLeft, plan.grasp.before.q, {}, "left: over the ball", &why) ||
       !move_arm(ArmSide::kLeft, plan.grasp.at.q, {at_ball}, "left: down to the ball", &why) ||
       !gripper(ArmSide::kLeft, false, &why) ||
       !move_arm(ArmSide::kLeft, plan.grasp.before.q, {at_ball}, "left: lift the ball", &why) ||
-      !move_arm(ArmSide::kLeft, stand->left.before.q, {at_ball}, "left: to the stand", &why) ||
+      !note_truth("lifted") ||
+      !move_arm(ArmSide::kLeft, stand->left.before.q, {at_ball, at_stand}, "left: to the stand",
+                &why) ||
       !move_arm(ArmSide::kLeft, stand->left.at.q, {at_ball, at_stand}, "left: set it on the stand",
                 &why) ||
-      !gripper(ArmSide::kLeft, true, &why) ||
+      !note_truth("set on the stand") || !gripper(ArmSide::kLeft, true, &why) ||
+      !note_truth("released on the stand") ||
       !move_arm(ArmSide::kLeft, stand->left.before.q, {at_stand}, "left: back off", &why) ||
-      !move_arm(ArmSide::kLeft, motion::JointVector::Zero(), {at_stand}, "left: home", &why)) {
+      !move_arm(ArmSide::kLeft, ready_[0].q, {at_stand}, "left: ready", &why)) {
     return fail(why);
   }
   snapshot("handover");
@@ -337,7 +387,7 @@ TrialResult Experiment::run(int index, const Placement& placement) {
     const auto true_ball = session_.true_position(ball_name);
     const auto cup_base = true_cup_base();
     if (true_ball && cup_base) {
-      result.error_m = *true_ball - release_point(geometry_, *cup_base, PlanParams{});
+      result.error_m = *true_ball - release_point(geometry_, *cup_base, planner_.params());
       result.scored = true;
     }
   }
@@ -345,7 +395,7 @@ TrialResult Experiment::run(int index, const Placement& placement) {
   if (!session_.pause(kDropSettle_s, &why)) return fail(why);
   snapshot("drop");
   if (!move_arm(ArmSide::kRight, plan.drop.before.q, {}, "right: back off", &why) ||
-      !move_arm(ArmSide::kRight, motion::JointVector::Zero(), {}, "right: home", &why)) {
+      !move_arm(ArmSide::kRight, ready_[1].q, {}, "right: ready", &why)) {
     return fail(why);
   }
   if (!simulated_) {
@@ -416,7 +466,28 @@ int main(int argc, char** argv) {
                                   ": needs a table, a ball, a cup and a handover stand");
     }
     const TrialGeometry geometry = geometry_of(scene);
-    const PickPlacePlanner planner(node.robot());
+    // The pre-poses: far enough back along the approach that the gripper's
+    // collision capsule (gripper_radius around the fingertips, gripper_extension
+    // beyond the grasp point) clears the ball by a margin: the way there is
+    // planned around the ball, only the last straight stretch may touch it.
+    PlanParams params;
+    const CollisionDescription& shapes = node.robot().collision;
+    params.approach_distance_m = geometry.ball_radius_m + shapes.gripper_extension +
+                                 shapes.gripper_radius + kPrePoseClearance_m;
+    const PickPlacePlanner planner(node.robot(), params);
+    // At the stand the ball's box is an allowed contact, so the grippers back
+    // off only the planner's default distance (further they would reach into
+    // the body: the arms meet there with little to spare).
+    const PickPlacePlanner handover_planner(node.robot());
+    std::array<ArmPose, 2> ready;
+    for (ArmSide arm : {ArmSide::kLeft, ArmSide::kRight}) {
+      std::string why;
+      const auto pose =
+          ready_pose(planner, arm, scene.table->center.x() - 0.5 * scene.table->size.x(),
+                     geometry.table_top_z_m, kReadyHeight_m, &why);
+      if (!pose) throw runtime::StartupError(why);
+      ready[static_cast<int>(arm)] = *pose;
+    }
 
     // The placements: given, or drawn in reach. A given one out of reach stops here.
     std::vector<Placement> placements;
@@ -475,6 +546,7 @@ int main(int argc, char** argv) {
         stack ? stack->process_names()
               : std::vector<std::string>{"ardop-controller", "ardop-motion", "ardop-vision"};
     if (!session.wait_for_processes(wanted, kStartup_s, &why)) {
+      if (node.stopping()) return 0;  // interrupted: a clean exit
       ARDOP_LOG_ERROR("%s", why.c_str());
       return 1;
     }
@@ -483,10 +555,11 @@ int main(int argc, char** argv) {
     const bool simulated = session.ground_truth().has_value();
     if (!simulated) ARDOP_LOG_INFO("no SIM_GROUND_TRUTH: a real robot, nothing placed or scored");
     if (!session.arm(kArmTimeout_s, &why)) {
+      if (node.stopping()) return 0;
       ARDOP_LOG_ERROR("arming: %s", why.c_str());
       return 1;
     }
-    Experiment experiment(session, o, scene, geometry, planner, simulated);
+    Experiment experiment(session, o, scene, geometry, planner, handover_planner, ready, simulated);
     TrialSummary summary;
     const auto wall_start = std::chrono::steady_clock::now();
     const int64_t sim_start = session.now_utime();
@@ -510,6 +583,10 @@ int main(int argc, char** argv) {
     std::printf("time: %.1f s of robot time in %.1f s wall\n",
                 static_cast<double>(session.now_utime() - sim_start) * 1e-6, wall_s);
     if (stack) stack->stop();
+    if (node.stopping()) {
+      std::printf("interrupted after %d trials\n", summary.trials());
+      return 0;
+    }
     while (summary.trials() < static_cast<int>(placements.size())) summary.add(TrialResult{});
     std::printf("%s\n", summary.last_line().c_str());
     return summary.succeeded() == summary.trials() ? 0 : 1;

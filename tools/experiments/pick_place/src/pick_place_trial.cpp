@@ -119,6 +119,23 @@ std::string trial_line(int index, const TrialResult& r) {
   return buffer;
 }
 
+std::optional<ArmPose> ready_pose(const PickPlacePlanner& planner, ArmSide arm, double edge_x,
+                                  double table_top_z, double height, std::string* why) {
+  const double side = arm == ArmSide::kLeft ? 1.0 : -1.0;
+  for (double dx = 0.0; dx <= 0.10 + 1e-9; dx += 0.02) {
+    for (double y : {0.30, 0.26, 0.34, 0.22}) {
+      const Eigen::Vector3d point(edge_x + dx, side * y, table_top_z + height);
+      std::string ignored;
+      const auto a =
+          planner.best_approach(arm, point, planner.downward_approaches(), table_top_z, &ignored);
+      if (a) return a->at;
+    }
+  }
+  *why = std::string("no ready pose over the table's edge for the ") +
+         (arm == ArmSide::kLeft ? "left" : "right") + " arm";
+  return std::nullopt;
+}
+
 HeadAim aim_head(const RobotDescription& robot, const Eigen::Vector3d& target) {
   const motion::HeadKinematics head(robot);
   const auto& limits = head.limits();

@@ -99,6 +99,7 @@ class PickPlacePlanner {
   // m, distance from the arm's shoulder (the S1 axis origin at q = 0) to a point.
   double distance_from_shoulder(ArmSide arm, const Eigen::Vector3d& point_m) const;
   double arm_reach_m() const { return reach_m_; }  // L1 + L2 + l_eef
+  const PlanParams& params() const { return params_; }
 
  private:
   std::optional<ArmPose> reach(ArmSide arm, const Eigen::Vector3d& position_m,

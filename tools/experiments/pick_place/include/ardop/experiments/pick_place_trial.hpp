@@ -97,6 +97,17 @@ class TrialSummary {
 // "trial 3: ok, e_x=0.12 e_y=-0.05 e_z=0.30 cm" or "trial 3: FAILED (why)".
 std::string trial_line(int index, const TrialResult& result);
 
+// The arm's ready pose: the gripper pointing down over the table's near edge,
+// ready_height_m above its top, on the arm's side. Hanging at rest (q = 0)
+// the hand is below the table top and behind its edge; every trial's way to
+// the objects starts and ends here, so the planner only has to find the way
+// from rest up past the edge once per trial, with the rest over the table.
+// Searched along x from the edge out over the table and over y; empty and
+// *why if nothing there is reached.
+std::optional<ArmPose> ready_pose(const PickPlacePlanner& planner, ArmSide arm,
+                                  double table_near_edge_x_m, double table_top_z_m,
+                                  double ready_height_m, std::string* why);
+
 // Pan and tilt (rad, within the head's limits) that point the camera's
 // optical axis closest to `target_m` (base frame); searched on a grid refined
 // twice, to ~0.1 degree.
