@@ -54,12 +54,13 @@ constexpr int kLookFrames = 4;                 // detections combined per object
 constexpr double kGripperTimeout_s = 5.0;      // s
 constexpr double kGripperSettle_s = 0.4;       // s for the fingers (servo speed) to close or open
 constexpr double kDropSettle_s = 1.0;          // s for the dropped ball to come to rest
-constexpr double kVelocityScale = 0.6;         // of the joint velocity limits
+constexpr double kVelocityScale = 1.0;         // of the joint velocity limits
 constexpr double kPrePoseClearance_m = 0.015;  // m between gripper capsule and ball at a pre-pose
 constexpr double kAllowedMargin_m = 0.03;
 // m of table top under the ball where the gripper may touch: the collision
 // capsule (gripper_radius around the fingertips) reaches below the top at the grasp.
 constexpr double kTableContactDepth_m = 0.03;
+constexpr double kDropOnStand_m = 0.01;  // m the ball falls onto the stand
 constexpr double kTableSnap_m = 0.01;  // m: a ball measured this far into the table rests on it  //
                                        // m around the ball for its allowed-contact box
 constexpr double kMaxSightingOffset_m =
@@ -337,14 +338,34 @@ TrialResult Experiment::run(int index, const Placement& placement) {
   // The stand's approaches are the scene's (level, from each arm's side and a
   // little from behind: clear of the shoulder bar, docs/workspace.md); the
   // planner's own search is the fallback.
+  // The left arm lets go of the ball kDropOnStand_m above its resting point, so
+  // the ball's bottom clears the stand's edge on the way in; both arms close
+  // their fingers horizontally there (a finger below the ball would hit the stand).
   std::optional<Handover> stand;
   {
-    const auto left = handover_planner_.best_approach(
-        ArmSide::kLeft, handover, {scene_.handover->approach_left}, -1e9, &handover_why);
-    const auto right = handover_planner_.best_approach(
+    const Eigen::Vector3d release = handover + Eigen::Vector3d(0, 0, kDropOnStand_m);
+    auto left = handover_planner_.best_approach(
+        ArmSide::kLeft, release, {scene_.handover->approach_left}, -1e9, &handover_why);
+    auto right = handover_planner_.best_approach(
         ArmSide::kRight, handover, {scene_.handover->approach_right}, -1e9, &handover_why);
-    stand = left && right ? std::optional<Handover>(Handover{handover, *left, *right})
-                          : handover_planner_.handover_at(handover, &handover_why);
+    if (!left || !right) {
+      stand = handover_planner_.handover_at(handover, &handover_why);
+      if (stand) {
+        left = stand->left;
+        right = stand->right;
+      }
+    }
+    if (left && right) {
+      for (Approach* a : {&*left, &*right}) {
+        const motion::ArmKinematics kinematics(robot_, a->at.arm);
+        const auto at = level_fingers(kinematics, a->at.q);
+        const auto before = level_fingers(kinematics, a->before.q);
+        if (!at || !before) return fail("handover: no level roll of the gripper within its limits");
+        a->at.q = *at;
+        a->before.q = *before;
+      }
+      stand = Handover{handover, *left, *right};
+    }
   }
   if (!stand) return fail(handover_why);
   const Plan& plan = *planned.plan;
@@ -353,7 +374,8 @@ TrialResult Experiment::run(int index, const Placement& placement) {
   const double r = geometry_.ball_radius_m;
   const AllowedBox at_ball =
       ball_box("ball and the table under it", ball_at, r, kTableContactDepth_m);
-  const AllowedBox at_stand = ball_box("ball on the stand", handover, r, 0.01);
+  const AllowedBox at_stand =
+      ball_box("ball and the stand top under it", handover, r, kTableContactDepth_m);
   if (!move_arm(ArmSide::kLeft, plan.grasp.before.q, {}, "left: over the ball", &why) ||
       !move_arm(ArmSide::kLeft, plan.grasp.at.q, {at_ball}, "left: down to the ball", &why) ||
       !gripper(ArmSide::kLeft, false, &why) ||
@@ -474,6 +496,10 @@ int main(int argc, char** argv) {
     const CollisionDescription& shapes = node.robot().collision;
     params.approach_distance_m = geometry.ball_radius_m + shapes.gripper_extension +
                                  shapes.gripper_radius + kPrePoseClearance_m;
+    // Released over the cup where the gripper's capsule clears the rim: the
+    // ball falls the rest (the rim funnels it in from up to a radius off).
+    params.drop_clearance_m = shapes.gripper_extension + shapes.gripper_radius -
+                              geometry.ball_radius_m + kPrePoseClearance_m;
     const PickPlacePlanner planner(node.robot(), params);
     // At the stand the ball's box is an allowed contact, so the grippers back
     // off only the planner's default distance (further they would reach into

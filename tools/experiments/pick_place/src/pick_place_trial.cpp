@@ -10,6 +10,8 @@
 
 namespace ardop::experiments::pick_place {
 
+using motion::JointVector;
+
 std::optional<Eigen::Vector3d> parse_point(const std::string& text, std::string* why) {
   double v[3] = {0, 0, 0};
   int count = 0;
@@ -134,6 +136,29 @@ std::optional<ArmPose> ready_pose(const PickPlacePlanner& planner, ArmSide arm, 
   *why = std::string("no ready pose over the table's edge for the ") +
          (arm == ArmSide::kLeft ? "left" : "right") + " arm";
   return std::nullopt;
+}
+
+std::optional<motion::JointVector> level_fingers(const motion::ArmKinematics& arm,
+                                                 const motion::JointVector& q) {
+  constexpr double kPi = 3.14159265358979323846;
+  auto finger_axis_z = [&](double roll) {
+    motion::JointVector r = q;
+    r[5] += roll;
+    return arm.forward(r).linear().col(1).z();
+  };
+  // y6.z as a function of the added roll: a cos(roll) + b sin(roll).
+  const double a = finger_axis_z(0.0), b = finger_axis_z(kPi / 2);
+  const double root = std::atan2(-a, b);
+  const JointVector lo = arm.lower_limits(), hi = arm.upper_limits();
+  std::optional<motion::JointVector> best;
+  for (double roll : {root, root + kPi, root - kPi}) {
+    motion::JointVector r = q;
+    r[5] = q[5] + roll;
+    if (r[5] < lo[5] || r[5] > hi[5]) continue;
+    if (std::fabs(arm.forward(r).linear().col(1).z()) > 1e-6) continue;
+    if (!best || std::fabs(r[5] - q[5]) < std::fabs((*best)[5] - q[5])) best = r;
+  }
+  return best;
 }
 
 HeadAim aim_head(const RobotDescription& robot, const Eigen::Vector3d& target) {

@@ -108,6 +108,14 @@ std::optional<ArmPose> ready_pose(const PickPlacePlanner& planner, ArmSide arm,
                                   double table_near_edge_x_m, double table_top_z_m,
                                   double ready_height_m, std::string* why);
 
+// q with its roll (the last joint, about the approach axis: the position and
+// approach stay) turned so that the fingers close horizontally (frame 6's y
+// axis level): at the handover stand a finger below the ball would hit the
+// stand. The level roll within the joint's limits closest to q's; empty if
+// neither of the two is within them.
+std::optional<motion::JointVector> level_fingers(const motion::ArmKinematics& arm,
+                                                 const motion::JointVector& q);
+
 // Pan and tilt (rad, within the head's limits) that point the camera's
 // optical axis closest to `target_m` (base frame); searched on a grid refined
 // twice, to ~0.1 degree.
