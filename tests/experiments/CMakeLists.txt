@@ -20,3 +20,9 @@ if(TARGET ardop-sim AND TARGET ardop-controller AND TARGET ardop-motion)
     COMMAND ${CMAKE_SOURCE_DIR}/tools/netns-run ${CMAKE_BINARY_DIR}/tests/loop_test --sim --fast
             --config ${ARDOP_ROBOT_DESCRIPTION})
 endif()
+
+# ardop-pick-place in lock-step simulation: a random placement and one out of reach.
+if(TARGET ardop-pick-place AND TARGET ardop-vision)
+  ardop_script_test(test_pick_place_sim LABEL experiments TIMEOUT 900
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_pick_place_sim.sh)
+endif()
