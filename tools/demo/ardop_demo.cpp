@@ -1,9 +1,8 @@
-// ardop-demo: the showcase task of `make demo`. It walks the paper's
-// workspace-aware manipulation experiment (section 3.2: the left arm picks a
-// ball, hands it over, the right arm takes it to a cup) as a chain of planning
-// requests to ardop-motion over the bus, each starting where the previous one
-// ended, and prints what every step achieved. It exits 0 only if every step
-// was planned. The scene (ball, cup, handover point) comes from a scene file.
+// ardop-demo: a planning-only walk-through (`make demo` runs ardop-pick-place). It walks the
+// paper's workspace-aware manipulation experiment (section 3.2: the left arm picks a ball, hands it
+// over, the right arm takes it to a cup) as a chain of planning requests to ardop-motion over the
+// bus, each starting where the previous one ended, and prints what every step achieved. It exits 0
+// only if every step was planned. The scene (ball, cup, handover point) comes from a scene file.
 #include <array>
 #include <cstdio>
 #include <optional>

@@ -595,6 +595,7 @@ int main(int argc, char** argv) {
                   format_point(p.cup_base_m).c_str());
       std::fflush(stdout);
       const TrialResult result = experiment.run(static_cast<int>(i + 1), p);
+      if (node.stopping()) break;  // an interrupted trial is not counted
       summary.add(result);
       std::printf("%s\n", trial_line(static_cast<int>(i + 1), result).c_str());
       std::fflush(stdout);
@@ -610,7 +611,9 @@ int main(int argc, char** argv) {
                 static_cast<double>(session.now_utime() - sim_start) * 1e-6, wall_s);
     if (stack) stack->stop();
     if (node.stopping()) {
-      std::printf("interrupted after %d trials\n", summary.trials());
+      // SIGINT/SIGTERM: a clean exit, with the summary of the trials completed.
+      std::printf("interrupted after %d of %zu trials\n%s\n", summary.trials(), placements.size(),
+                  summary.last_line().c_str());
       return 0;
     }
     while (summary.trials() < static_cast<int>(placements.size())) summary.add(TrialResult{});
