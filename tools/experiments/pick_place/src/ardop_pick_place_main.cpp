@@ -56,15 +56,17 @@ constexpr double kGripperSettle_s = 0.4;       // s for the fingers (servo speed
 constexpr double kDropSettle_s = 1.0;          // s for the dropped ball to come to rest
 constexpr double kVelocityScale = 1.0;         // of the joint velocity limits
 constexpr double kPrePoseClearance_m = 0.015;  // m between gripper capsule and ball at a pre-pose
+// m around the ball for its allowed-contact box
 constexpr double kAllowedMargin_m = 0.03;
 // m of table top under the ball where the gripper may touch: the collision
 // capsule (gripper_radius around the fingertips) reaches below the top at the grasp.
 constexpr double kTableContactDepth_m = 0.03;
-constexpr double kDropOnStand_m = 0.01;  // m the ball falls onto the stand
-constexpr double kTableSnap_m = 0.01;  // m: a ball measured this far into the table rests on it  //
-                                       // m around the ball for its allowed-contact box
-constexpr double kMaxSightingOffset_m =
-    0.10;  // m: vision's ball/cup this far from the placement: warn
+// m the ball falls onto the stand
+constexpr double kDropOnStand_m = 0.01;
+// m: a ball or a cup rim measured this near its height on the table rests on the table
+constexpr double kTableSnap_m = 0.02;
+// m: vision's ball this far from where it was placed is worth a warning
+constexpr double kMaxSightingOffset_m = 0.10;
 
 struct Options {
   bool sim = false, fast = false;
@@ -314,7 +316,12 @@ TrialResult Experiment::run(int index, const Placement& placement) {
   if (!look_at(handover, &why)) return fail(why);
   // The map of the middle (the stand) before the arms move there.
   if (!session_.pause(3.0 / options_.camera_rate_hz, &why)) return fail(why);
-  const Eigen::Vector3d cup_rim = cup->position_m;
+  // The cup stands on the table and its height is known (the scene's, as its
+  // radius is vision's): its rim is there; vision gives where on the table. A
+  // rim measured more than kTableSnap_m off that height is taken as measured.
+  Eigen::Vector3d cup_rim = cup->position_m;
+  const double rim_z = geometry_.table_top_z_m + geometry_.cup_height_m;
+  if (std::fabs(cup_rim.z() - rim_z) <= kTableSnap_m) cup_rim.z() = rim_z;
   std::printf("trial %d: vision: ball at %s (%d frames, spread %.1f mm), cup rim at %s\n", index,
               format_point(ball->position_m).c_str(), ball->count, ball->spread_m * 1e3,
               format_point(cup_rim).c_str());
