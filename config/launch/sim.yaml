@@ -8,7 +8,8 @@ description: Simulator, controller, vision and motion, recorded into logs/.
 processes:
   - name: sim
     binary: ardop-sim
-    args: [--pty-link, "${run_dir}/servo.pty"]
+    # The pick-and-place scene (section 3.2), so ardop-pick-place runs against this stack.
+    args: [--pty-link, "${run_dir}/servo.pty", --scene, "${source_dir}/config/scenes/pick_and_place.yaml"]
     restart: never          # the world: without it nothing else means anything
     ready: "file:${run_dir}/servo.pty"
   - name: controller

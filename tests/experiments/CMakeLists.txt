@@ -6,6 +6,8 @@ if(TARGET ardop-arm-design)
 endif()
 ardop_gtest(test_tictactoe LABEL experiments SOURCES test_tictactoe.cpp LIBS ardop_tictactoe)
 ardop_gtest(test_pick_place LABEL experiments SOURCES test_pick_place.cpp LIBS ardop_pick_place ardop_scene)
+ardop_gtest(test_pick_place_trial LABEL experiments SOURCES test_pick_place_trial.cpp
+  LIBS ardop_pick_place ardop_scene)
 
 # The experiments' shared library: its pure logic, and the closed loop end to
 # end (motion -> controller -> simulator in lock-step, on an isolated bus).
