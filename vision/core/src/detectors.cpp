@@ -3,6 +3,7 @@
 
 #include <Eigen/Eigenvalues>
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <opencv2/imgproc.hpp>
 
@@ -34,6 +35,55 @@ Eigen::Vector3d fit_sphere(const std::vector<Eigen::Vector3d>& points, double ra
     const Eigen::Vector3d step = JtJ.ldlt().solve(-Jtr);
     c += step;
     if (step.norm() < 1e-7) break;
+  }
+  return c;
+}
+
+// Centre (x, y) of a cup's rim of known outer radius from the points of its
+// top band. The camera sees only part of a cup from above at an angle, so
+// the mean of the band's points leans towards the part seen (9 mm for a cup
+// 24 cm in front of the robot). Around the current centre, the farthest point
+// in each 10-degree sector lies on the outer edge (for a hollow rim and for a
+// solid top alike); a circle of the known radius is fitted to those
+// (Gauss-Newton), twice, starting from the mean.
+Eigen::Vector2d fit_rim_xy(const std::vector<Eigen::Vector3d>& points, double radius) {
+  constexpr int kSectors = 36;
+  constexpr double kPi = 3.14159265358979323846;
+  Eigen::Vector2d c = mean(points).head<2>();
+  for (int round = 0; round < 2; ++round) {
+    std::array<int, kSectors> farthest;
+    farthest.fill(-1);
+    std::array<double, kSectors> distance{};
+    for (size_t i = 0; i < points.size(); ++i) {
+      const Eigen::Vector2d d = points[i].head<2>() - c;
+      const int k =
+          std::clamp(static_cast<int>((std::atan2(d.y(), d.x()) + kPi) / (2 * kPi) * kSectors), 0,
+                     kSectors - 1);
+      if (farthest[k] < 0 || d.norm() > distance[k]) {
+        farthest[k] = static_cast<int>(i);
+        distance[k] = d.norm();
+      }
+    }
+    std::vector<Eigen::Vector2d> edge;
+    for (int k : farthest)
+      if (k >= 0) edge.push_back(points[k].head<2>());
+    if (edge.size() < 3) return c;  // too little of the rim: keep the mean
+    for (int iteration = 0; iteration < 20; ++iteration) {
+      Eigen::Matrix2d JtJ = Eigen::Matrix2d::Zero();
+      Eigen::Vector2d Jtr = Eigen::Vector2d::Zero();
+      for (const Eigen::Vector2d& p : edge) {
+        const Eigen::Vector2d d = c - p;
+        const double n = d.norm();
+        if (n < 1e-9) continue;
+        const Eigen::Vector2d J = d / n;
+        JtJ += J * J.transpose();
+        Jtr += J * (n - radius);
+      }
+      if (std::fabs(JtJ.determinant()) < 1e-12) break;
+      const Eigen::Vector2d step = JtJ.ldlt().solve(-Jtr);
+      c += step;
+      if (step.norm() < 1e-7) break;
+    }
   }
   return c;
 }
@@ -231,6 +281,7 @@ void Detector::detect(const cv::Mat& rgb, const DepthView& depth,
     for (const auto& p : b.points)
       if (p.z() > top - 0.005) rim.push_back(p);
     d.position = mean(rim);
+    d.position.head<2>() = fit_rim_xy(rim, config_.cup_radius_m);
     d.position.z() = top;
     d.covariance = covariance(b, base_from_optical, std::sqrt(rim.size()));
     d.size = Eigen::Vector3d(2 * config_.cup_radius_m, 2 * config_.cup_radius_m, 0);

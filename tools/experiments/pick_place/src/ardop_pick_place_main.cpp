@@ -202,8 +202,9 @@ bool Experiment::move_arm(ArmSide arm, const motion::JointVector& goal,
     *why = what + ": " + to_string(run.state) + (run.why.empty() ? "" : ": " + run.why);
     return false;
   }
-  ARDOP_LOG_INFO("%s: done in %.2f s (planned %.2f s)", what.c_str(), run.duration_s,
-                 answer->duration_s);
+  ARDOP_LOG_INFO("%s: done in %.2f s (planned %.2f s: %d points, %.2f rad, planning %.0f ms)",
+                 what.c_str(), run.duration_s, answer->duration_s, answer->trajectory.num_points,
+                 answer->path_length_rad, answer->planning_time_s * 1e3);
   return true;
 }
 
