@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Every ARDOP process (build/bin/ardop-*, but the offline tools ardop-ik,
-# ardop-arm-design and ardop-workspace, and ardop-replay, a test driver that needs a log and a
+# ardop-arm-design, ardop-workspace and ardop-calibrate-camera, and ardop-replay, a test driver that needs a log and a
 # process under test: tests/replay_tool) keeps
 # the process conventions: --help, a clear error for a bad option, a missing
 # description and a missing multicast route, a heartbeat on the bus, and a
@@ -18,7 +18,7 @@ fail() { echo "FAIL: $*"; failures=$((failures + 1)); }
 processes=()
 for binary in "$build"/bin/ardop-* "$probe"; do
   [ -x "$binary" ] || continue
-  case $(basename "$binary") in ardop-ik | ardop-arm-design | ardop-workspace | ardop-replay) continue ;; esac
+  case $(basename "$binary") in ardop-ik | ardop-arm-design | ardop-workspace | ardop-replay | ardop-calibrate-camera) continue ;; esac
   processes+=("$binary")
 done
 echo "processes: ${processes[*]##*/}"

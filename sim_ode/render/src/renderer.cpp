@@ -1,5 +1,7 @@
 // Ray caster of the simulated Kinect. Rays are d = ((u - cx)/fx, (v - cy)/fy, 1)
-// in the optical frame, so the ray parameter t of a hit is its depth z.
+// in the optical frame, so the ray parameter t of a hit is its depth z. Boxes
+// may carry a chessboard (RenderPrimitive::checker_*), drawn anti-aliased for
+// the camera calibration tests (tools/calibrate).
 #include "ardop/sim/renderer.hpp"
 
 #include <algorithm>
@@ -202,6 +204,36 @@ inline bool hit_box(const Eigen::Vector3d& o, const Eigen::Vector3d& d, const Ei
   return true;
 }
 
+// Albedo of a box's chessboard face at the pixel whose centre ray is d and
+// hits the face at t: the fraction of 4 x 4 sub-pixel rays on light squares
+// (dark squares reflect kCheckerDarkAlbedo), so that square edges are
+// anti-aliased and corners can be found to a fraction of a pixel.
+constexpr double kCheckerDarkAlbedo = 0.08;
+double checker_albedo(const ScanArea& a, const RenderPrimitive& p, const Eigen::Vector3d& d,
+                      double t) {
+  constexpr int kSub = 4;
+  const double face_z = a.o.z() + t * d.z();
+  const double half_cols = 0.5 * p.checker_cols, half_rows = 0.5 * p.checker_rows;
+  int dark = 0, samples = 0;
+  for (int sv = 0; sv < kSub; ++sv) {
+    for (int su = 0; su < kSub; ++su) {
+      const Eigen::Vector3d ds =
+          d + ((su + 0.5) / kSub - 0.5) * a.du + ((sv + 0.5) / kSub - 0.5) * a.dv;
+      if (std::fabs(ds.z()) < 1e-12) continue;
+      const Eigen::Vector3d q = a.o + ((face_z - a.o.z()) / ds.z()) * ds;
+      const double i = std::floor(q.x() / p.checker_square_m + half_cols);
+      const double j = std::floor(q.y() / p.checker_square_m + half_rows);
+      ++samples;
+      if (i >= 0 && i < p.checker_cols && j >= 0 && j < p.checker_rows &&
+          (static_cast<long>(i) + static_cast<long>(j)) % 2 == 0) {
+        ++dark;
+      }
+    }
+  }
+  if (samples == 0) return 1.0;
+  return 1.0 - (1.0 - kCheckerDarkAlbedo) * dark / samples;
+}
+
 // Tests every pixel of the area against one primitive and keeps the nearest hits.
 template <class Hit>
 void scan(const ScanArea& a, int width, const RenderPrimitive& p, std::vector<float>* z_m,
@@ -218,7 +250,9 @@ void scan(const ScanArea& a, int width, const RenderPrimitive& p, std::vector<fl
       const double cos_in = std::fabs(normal.dot(d)) / d.norm();
       (*cos_incidence)[i] = static_cast<float>(cos_in);
       // Headlight shading: surfaces facing the camera are brightest.
-      const double shade = 0.35 + 0.65 * cos_in;
+      double shade = 0.35 + 0.65 * cos_in;
+      if (p.checker_square_m > 0 && p.shape == ShapeKind::kBox && std::fabs(normal.z()) > 0.5)
+        shade *= checker_albedo(a, p, d, t);
       for (int k = 0; k < 3; ++k) {
         (*rgb)[3 * i + k] = static_cast<uint8_t>(std::lround(p.color_rgb[k] * shade));
       }

@@ -57,6 +57,12 @@ struct RenderPrimitive {
   Eigen::Isometry3d pose;  // base frame; cylinders and capsules run along local z
   Eigen::Vector3d size;    // sphere {r}; box {x,y,z}; cylinder/capsule {r, length}
   std::array<uint8_t, 3> color_rgb;
+  // Boxes only: a chessboard printed on both z faces (camera calibration
+  // targets, tools/calibrate): checker_cols x checker_rows squares of
+  // checker_square_m (m), centred on the face, squares with even column + row
+  // (counted from -x, -y) dark; the rest of the face keeps color_rgb. 0 = plain.
+  int checker_cols = 0, checker_rows = 0;
+  double checker_square_m = 0;
   bool camera_body = false;  // the Kinect itself: left out of the Kinect's own view
 };
 
