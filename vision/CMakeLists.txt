@@ -32,3 +32,5 @@ target_link_libraries(ardop_vision_service PUBLIC ardop_vision ardop_lcmtypes)
 add_executable(ardop-vision process/ardop_vision_main.cpp)
 target_link_libraries(ardop-vision PRIVATE ardop_vision_service ardop_runtime)
 add_subdirectory(kinect)
+# Learned detector (OpenCV DNN) and the 3D localisation of its image boxes.
+target_sources(ardop_vision PRIVATE core/src/box_localisation.cpp core/src/learned_detector.cpp)

@@ -6,6 +6,8 @@
 #include <cmath>
 #include <opencv2/imgproc.hpp>
 
+#include "ardop/vision/box_localisation.hpp"
+
 namespace ardop::vision {
 namespace {
 
@@ -155,14 +157,7 @@ Eigen::Matrix3d Detector::covariance(const Blob& blob, const Eigen::Isometry3d& 
   double z = 0;
   for (double d : blob.depths) z += d;
   z /= std::max<size_t>(blob.depths.size(), 1);
-  const double sz = noise_.sigma_z_per_m2 * z * z;
-  const double sx = z * noise_.sigma_pixel / camera_.fx, sy = z * noise_.sigma_pixel / camera_.fy;
-  const Eigen::Matrix3d optical = Eigen::Vector3d(sx * sx, sy * sy, sz * sz).asDiagonal();
-  const Eigen::Matrix3d R = base_from_optical.linear();
-  // Quantisation (1 mm) bounds the variance from below.
-  const double floor_m2 = 1e-6 / 12.0;
-  return R * optical * R.transpose() / std::max(divisor, 1.0) +
-         floor_m2 * Eigen::Matrix3d::Identity();
+  return surface_covariance(z, divisor, noise_, camera_, base_from_optical);
 }
 
 bool Detector::rectangle(const Blob& blob, const Eigen::Isometry3d& base_from_optical,
