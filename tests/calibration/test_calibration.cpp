@@ -234,6 +234,46 @@ TEST(Calibration, CameraBlockReplacesTheDescriptionsAndLoads) {
   EXPECT_THROW(replace_camera_block("serial:\n  baud: 1\n", block), CalibrationError);
 }
 
+TEST(Calibration, ColourMessagesDecodeAndBadOnesAreRefused) {
+  cv::Mat bgr_in(4, 6, CV_8UC3);
+  for (int i = 0; i < 4 * 6 * 3; ++i) bgr_in.data[i] = static_cast<uint8_t>(i * 7);
+  image_t msg;
+  msg.width = 6;
+  msg.height = 4;
+  msg.row_stride = 18;
+  msg.pixel_format = image_t::FORMAT_RGB8;
+  msg.compression = image_t::COMPRESSION_NONE;
+  cv::Mat rgb;
+  cv::cvtColor(bgr_in, rgb, cv::COLOR_BGR2RGB);
+  msg.data.assign(rgb.data, rgb.data + rgb.total() * 3);
+  msg.size = static_cast<int32_t>(msg.data.size());
+  cv::Mat out;
+  std::string why;
+  ASSERT_TRUE(decode_colour_image(msg, &out, &why)) << why;
+  EXPECT_EQ(cv::norm(out, bgr_in, cv::NORM_INF), 0.0);
+  // PNG-compressed, as a compressing publisher sends it.
+  image_t png = msg;
+  png.compression = image_t::COMPRESSION_PNG;
+  ASSERT_TRUE(cv::imencode(".png", bgr_in, png.data));
+  png.size = static_cast<int32_t>(png.data.size());
+  ASSERT_TRUE(decode_colour_image(png, &out, &why)) << why;
+  EXPECT_EQ(cv::norm(out, bgr_in, cv::NORM_INF), 0.0);
+  image_t bad = msg;
+  bad.data.resize(bad.data.size() - 1);
+  bad.size = static_cast<int32_t>(bad.data.size());
+  EXPECT_FALSE(decode_colour_image(bad, &out, &why));
+  bad = msg;
+  bad.size = 3;
+  EXPECT_FALSE(decode_colour_image(bad, &out, &why));
+  bad = msg;
+  bad.pixel_format = image_t::FORMAT_DEPTH_U16_MM;
+  EXPECT_FALSE(decode_colour_image(bad, &out, &why));
+  EXPECT_NE(why.find("not a colour image"), std::string::npos);
+  bad = png;
+  bad.width = 7;
+  EXPECT_FALSE(decode_colour_image(bad, &out, &why));
+}
+
 struct HeadView {
   Eigen::Isometry3d base_from_h2, base_from_optical, base_from_board;
 };

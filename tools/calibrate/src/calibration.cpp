@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdio>
 #include <opencv2/calib3d.hpp>
+#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <sstream>
 
@@ -279,6 +280,60 @@ std::string optical_in_h2_yaml(const Eigen::Matrix3d& rotation, int decimals) {
     }
   }
   return out;
+}
+
+bool decode_colour_image(const image_t& image, cv::Mat* bgr, std::string* why) {
+  if (image.size != static_cast<int32_t>(image.data.size())) {
+    *why = "size field " + std::to_string(image.size) + " but " +
+           std::to_string(image.data.size()) + " bytes";
+    return false;
+  }
+  if (image.compression == image_t::COMPRESSION_JPEG ||
+      image.compression == image_t::COMPRESSION_PNG) {
+    const cv::Mat decoded = cv::imdecode(image.data, cv::IMREAD_COLOR);
+    if (decoded.empty() || decoded.cols != image.width || decoded.rows != image.height) {
+      *why = "compressed data does not decode to a " + std::to_string(image.width) + " x " +
+             std::to_string(image.height) + " image";
+      return false;
+    }
+    *bgr = decoded;
+    return true;
+  }
+  if (image.compression != image_t::COMPRESSION_NONE) {
+    *why = "unknown compression " + std::to_string(image.compression);
+    return false;
+  }
+  int channels = 0, conversion = -1;
+  switch (image.pixel_format) {
+    case image_t::FORMAT_RGB8:
+      channels = 3;
+      conversion = cv::COLOR_RGB2BGR;
+      break;
+    case image_t::FORMAT_BGR8:
+      channels = 3;
+      break;
+    case image_t::FORMAT_GRAY8:
+      channels = 1;
+      conversion = cv::COLOR_GRAY2BGR;
+      break;
+    default:
+      *why = "pixel format " + std::to_string(image.pixel_format) + " is not a colour image";
+      return false;
+  }
+  if (image.width <= 0 || image.height <= 0 || image.row_stride < image.width * channels ||
+      static_cast<int64_t>(image.row_stride) * image.height >
+          static_cast<int64_t>(image.data.size())) {
+    *why = "width, height and row stride do not fit the data";
+    return false;
+  }
+  const cv::Mat view(image.height, image.width, channels == 3 ? CV_8UC3 : CV_8UC1,
+                     const_cast<uint8_t*>(image.data.data()), image.row_stride);
+  if (conversion < 0) {
+    *bgr = view.clone();
+  } else {
+    cv::cvtColor(view, *bgr, conversion);
+  }
+  return true;
 }
 
 Eigen::Isometry3d pose_from_xyz_rpy(const std::array<double, 6>& v) {

@@ -23,6 +23,7 @@
 #include <vector>
 
 #include "ardop/description.hpp"
+#include "ardop/image_t.hpp"
 
 namespace ardop::calibrate {
 
@@ -100,6 +101,11 @@ ExtrinsicCheck check_extrinsic(const std::vector<cv::Point2f>& corners, const Ch
 // camera_optical_in_h2 as the description writes it (three rows), rounded to
 // `decimals` places (snapped to exact 0 / +-1 when that close).
 std::string optical_in_h2_yaml(const Eigen::Matrix3d& rotation, int decimals = 4);
+
+// A KINECT_RGB message as a BGR image for cv::imwrite (RGB8, BGR8 or GREY8
+// uncompressed, or JPEG/PNG compressed). False with *why set for anything
+// else (a wrong size, a depth format, truncated data).
+bool decode_colour_image(const image_t& image, cv::Mat* bgr, std::string* why);
 
 // x, y, z (m) and roll, pitch, yaw (rad, R = Rz(yaw) Ry(pitch) Rx(roll)).
 Eigen::Isometry3d pose_from_xyz_rpy(const std::array<double, 6>& xyz_rpy);
