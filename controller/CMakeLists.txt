@@ -2,6 +2,7 @@
 #   ardop_controller     the pure core (step(), limits, state machine), no I/O
 #   ardop_serial_link    serial transports (libserialport, termios) and the protocol session
 #   ardop-controller     the process
+#   ardop_controller_harness  child processes and status for its test and benchmark
 add_library(ardop_controller STATIC core/src/controller.cpp)
 target_include_directories(ardop_controller PUBLIC core/include)
 target_link_libraries(ardop_controller PUBLIC ardop_description ardop_trajectory ardop_lcmtypes
@@ -17,10 +18,15 @@ add_executable(ardop-controller process/ardop_controller_main.cpp process/contro
 target_link_libraries(ardop-controller PRIVATE ardop_serial_link ardop_runtime ardop_fw_limits
   yaml-cpp)
 
+# Set-up shared by the controller's bus test and its benchmark (not deployed).
+add_library(ardop_controller_harness STATIC testing/src/harness.cpp)
+target_include_directories(ardop_controller_harness PUBLIC testing/include)
+target_link_libraries(ardop_controller_harness PUBLIC ardop_lcmtypes PkgConfig::LCM)
+
 # ardop-board-sim (tools/board_sim) is built whenever the firmware simulation is.
 if(TARGET ardop_fw_sim)
   ardop_bench(controller SOURCES bench/bench_controller.cpp
-    LIBS ardop_serial_link PkgConfig::LCM Threads::Threads)
+    LIBS ardop_serial_link ardop_controller_harness PkgConfig::LCM Threads::Threads)
   target_compile_definitions(bench_controller PRIVATE ARDOP_BUILD_DIR="${CMAKE_BINARY_DIR}")
   add_dependencies(bench_controller ardop-controller ardop-board-sim ardop_firmware_115200)
 endif()

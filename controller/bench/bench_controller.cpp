@@ -9,11 +9,14 @@
 //   serial_rtt_ms at 1,000,000 and 115,200 baud: request-to-STATUS times
 //     through the controller's BoardLink, the 115200 firmware build for the
 //     latter.
+//   the machine's floor: a bare SCHED_FIFO thread's wake-up latency under the
+//     same load, before the main run (--floor-duration, 10 s), so the
+//     controller's figures can be told from the machine's;
+//   the load average (1 min) at the start and the end.
 // Each run first waits one timing window (1000 ticks) so start-up is not in
 // the percentiles. --quick: 8 s, 3 s per rate. Output: one flat JSON (--out).
-#include <fcntl.h>
-#include <signal.h>
-#include <sys/wait.h>
+// Every run's controller log stays in the work directory printed at the end.
+#include <time.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -23,6 +26,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <fstream>
+#include <functional>
 #include <lcm/lcm-cpp.hpp>
 #include <map>
 #include <string>
@@ -31,6 +35,7 @@
 
 #include "ardop/arm_request_t.hpp"
 #include "ardop/controller/board_link.hpp"
+#include "ardop/controller/harness.hpp"
 #include "ardop/controller_status_t.hpp"
 #include "ardop/joint_target_t.hpp"
 #include "ardop/runtime/clock.hpp"
@@ -40,32 +45,7 @@ namespace {
 using ardop::controller_status_t;
 using ardop::runtime::monotonic_ns;
 using ardop::runtime::wall_utime;
-
-pid_t spawn(const std::vector<std::string>& args, const std::string& log) {
-  const pid_t pid = fork();
-  if (pid == 0) {
-    const int fd = ::open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    dup2(fd, STDERR_FILENO);
-    dup2(fd, STDOUT_FILENO);
-    std::vector<char*> argv;
-    for (const std::string& a : args) argv.push_back(const_cast<char*>(a.c_str()));
-    argv.push_back(nullptr);
-    execv(argv[0], argv.data());
-    _exit(127);
-  }
-  return pid;
-}
-
-void stop(pid_t pid) {
-  kill(pid, SIGTERM);
-  int status = 0;
-  for (int i = 0; i < 50; ++i) {
-    if (waitpid(pid, &status, WNOHANG) == pid) return;
-    usleep(100000);
-  }
-  kill(pid, SIGKILL);
-  waitpid(pid, &status, 0);
-}
+namespace harness = ardop::controller::harness;
 
 double cpu_seconds(pid_t pid) {
   std::ifstream in("/proc/" + std::to_string(pid) + "/stat");
@@ -84,58 +64,76 @@ double cpu_seconds(pid_t pid) {
   return (std::stod(fields[11]) + std::stod(fields[12])) / sysconf(_SC_CLK_TCK);
 }
 
+double load_average_1min() {
+  std::ifstream in("/proc/loadavg");
+  double load = -1;
+  in >> load;
+  return load;
+}
+
 double percentile(std::vector<double> v, double q) {
   if (v.empty()) return 0;
   std::sort(v.begin(), v.end());
   return v[std::min(v.size() - 1, static_cast<size_t>(std::ceil(q * v.size())) - (q > 0 ? 1 : 0))];
 }
 
-std::string start_board(const std::string& build, const std::string& elf, const std::string& tmp,
-                        pid_t* pid) {
-  const std::string link = tmp + "/board.pty";
-  unlink(link.c_str());
-  *pid = spawn({build + "/bin/ardop-board-sim", "--firmware", elf, "--pty-link", link},
-               tmp + "/board.log");
-  std::string pty;
-  for (int i = 0; i < 100 && pty.empty(); ++i) {
-    usleep(100000);
-    std::ifstream in(link);
-    std::getline(in, pty);
-  }
-  return pty;
+// The machine's own floor: wake-up latency of a bare SCHED_FIFO thread
+// sleeping to absolute 10 ms deadlines (clock_nanosleep), under the same load
+// as the controller will be (the spinning thread and the simulated board).
+struct WakeFloor {
+  double p50_us = 0, p99_us = 0, max_us = 0;
+  bool realtime = false;
+};
+WakeFloor measure_wake_floor(double seconds) {
+  WakeFloor floor;
+  std::thread sleeper([&] {
+    floor.realtime = harness::make_realtime(80);
+    std::vector<double> late_us;
+    int64_t deadline = monotonic_ns() + 10000000;
+    const int64_t end = deadline + static_cast<int64_t>(seconds * 1e9);
+    while (deadline < end) {
+      const timespec ts{static_cast<time_t>(deadline / 1000000000),
+                        static_cast<long>(deadline % 1000000000)};
+      clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr);
+      late_us.push_back(static_cast<double>(monotonic_ns() - deadline) * 1e-3);
+      deadline += 10000000;
+    }
+    floor.p50_us = percentile(late_us, 0.5);
+    floor.p99_us = percentile(late_us, 0.99);
+    floor.max_us = late_us.empty() ? 0 : *std::max_element(late_us.begin(), late_us.end());
+  });
+  sleeper.join();
+  return floor;
 }
 
 struct RunResult {
   double jitter_p50_us = 0, jitter_p99_us = 0, jitter_max_us = 0;
   int64_t overruns = 0;
+  double wake_latency_p99_us = 0;  // deadline to tick start, worst window
   double tick_to_wire_p99_us = 0;
   double target_to_wire_p99_ms = 0;
   double cpu_percent = 0;
+  WakeFloor floor;
   bool ok = false;
+  bool meets_goal() const { return ok && jitter_p99_us < 200 && overruns == 0; }
 };
 
 RunResult run_controller(const std::string& build, const std::string& tmp, double rate_hz,
-                         double duration_s) {
+                         double duration_s, double floor_s) {
   RunResult result;
-  pid_t board = 0;
-  const std::string pty = start_board(build, build + "/firmware/ardop_firmware.elf", tmp, &board);
-  if (pty.empty()) return result;
-  const pid_t controller =
-      spawn({build + "/bin/ardop-controller", "--port", pty, "--rate", std::to_string(rate_hz)},
-            tmp + "/controller.log");
+  const harness::BoardSim board =
+      harness::start_board_sim(build, {"--firmware", build + "/firmware/ardop_firmware.elf"}, tmp);
+  if (board.pty.empty()) return result;
+  if (floor_s > 0) result.floor = measure_wake_floor(floor_s);
+  const std::string log = tmp + "/controller_" + std::to_string(std::lround(rate_hz)) + "hz.log";
+  const pid_t controller = harness::spawn(
+      {build + "/bin/ardop-controller", "--port", board.pty, "--rate", std::to_string(rate_hz)},
+      log);
   lcm::LCM lcm;
-  controller_status_t status;
-  int64_t count = 0;
-  std::vector<double> p50s, p99s, tick_to_wire, target_to_wire;
+  harness::StatusWatcher watcher(lcm);
+  const controller_status_t& status = watcher.status();
+  std::vector<double> p50s, p99s, maxes, wakes, tick_to_wire, target_to_wire;
   double last_target_to_wire = -1;
-  struct Handler {
-    std::function<void(const controller_status_t&)> fn;
-    void on(const lcm::ReceiveBuffer*, const std::string&, const controller_status_t* m) { fn(*m); }
-  } handler{[&](const controller_status_t& m) {
-    status = m;
-    ++count;
-  }};
-  lcm.subscribe("ARDOP_CONTROLLER_STATUS", &Handler::on, &handler);
   auto spin_for = [&](double s, const std::function<bool()>& done) {
     const int64_t end = wall_utime() + static_cast<int64_t>(s * 1e6);
     while (wall_utime() < end) {
@@ -144,7 +142,9 @@ RunResult run_controller(const std::string& build, const std::string& tmp, doubl
     }
     return false;
   };
-  spin_for(10, [&] { return count > 0 && status.link_state != controller_status_t::LINK_DOWN; });
+  spin_for(10, [&] {
+    return watcher.count() > 0 && status.link_state != controller_status_t::LINK_DOWN;
+  });
   ardop::arm_request_t arm;
   arm.utime = wall_utime();
   arm.arm = true;
@@ -156,8 +156,6 @@ RunResult run_controller(const std::string& build, const std::string& tmp, doubl
   spin_for(1000.0 / rate_hz + 1.0, [&] { return status.ticks > 1100; });
   const double cpu0 = cpu_seconds(controller);
   const int64_t wall0 = wall_utime();
-  const int64_t ticks0 = status.ticks;
-  (void)ticks0;
   const int64_t overruns0 = status.overruns;
   int k = 0;
   const int64_t end = wall0 + static_cast<int64_t>(duration_s * 1e6);
@@ -169,11 +167,13 @@ RunResult run_controller(const std::string& build, const std::string& tmp, doubl
     target.position = {(k++ % 2) ? 0.05 : -0.05};
     target.max_velocity = {0.0};
     lcm.publish("ARDOP_JOINT_TARGET", &target);
-    const int64_t before = count;
+    const int64_t before = watcher.count();
     spin_for(0.1, nullptr);
-    if (count > before) {
+    if (watcher.count() > before) {
       p50s.push_back(status.period_jitter_p50_us);
       p99s.push_back(status.period_jitter_p99_us);
+      // The window's longest period (the since-start maximum includes start-up).
+      maxes.push_back(std::fabs(status.period_max_s - status.period_target_s) * 1e6);
       tick_to_wire.push_back(status.tick_to_wire_p99_us);
       if (status.target_to_wire_s != last_target_to_wire && status.target_to_wire_s > 0) {
         target_to_wire.push_back(status.target_to_wire_s * 1e3);
@@ -183,24 +183,35 @@ RunResult run_controller(const std::string& build, const std::string& tmp, doubl
   }
   const double cpu1 = cpu_seconds(controller);
   const int64_t wall1 = wall_utime();
+  auto worst = [](const std::vector<double>& v) {
+    return v.empty() ? 0.0 : *std::max_element(v.begin(), v.end());
+  };
+  // Window figures: the median of the windows' medians, the worst window's p99.
   result.jitter_p50_us = percentile(p50s, 0.5);
-  result.jitter_p99_us = p99s.empty() ? 0 : *std::max_element(p99s.begin(), p99s.end());
-  result.jitter_max_us = status.period_jitter_max_us;
+  result.jitter_p99_us = worst(p99s);
+  result.jitter_max_us = worst(maxes);
   result.overruns = status.overruns - overruns0;
-  result.tick_to_wire_p99_us =
-      tick_to_wire.empty() ? 0 : *std::max_element(tick_to_wire.begin(), tick_to_wire.end());
+  result.tick_to_wire_p99_us = worst(tick_to_wire);
   result.target_to_wire_p99_ms = percentile(target_to_wire, 0.99);
   result.cpu_percent = 100.0 * (cpu1 - cpu0) / ((wall1 - wall0) * 1e-6);
   result.ok = status.armed && !p99s.empty();
   std::printf(
       "%.0f Hz, %.0f s: jitter p50 %.1f us, p99 %.1f us, max %.1f us, overruns %lld, "
-      "tick-to-wire p99 %.1f us, target-to-wire p99 %.2f ms, cpu %.2f %%\n",
+      "tick-to-wire p99 %.1f us, target-to-wire p99 %.2f ms, cpu %.2f %%, load %.2f%s\n",
       rate_hz, duration_s, result.jitter_p50_us, result.jitter_p99_us, result.jitter_max_us,
       static_cast<long long>(result.overruns), result.tick_to_wire_p99_us,
-      result.target_to_wire_p99_ms, result.cpu_percent);
+      result.target_to_wire_p99_ms, result.cpu_percent, load_average_1min(),
+      result.ok ? "" : " (NOT armed or no status: failed run)");
+  if (floor_s > 0) {
+    std::printf(
+        "machine floor (bare SCHED_FIFO%s sleeper, %.0f s): wake p50 %.1f, p99 %.1f, max "
+        "%.1f us\n",
+        result.floor.realtime ? "" : " NOT permitted", floor_s, result.floor.p50_us,
+        result.floor.p99_us, result.floor.max_us);
+  }
   std::fflush(stdout);
-  stop(controller);
-  stop(board);
+  harness::stop(controller);
+  harness::stop(board.pid);
   return result;
 }
 
@@ -208,9 +219,9 @@ RunResult run_controller(const std::string& build, const std::string& tmp, doubl
 // SET_TARGETS holding the home pulses, one at a time.
 double serial_rtt_ms(const std::string& build, const std::string& tmp, const std::string& elf,
                      int baud, int samples) {
-  pid_t board = 0;
-  const std::string pty = start_board(build, elf, tmp, &board);
-  if (pty.empty()) return -1;
+  const harness::BoardSim board = harness::start_board_sim(build, {"--firmware", elf}, tmp);
+  if (board.pty.empty()) return -1;
+  const std::string& pty = board.pty;
   ardop::controller::BoardLinkOptions options;
   options.port = pty;
   options.baud = baud;
@@ -233,7 +244,7 @@ double serial_rtt_ms(const std::string& build, const std::string& tmp, const std
     link.poll(wall_utime());
     usleep(5000);
   }
-  stop(board);
+  harness::stop(board.pid);
   return percentile(rtts, 0.5);
 }
 
@@ -241,7 +252,7 @@ double serial_rtt_ms(const std::string& build, const std::string& tmp, const std
 
 int main(int argc, char** argv) {
   std::string out = "build/bench/controller.json";
-  double duration_s = 60, rate_duration_s = 10;
+  double duration_s = 60, rate_duration_s = 10, floor_s = 10;
   for (int i = 1; i < argc; ++i) {
     const std::string arg = argv[i];
     if (arg == "--out" && i + 1 < argc)
@@ -250,49 +261,26 @@ int main(int argc, char** argv) {
       duration_s = std::atof(argv[++i]);
     else if (arg == "--rate-duration" && i + 1 < argc)
       rate_duration_s = std::atof(argv[++i]);
+    else if (arg == "--floor-duration" && i + 1 < argc)
+      floor_s = std::atof(argv[++i]);
     else if (arg == "--quick") {
       duration_s = 8;
       rate_duration_s = 3;
+      floor_s = 3;
     } else {
-      std::fprintf(
-          stderr,
-          "usage: bench_controller [--out FILE] [--duration S] [--rate-duration S] [--quick]\n");
+      std::fprintf(stderr,
+                   "usage: bench_controller [--out FILE] [--duration S] [--rate-duration S] "
+                   "[--floor-duration S] [--quick]\n");
       return 2;
     }
   }
-  if (std::getenv("ARDOP_BENCH_IN_NETNS") == nullptr) {
-    // Re-run on an isolated bus: a private network namespace with multicast on
-    // loopback (as tools/netns-run). As real root without a user namespace, so
-    // the controller keeps the right to SCHED_FIFO and mlockall.
-    setenv("ARDOP_BENCH_IN_NETNS", "1", 1);
-    char self[4096];
-    const ssize_t n = readlink("/proc/self/exe", self, sizeof self - 1);
-    if (n <= 0) return 1;
-    self[n] = 0;
-    std::vector<std::string> args;
-    if (geteuid() == 0) {
-      args = {"/usr/bin/unshare",
-              "--net",
-              "--",
-              "bash",
-              "-c",
-              "set -e; ip link set lo up; ip link set lo multicast on; "
-              "ip route add 224.0.0.0/4 dev lo; export ARDOP_IN_NETNS=1; exec \"$@\"",
-              "bench-netns"};
-    } else {
-      args = {ARDOP_SOURCE_DIR "/tools/netns-run"};
-    }
-    args.push_back(self);
-    for (int i = 1; i < argc; ++i) args.push_back(argv[i]);
-    if (std::find(args.begin(), args.end(), "--out") == args.end()) {
-      args.push_back("--out");
-      args.push_back(out);
-    }
-    std::vector<char*> c;
-    for (auto& a : args) c.push_back(a.data());
-    c.push_back(nullptr);
-    execv(c[0], c.data());
-    std::perror(c[0]);
+  // On an isolated bus, as real root where possible: the controller keeps
+  // the right to SCHED_FIFO and mlockall.
+  bool has_out = false;
+  for (int i = 1; i < argc; ++i) has_out = has_out || std::string(argv[i]) == "--out";
+  std::vector<std::string> extra;
+  if (!has_out) extra = {"--out", out};
+  if (!harness::reexec_in_private_netns(argc, argv, ARDOP_SOURCE_DIR "/tools/netns-run", extra)) {
     return 1;
   }
   const std::string build = ARDOP_BUILD_DIR;
@@ -306,14 +294,15 @@ int main(int argc, char** argv) {
     while (!stop_load) x = x * 1.0000001 + 1e-9;
   });
 
-  const RunResult main_run = run_controller(build, tmp, 100, duration_s);
-  double max_rate = main_run.ok && main_run.jitter_p99_us < 200 && main_run.overruns == 0 ? 100 : 0;
+  const double load_start = load_average_1min();
+  const RunResult main_run = run_controller(build, tmp, 100, duration_s, floor_s);
+  // The highest rate tried that holds the goal (p99 < 200 us, no overrun);
+  // 0 when none does.
+  double max_rate = main_run.meets_goal() ? 100 : 0;
   std::map<int, RunResult> rates;
   for (int rate : {250, 500}) {
-    rates[rate] = run_controller(build, tmp, rate, rate_duration_s);
-    if (rates[rate].ok && rates[rate].jitter_p99_us < 200 && rates[rate].overruns == 0) {
-      max_rate = rate;
-    }
+    rates[rate] = run_controller(build, tmp, rate, rate_duration_s, 0);
+    if (rates[rate].meets_goal()) max_rate = rate;
   }
   const double rtt_1m =
       serial_rtt_ms(build, tmp, build + "/firmware/ardop_firmware.elf", 1000000, 200);
@@ -321,6 +310,7 @@ int main(int argc, char** argv) {
       serial_rtt_ms(build, tmp, build + "/firmware/ardop_firmware_115200.elf", 115200, 100);
   stop_load = true;
   load.join();
+  const double load_end = load_average_1min();
 
   std::FILE* f = std::fopen(out.c_str(), "w");
   if (!f) {
@@ -330,20 +320,29 @@ int main(int argc, char** argv) {
   std::fprintf(
       f,
       "{\"duration_s\": %.0f, \"rate_hz\": 100, \"load\": \"one spinning thread\",\n"
+      " \"load_average_1min_start\": %.2f, \"load_average_1min_end\": %.2f,\n"
       " \"period_jitter_p50_us\": %.1f, \"period_jitter_p99_us\": %.1f, "
       "\"period_jitter_max_us\": %.1f,\n \"overruns\": %lld, \"tick_to_wire_p99_us\": %.1f, "
       "\"target_to_wire_p99_ms\": %.2f,\n \"serial_rtt_ms_1000000\": %.3f, "
       "\"serial_rtt_ms_115200\": %.3f, \"cpu_percent\": %.2f,\n"
+      " \"machine_wake_p50_us\": %.1f, \"machine_wake_p99_us\": %.1f, "
+      "\"machine_wake_max_us\": %.1f,\n"
       " \"period_jitter_p99_us_250hz\": %.1f, \"overruns_250hz\": %lld, "
-      "\"period_jitter_p99_us_500hz\": %.1f, \"overruns_500hz\": %lld,\n"
+      "\"cpu_percent_250hz\": %.2f,\n"
+      " \"period_jitter_p99_us_500hz\": %.1f, \"overruns_500hz\": %lld, "
+      "\"cpu_percent_500hz\": %.2f,\n"
       " \"max_rate_hz\": %.0f}\n",
-      duration_s, main_run.jitter_p50_us, main_run.jitter_p99_us, main_run.jitter_max_us,
-      static_cast<long long>(main_run.overruns), main_run.tick_to_wire_p99_us,
-      main_run.target_to_wire_p99_ms, rtt_1m, rtt_115k, main_run.cpu_percent,
-      rates[250].jitter_p99_us, static_cast<long long>(rates[250].overruns),
-      rates[500].jitter_p99_us, static_cast<long long>(rates[500].overruns), max_rate);
+      duration_s, load_start, load_end, main_run.jitter_p50_us, main_run.jitter_p99_us,
+      main_run.jitter_max_us, static_cast<long long>(main_run.overruns),
+      main_run.tick_to_wire_p99_us, main_run.target_to_wire_p99_ms, rtt_1m, rtt_115k,
+      main_run.cpu_percent, main_run.floor.p50_us, main_run.floor.p99_us, main_run.floor.max_us,
+      rates[250].jitter_p99_us, static_cast<long long>(rates[250].overruns), rates[250].cpu_percent,
+      rates[500].jitter_p99_us, static_cast<long long>(rates[500].overruns), rates[500].cpu_percent,
+      max_rate);
   std::fclose(f);
-  std::printf("serial rtt: %.3f ms at 1 Mbaud, %.3f ms at 115200; max rate %.0f Hz; wrote %s\n",
-              rtt_1m, rtt_115k, max_rate, out.c_str());
+  std::printf(
+      "serial rtt: %.3f ms at 1 Mbaud, %.3f ms at 115200; max rate %.0f Hz; load average %.2f "
+      "-> %.2f; logs in %s; wrote %s\n",
+      rtt_1m, rtt_115k, max_rate, load_start, load_end, tmp.c_str(), out.c_str());
   return 0;
 }

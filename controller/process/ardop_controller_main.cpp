@@ -1,7 +1,10 @@
 // ardop-controller: the only process that commands the servos. A fixed-rate
-// loop (runtime ControlLoop) that, every tick: reads the board's replies
-// (BoardLink), steps the pure controller core (ardop_controller) with the
-// inputs that arrived, writes SET_TARGETS to the board, and publishes
+// loop (runtime ControlLoop) that, every tick: reads what is left of the
+// board's replies (BoardLink; between ticks the loop reads them as they
+// arrive), steps the pure controller core (ardop_controller) with the inputs
+// that arrived, writes SET_TARGETS to the board and, without waiting for its
+// reply (the STATUS it causes is read on arrival, before the next tick),
+// publishes
 //   ARDOP_JOINT_STATE    the servo model's estimate of the horns (position,
 //                        velocity; effort 0 = not measured: hobby servos give
 //                        no feedback), every tick;
@@ -13,6 +16,7 @@
 // input is rejected, counted in the status and logged (at most once a second
 // per kind); nothing moves because of it. On shutdown the servos are disarmed.
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <vector>
 
@@ -70,14 +74,13 @@ class JointStatePublisher {
 // At most one log line per second per kind of event, with the count since.
 class ThrottledLog {
  public:
-  void warn(int64_t now_utime, const std::string& text) {
+  void warn(int64_t now_utime, const char* text) {
     ++count_;
     if (now_utime - last_utime_ < 1000000 && last_utime_ != 0) return;
     if (count_ > 1) {
-      ARDOP_LOG_WARN("%s (%lld like it in the last second)", text.c_str(),
-                     static_cast<long long>(count_));
+      ARDOP_LOG_WARN("%s (%lld like it in the last second)", text, static_cast<long long>(count_));
     } else {
-      ARDOP_LOG_WARN("%s", text.c_str());
+      ARDOP_LOG_WARN("%s", text);
     }
     count_ = 0;
     last_utime_ = now_utime;
@@ -146,7 +149,7 @@ int main(int argc, char** argv) {
       }
     });
 
-    ThrottledLog trajectory_log, target_log, nack_log;
+    ThrottledLog trajectory_log, target_log, nack_log, slow_tick_log;
     int64_t pending_target_utime = 0;  // accepted target not yet on the wire
     double target_to_wire_s = 0.0;
     node.subscribe<joint_trajectory_t>(channels::kTrajectory, [&](const joint_trajectory_t& msg) {
@@ -158,7 +161,7 @@ int main(int argc, char** argv) {
             static_cast<long long>(msg.trajectory_id), msg.num_joints, msg.num_points,
             msg.num_points > 0 && !msg.time_from_start.empty() ? msg.time_from_start.back() : 0.0);
       } else {
-        trajectory_log.warn(now, controller.state().fault_text);
+        trajectory_log.warn(now, controller.state().fault_text.c_str());
       }
     });
     node.subscribe<joint_target_t>(channels::kJointTarget, [&](const joint_target_t& msg) {
@@ -166,7 +169,7 @@ int main(int argc, char** argv) {
       if (controller.submit_target(msg, now) == InputResult::kAccepted) {
         if (pending_target_utime == 0) pending_target_utime = msg.utime;
       } else {
-        target_log.warn(now, controller.state().fault_text);
+        target_log.warn(now, controller.state().fault_text.c_str());
       }
     });
     node.subscribe<arm_request_t>(channels::kArm, [&](const arm_request_t& msg) {
@@ -185,7 +188,11 @@ int main(int argc, char** argv) {
 
     JointStatePublisher joint_state(node.lcm(), channels::kJointState, robot);
     JointStatePublisher joint_command(node.lcm(), kJointCommandChannel, robot);
-    ControlLoop loop(node, {config.params.period_s, !no_realtime, 80, 1000});
+    ControlLoop loop(
+        node, {config.params.period_s, !no_realtime, 80, 1000, config.wake_ahead_s, config.cpu});
+    // Replies are read as they arrive between ticks: fresh feedback at the
+    // next tick and a true round-trip time, with no wait inside the tick.
+    loop.add_input([&] { return link.fd(); }, [&] { link.read_available(runtime::now_utime()); });
     runtime::SampleWindow tick_to_wire_us(1000);
     controller_status_t status;
     int64_t last_status_utime = 0;
@@ -256,6 +263,8 @@ int main(int argc, char** argv) {
                          (link.feedback().link_up ? "up" : "down"));
     };
 
+    const int64_t slow_tick_ns = std::llround(config.params.period_s * 0.5e9);
+    char slow_text[256];
     const int code = loop.run([&](const ControlLoop::Tick& tick) {
       const int64_t now = tick.utime;
       link.poll(now);
@@ -265,11 +274,14 @@ int main(int argc, char** argv) {
       }
       if (link.take_nack(&nack_text)) {
         controller.note_nack(nack_text);
-        nack_log.warn(now, nack_text);
+        nack_log.warn(now, nack_text.c_str());
       }
+      const int64_t read_ns = runtime::monotonic_ns();
       controller.step(link.feedback(), now, command);
+      const int64_t step_ns = runtime::monotonic_ns();
       const int64_t frames_before = link.stats().frames_sent;
       link.send(command, now);
+      const int64_t sent_ns = runtime::monotonic_ns();
       if (link.stats().frames_sent != frames_before) {
         // Deadline to the last byte written (wall clock only: in simulated
         // time the deadline is not a monotonic instant).
@@ -282,7 +294,20 @@ int main(int argc, char** argv) {
           pending_target_utime = 0;
         }
       }
-      link.wait_replies(std::min(config.reply_timeout_s, 0.4 * config.params.period_s), now);
+      // Where a slow tick's time went (wall clock): the wake-up, the reading
+      // of replies and bus input, the step, the write.
+      if (!node.clock().simulated() && sent_ns - tick.deadline_ns > slow_tick_ns) {
+        std::snprintf(slow_text, sizeof slow_text,
+                      "slow tick: deadline to frame written %.0f us (woke %.0f us late: the "
+                      "wait ended %.0f us after the deadline, longest input handling %.0f us; "
+                      "read %.0f us, step %.0f us, write %.0f us)",
+                      (sent_ns - tick.deadline_ns) * 1e-3,
+                      (tick.start_mono_ns - tick.deadline_ns) * 1e-3,
+                      (tick.wait_end_mono_ns - tick.deadline_ns) * 1e-3, tick.input_max_ns * 1e-3,
+                      (read_ns - tick.start_mono_ns) * 1e-3, (step_ns - read_ns) * 1e-3,
+                      (sent_ns - step_ns) * 1e-3);
+        slow_tick_log.warn(now, slow_text);
+      }
 
       const ControllerState& s = controller.state();
       joint_state_t& estimate = joint_state.msg();

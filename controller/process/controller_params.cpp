@@ -53,6 +53,8 @@ ControllerConfig load_controller_config(const std::string& path) {
   config.params.limit_tolerance = number(root, path, "limit_tolerance", 0.0, 0.5);
   config.reply_timeout_s = number(root, path, "reply_timeout", 0.001, 1.0);
   config.reconnect_interval_s = number(root, path, "reconnect_interval", 0.01, 60);
+  config.wake_ahead_s = number(root, path, "wake_ahead", 0.0, 0.002);
+  config.cpu = static_cast<int>(number(root, path, "cpu", -1, 1023));
   return config;
 }
 

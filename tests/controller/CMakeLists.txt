@@ -5,11 +5,14 @@ ardop_gtest(test_controller LABEL controller
 # ardop-controller + ardop-board-sim (the real firmware) on an isolated bus.
 if(TARGET ardop-board-sim)
   add_executable(controller_bus_test controller_bus_test.cpp)
-  target_link_libraries(controller_bus_test PRIVATE ardop_controller ardop_protocol PkgConfig::LCM)
+  target_link_libraries(controller_bus_test PRIVATE ardop_controller ardop_controller_harness
+  ardop_protocol PkgConfig::LCM)
   set_target_properties(controller_bus_test PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+  target_compile_definitions(controller_bus_test PRIVATE ARDOP_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
   add_dependencies(controller_bus_test ardop-controller ardop-board-sim)
+  # It runs itself in a private network namespace (isolated bus).
   ardop_script_test(test_controller_board_sim LABEL controller TIMEOUT 120
-    COMMAND ${CMAKE_SOURCE_DIR}/tools/netns-run ${CMAKE_BINARY_DIR}/tests/controller_bus_test
+    COMMAND ${CMAKE_BINARY_DIR}/tests/controller_bus_test
             ${CMAKE_BINARY_DIR} ${ARDOP_ROBOT_DESCRIPTION})
   # The libserialport transport (the one the robot uses) through the pty shim.
   add_library(pty_serialport_shim SHARED pty_serialport_shim.c)
@@ -18,10 +21,12 @@ if(TARGET ardop-board-sim)
   add_dependencies(controller_bus_test pty_serialport_shim)
   ardop_script_test(test_controller_libserialport LABEL controller TIMEOUT 120
     COMMAND env LD_PRELOAD=${CMAKE_BINARY_DIR}/tests/libpty_serialport_shim.so
-            ${CMAKE_SOURCE_DIR}/tools/netns-run ${CMAKE_BINARY_DIR}/tests/controller_bus_test
+            ${CMAKE_BINARY_DIR}/tests/controller_bus_test
             ${CMAKE_BINARY_DIR} ${ARDOP_ROBOT_DESCRIPTION} --transport libserialport)
-  # The simulated AVR runs paced to the wall clock and needs most of a core: a
-  # starved board answers late, which the controller rightly calls a lost link.
+  # The simulated AVR runs paced to the wall clock: a starved board answers
+  # late. The test runs board, proxy and controller at SCHED_FIFO where
+  # permitted, with generous link timeouts, and repeats a trajectory the
+  # machine stalled; serial, so two boards do not compete for the cores.
   set_tests_properties(test_controller_board_sim test_controller_libserialport PROPERTIES
     RUN_SERIAL TRUE)
 endif()

@@ -176,10 +176,7 @@ void BoardLink::handle(const ardop_frame_t& frame, int64_t now_utime) {
       log_(true, text + ": accepted (--any-firmware)");
     }
     phase_ = LinkPhase::kConfiguring;
-    ardop_set_watchdog_t watchdog{options_.watchdog_ms, ARDOP_WATCHDOG_HOLD};
-    ardop_frame_t out;
-    ardop_pack_set_watchdog(&watchdog, 0, &out);
-    write_frame(out, now_utime);
+    send_watchdog(now_utime);
     return;
   }
   if (frame.type == ARDOP_MSG_NACK) {
@@ -211,12 +208,21 @@ void BoardLink::handle(const ardop_frame_t& frame, int64_t now_utime) {
   }
 }
 
-void BoardLink::poll(int64_t now_utime) {
-  if (!port_) {
-    if (now_utime >= next_open_utime_) try_open(now_utime);
-    feedback_.link_up = false;
-    return;
+bool BoardLink::consume(const uint8_t* bytes, long count, int64_t now_utime) {
+  for (long i = 0; i < count; ++i) {
+    ardop_frame_t frame;
+    const ardop_decode_result_t result = ardop_decoder_push(&decoder_, bytes[i], &frame);
+    if (result == ARDOP_DECODE_FRAME) {
+      handle(frame, now_utime);
+      if (!port_) return false;
+    } else if (result != ARDOP_DECODE_PENDING) {
+      ++stats_.frame_errors;
+    }
   }
+  return true;
+}
+
+void BoardLink::read_available(int64_t now_utime) {
   uint8_t buffer[512];
   for (int round = 0; round < 16 && port_; ++round) {
     const long n = port_->read_some(buffer, sizeof buffer);
@@ -224,18 +230,27 @@ void BoardLink::poll(int64_t now_utime) {
       lost("the port closed");
       return;
     }
-    for (long i = 0; i < n; ++i) {
-      ardop_frame_t frame;
-      const ardop_decode_result_t result = ardop_decoder_push(&decoder_, buffer[i], &frame);
-      if (result == ARDOP_DECODE_FRAME) {
-        handle(frame, now_utime);
-        if (!port_) return;
-      } else if (result != ARDOP_DECODE_PENDING) {
-        ++stats_.frame_errors;
-      }
-    }
+    if (!consume(buffer, n, now_utime)) return;
     if (n < static_cast<long>(sizeof buffer)) break;
   }
+  feedback_.link_up = port_ != nullptr && phase_ == LinkPhase::kUp;
+}
+
+void BoardLink::send_watchdog(int64_t now_utime) {
+  ardop_set_watchdog_t watchdog{options_.watchdog_ms, ARDOP_WATCHDOG_HOLD};
+  ardop_frame_t out;
+  ardop_pack_set_watchdog(&watchdog, 0, &out);
+  write_frame(out, now_utime);
+}
+
+void BoardLink::poll(int64_t now_utime) {
+  if (!port_) {
+    if (now_utime >= next_open_utime_) try_open(now_utime);
+    feedback_.link_up = false;
+    return;
+  }
+  read_available(now_utime);
+  if (!port_) return;
   expire(now_utime);
   // Handshake requests are re-sent until answered.
   if (phase_ == LinkPhase::kPinging && !pending_type(ARDOP_MSG_PING)) {
@@ -243,10 +258,7 @@ void BoardLink::poll(int64_t now_utime) {
     request(ARDOP_MSG_PING, now_utime);
   } else if (phase_ == LinkPhase::kConfiguring && !pending_type(ARDOP_MSG_SET_WATCHDOG)) {
     ++stats_.retries;
-    ardop_set_watchdog_t watchdog{options_.watchdog_ms, ARDOP_WATCHDOG_HOLD};
-    ardop_frame_t out;
-    ardop_pack_set_watchdog(&watchdog, 0, &out);
-    write_frame(out, now_utime);
+    send_watchdog(now_utime);
   }
   feedback_.link_up = port_ != nullptr && phase_ == LinkPhase::kUp;
   stats_.missed_recently = last_miss_utime_ != 0 && now_utime - last_miss_utime_ < 1000000;
@@ -282,23 +294,12 @@ void BoardLink::wait_replies(double max_wait_s, int64_t now_utime) {
     if (p.fd < 0) return;
     const timespec wait{0, static_cast<long>(left_ns)};
     if (ppoll(&p, 1, &wait, nullptr) <= 0) return;
-    uint8_t buffer[256];
-    const long n = port_->read_some(buffer, sizeof buffer);
-    if (n < 0) {
-      lost("the port closed");
-      return;
-    }
-    for (long i = 0; i < n; ++i) {
-      ardop_frame_t frame;
-      const ardop_decode_result_t result = ardop_decoder_push(&decoder_, buffer[i], &frame);
-      if (result == ARDOP_DECODE_FRAME) {
-        handle(frame, now_utime);
-        if (!port_) return;
-      } else if (result != ARDOP_DECODE_PENDING) {
-        ++stats_.frame_errors;
-      }
-    }
+    read_available(now_utime);
   }
+}
+
+int BoardLink::fd() const {
+  return port_ ? port_->fd() : -1;
 }
 
 bool BoardLink::take_nack(std::string* text) {

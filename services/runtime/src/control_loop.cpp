@@ -2,15 +2,19 @@
 // real-time set-up. See control_loop.hpp.
 #include "ardop/runtime/control_loop.hpp"
 
+#include <poll.h>
 #include <sched.h>
 #include <sys/mman.h>
+#include <sys/timerfd.h>
 #include <time.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <cerrno>
 #include <climits>
 #include <cmath>
 #include <cstring>
+#include <stdexcept>
 #include <string>
 
 namespace ardop::runtime {
@@ -53,8 +57,36 @@ ControlLoop::ControlLoop(Node& node, const Options& options)
       period_ns_(std::max<int64_t>(1000, std::llround(options.period_s * 1e9))),
       period_window_(options.window),
       jitter_window_(options.window),
-      run_window_(options.window) {
+      run_window_(options.window),
+      wake_window_(options.window),
+      wake_ahead_ns_(
+          std::clamp<int64_t>(std::llround(options.wake_ahead_s * 1e9), 0, period_ns_ / 2)) {
   timing_.period_target_s = static_cast<double>(period_ns_) * 1e-9;
+  inputs_.reserve(kMaxInputs);
+}
+
+ControlLoop::~ControlLoop() {
+  if (timer_fd_ >= 0) close(timer_fd_);
+}
+
+void ControlLoop::add_input(std::function<int()> fd, std::function<void()> on_readable) {
+  if (inputs_.size() >= static_cast<size_t>(kMaxInputs)) {
+    throw std::logic_error("ControlLoop::add_input: at most kMaxInputs inputs");
+  }
+  inputs_.push_back({std::move(fd), std::move(on_readable)});
+}
+
+bool ControlLoop::pin_to_cpu(int cpu) {
+  cpu_set_t set;
+  CPU_ZERO(&set);
+  CPU_SET(cpu, &set);
+  if (sched_setaffinity(0, sizeof set, &set) != 0) {
+    ARDOP_LOG_WARN("real-time: cannot pin the control loop to CPU %d (%s); not pinned", cpu,
+                   std::strerror(errno));
+    return false;
+  }
+  ARDOP_LOG_INFO("real-time: control loop pinned to CPU %d", cpu);
+  return true;
 }
 
 void ControlLoop::enable_realtime(int fifo_priority, bool* realtime, bool* memory_locked) {
@@ -87,8 +119,9 @@ void ControlLoop::record(int64_t start_ns, int64_t deadline_ns, int64_t end_ns) 
     timing_.period_jitter_max_us = std::max(timing_.period_jitter_max_us, jitter_us);
   }
   last_start_ns_ = start_ns;
-  timing_.wake_latency_max_us =
-      std::max(timing_.wake_latency_max_us, static_cast<double>(start_ns - deadline_ns) * 1e-3);
+  const double wake_us = static_cast<double>(start_ns - deadline_ns) * 1e-3;
+  wake_window_.add(wake_us);
+  timing_.wake_latency_max_us = std::max(timing_.wake_latency_max_us, wake_us);
   const double run_us = static_cast<double>(end_ns - start_ns) * 1e-3;
   run_window_.add(run_us);
   timing_.run_time_max_us = std::max(timing_.run_time_max_us, run_us);
@@ -101,6 +134,7 @@ const LoopTiming& ControlLoop::timing() {
   timing_.period_jitter_p50_us = jitter_window_.percentile(0.50);
   timing_.period_jitter_p99_us = jitter_window_.percentile(0.99);
   timing_.run_time_mean_us = run_window_.mean();
+  timing_.wake_latency_p99_us = wake_window_.percentile(0.99);
   return timing_;
 }
 
@@ -108,14 +142,17 @@ void ControlLoop::clear_window() {
   period_window_.clear();
   jitter_window_.clear();
   run_window_.clear();
+  wake_window_.clear();
 }
 
 int ControlLoop::run(const TickFn& tick) {
   if (options_.realtime && !node_.clock().simulated()) {
     enable_realtime(options_.fifo_priority, &timing_.realtime, &timing_.memory_locked);
+    if (options_.cpu >= 0 && pin_to_cpu(options_.cpu)) timing_.cpu = options_.cpu;
   }
-  ARDOP_LOG_INFO("control loop: %.1f Hz on the %s clock", 1.0 / timing_.period_target_s,
-                 node_.clock().simulated() ? "simulated" : "wall");
+  ARDOP_LOG_INFO("control loop: %.1f Hz on the %s clock, waking %.0f us ahead",
+                 1.0 / timing_.period_target_s, node_.clock().simulated() ? "simulated" : "wall",
+                 node_.clock().simulated() ? 0.0 : static_cast<double>(wake_ahead_ns_) * 1e-3);
   const int code = node_.clock().simulated() ? run_simulated(tick) : run_wall(tick);
   if (timing_.realtime) {
     sched_param param{};
@@ -124,15 +161,79 @@ int ControlLoop::run(const TickFn& tick) {
   return code;
 }
 
+void ControlLoop::serve_inputs(int64_t until_mono_ns, bool return_on_bus) {
+  if (until_mono_ns >= 0) {
+    const itimerspec when{{0, 0},
+                          {static_cast<time_t>(until_mono_ns / 1000000000),
+                           static_cast<long>(until_mono_ns % 1000000000)}};
+    timerfd_settime(timer_fd_, TFD_TIMER_ABSTIME, &when, nullptr);
+  }
+  const int64_t give_up_ns = monotonic_ns() + 100000000;  // notice a stop at least every 100 ms
+  bool muted[kMaxInputs] = {};  // inputs that stayed readable after their handler (a hang-up)
+  input_max_ns_ = 0;
+  while (!node_.stopping()) {
+    pollfd fds[3 + kMaxInputs];
+    fds[0] = {node_.lcm().getFileno(), POLLIN, 0};
+    fds[1] = {node_.wake_fd(), POLLIN, 0};
+    fds[2] = {until_mono_ns >= 0 ? timer_fd_ : -1, POLLIN, 0};
+    const int count = static_cast<int>(inputs_.size());
+    for (int i = 0; i < count; ++i) fds[3 + i] = {muted[i] ? -1 : inputs_[i].fd(), POLLIN, 0};
+    int wait_ms = -1;
+    if (until_mono_ns < 0) {
+      wait_ms = static_cast<int>(std::max<int64_t>(0, (give_up_ns - monotonic_ns()) / 1000000));
+    }
+    const int ready = poll(fds, static_cast<nfds_t>(3 + count), wait_ms);
+    if (ready < 0) continue;  // EINTR: a signal; stopping() decides
+    if (ready == 0) return;   // the 100 ms of the simulated loop
+    if (fds[2].revents & POLLIN) {
+      uint64_t expirations = 0;
+      [[maybe_unused]] const ssize_t n = read(timer_fd_, &expirations, sizeof expirations);
+      return;
+    }
+    const int64_t handling_start = monotonic_ns();
+    for (int i = 0; i < count; ++i) {
+      if (fds[3 + i].revents == 0) continue;
+      const int fd_before = fds[3 + i].fd;
+      inputs_[i].on_readable();
+      // Still the same descriptor with a hang-up or error: its handler could
+      // not clear it; do not spin on it until the next tick.
+      if ((fds[3 + i].revents & (POLLHUP | POLLERR | POLLNVAL)) && inputs_[i].fd() == fd_before) {
+        muted[i] = true;
+      }
+    }
+    if (fds[0].revents || fds[1].revents) node_.poll_input(0.0);
+    input_max_ns_ = std::max(input_max_ns_, monotonic_ns() - handling_start);
+    if ((fds[0].revents || fds[1].revents) && return_on_bus) return;
+    if (until_mono_ns < 0 && monotonic_ns() >= give_up_ns) return;
+  }
+}
+
+namespace {
+
+inline void cpu_relax() {
+#if defined(__x86_64__) || defined(__i386__)
+  __builtin_ia32_pause();
+#endif
+}
+
+}  // namespace
+
 int ControlLoop::run_wall(const TickFn& tick) {
   RuntimeClock& clock = node_.clock();
+  if (timer_fd_ < 0) timer_fd_ = timerfd_create(CLOCK_MONOTONIC, TFD_NONBLOCK | TFD_CLOEXEC);
+  if (timer_fd_ < 0) {
+    ARDOP_LOG_ERROR("control loop: timerfd_create: %s", std::strerror(errno));
+    return 1;
+  }
   int64_t deadline = monotonic_ns() + period_ns_;
-  Tick info{0, 0, 0, 0};
+  Tick info{0, 0, 0, 0, 0, 0};
   while (!node_.stopping()) {
-    timespec ts{static_cast<time_t>(deadline / 1000000000),
-                static_cast<long>(deadline % 1000000000)};
-    const int rc = clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr);
-    if (rc == EINTR) continue;  // a signal: stopping() decides
+    // Sleep (serving input) until wake_ahead before the deadline, then spin.
+    serve_inputs(deadline - wake_ahead_ns_, false);
+    if (node_.stopping()) break;
+    info.wait_end_mono_ns = monotonic_ns();
+    info.input_max_ns = input_max_ns_;
+    while (monotonic_ns() < deadline) cpu_relax();
     const int64_t start = monotonic_ns();
     node_.poll_input(0.0);
     info.deadline_ns = deadline;
@@ -157,11 +258,11 @@ int ControlLoop::run_wall(const TickFn& tick) {
 int ControlLoop::run_simulated(const TickFn& tick) {
   RuntimeClock& clock = node_.clock();
   int64_t deadline = INT64_MIN;
-  Tick info{0, 0, 0, 0};
+  Tick info{0, 0, 0, 0, 0, 0};
   while (!node_.stopping()) {
     // Only a message (SIM_CLOCK) moves simulated time; wake at least every
     // 100 ms of wall time to notice a stop.
-    node_.poll_input(0.1);
+    serve_inputs(-1, true);
     if (!clock.has_time()) continue;
     const int64_t now = clock.timer_now_ns();
     if (deadline == INT64_MIN) deadline = now;  // the first tick at the first SIM_CLOCK

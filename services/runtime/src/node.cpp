@@ -328,6 +328,8 @@ int64_t Node::next_timer_deadline_ns() const {
   return next;
 }
 
+int Node::wake_fd() const { return g_wake_pipe[0]; }
+
 void Node::poll_input(double timeout_s) {
   pollfd fds[2] = {{lcm_->getFileno(), POLLIN, 0}, {g_wake_pipe[0], POLLIN, 0}};
   // Round up so we never wake just before a deadline and spin.

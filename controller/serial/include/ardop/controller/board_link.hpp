@@ -1,8 +1,11 @@
 // The host side of firmware/PROTOCOL.md over a SerialPort, driven once per
 // control tick and never blocking it:
-//   poll(now)   reads every byte there, decodes replies (ardop_protocol),
-//               expires requests whose reply is late (counted, retried),
-//               re-opens a lost port every reconnect_interval;
+//   read_available(now)  reads every byte there and decodes replies
+//               (ardop_protocol); call it whenever fd() is readable, so
+//               replies are stamped when they arrive, not at the next tick;
+//   poll(now)   read_available(), then expires requests whose reply is late
+//               (counted, retried), re-opens a lost port every
+//               reconnect_interval;
 //   send(cmd)   ARM when the board's arm state must change, then SET_TARGETS.
 // The session: open, flush (0x00), PING -> VERSION (protocol version, channel
 // count and build_id checked), SET_WATCHDOG (the description's link watchdog,
@@ -61,9 +64,13 @@ class BoardLink {
   BoardLink(const BoardLinkOptions& options, EventLog log);
 
   void poll(int64_t now_utime);
+  void read_available(int64_t now_utime);
+  // The port's descriptor (-1 while closed), to wait on between ticks.
+  int fd() const;
   void send(const BoardCommand& command, int64_t now_utime);
   // Waits (poll() on the port, at most max_wait_s of wall time) until every
   // request sent is answered, handling the replies; now_utime stamps them.
+  // For tools and the session end; the control tick never waits for a reply.
   void wait_replies(double max_wait_s, int64_t now_utime);
   // Sends PING (when the link is up) for round-trip measurements.
   void ping(int64_t now_utime);
@@ -92,6 +99,9 @@ class BoardLink {
   void lost(const std::string& why);
   bool write_frame(ardop_frame_t& frame, int64_t now_utime);
   void request(uint8_t type, int64_t now_utime);  // PING / GET_STATUS by type
+  void send_watchdog(int64_t now_utime);          // SET_WATCHDOG of the options
+  // Decodes bytes, handling each frame; false if the port was lost meanwhile.
+  bool consume(const uint8_t* bytes, long count, int64_t now_utime);
   void handle(const ardop_frame_t& frame, int64_t now_utime);
   void expire(int64_t now_utime);
   bool pending_type(uint8_t type) const;

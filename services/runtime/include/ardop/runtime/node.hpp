@@ -151,6 +151,9 @@ class Node {
   // waits at most timeout_s (0: does not block) for bus input or a signal and
   // handles every message that is ready (bounded per call).
   void poll_input(double timeout_s);
+  // The descriptor a SIGINT/SIGTERM makes readable (for loops that poll
+  // descriptors of their own; poll_input() drains it).
+  int wake_fd() const;
   // Runs every timer whose deadline has come on the runtime clock.
   void run_due_timers();
   // The earliest timer deadline, runtime-clock timer ns (INT64_MAX if none).
