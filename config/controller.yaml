@@ -29,6 +29,19 @@ status_fresh: 0.1              # s
 # trajectories (planner rounding; sampled splines touch the limit exactly).
 limit_tolerance: 0.05
 
+# The servo supply (the robot's 12 V 60 Ah battery, paper section 2.1; the
+# board reads it on ADC0 and reports it in every STATUS). A 12 V lead-acid
+# battery at rest below ~11.0 V is nearly empty (~10 % charge), and under
+# servo load it sags further toward the servos' brown-out: below this the
+# controller refuses to arm, and armed it holds, then disarms (latched fault
+# FAULT_LOW_VOLTAGE, cleared by a disarm once the voltage is back). 0 V (the
+# servo supply switched off while the board runs from USB) is low too: servos
+# would jump to their targets when power returned.
+low_voltage: 11.0              # V
+# A sag shorter than this while armed (current peaks of a fast move) is only
+# shown (status supply_voltage), not a fault.
+low_voltage_time: 1.0          # s
+
 # A reply later than this is lost and counted (two periods at 100 Hz; the
 # round trip at 1 Mbaud is ~1.5 ms, at 115200 baud ~10 ms).
 reply_timeout: 0.02            # s

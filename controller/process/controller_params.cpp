@@ -3,6 +3,8 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <cmath>
+
 #include "ardop/runtime/node.hpp"
 
 namespace ardop::controller {
@@ -51,10 +53,14 @@ ControllerConfig load_controller_config(const std::string& path) {
   config.params.hold_before_disarm_s = number(root, path, "hold_before_disarm", 0.0, 10);
   config.params.status_fresh_s = number(root, path, "status_fresh", 0.005, 1.0);
   config.params.limit_tolerance = number(root, path, "limit_tolerance", 0.0, 0.5);
+  config.params.low_voltage_v = number(root, path, "low_voltage", 0.0, 30.0);
+  config.params.low_voltage_time_s = number(root, path, "low_voltage_time", 0.0, 60.0);
   config.reply_timeout_s = number(root, path, "reply_timeout", 0.001, 1.0);
   config.reconnect_interval_s = number(root, path, "reconnect_interval", 0.01, 60);
   config.wake_ahead_s = number(root, path, "wake_ahead", 0.0, 0.002);
-  config.cpu = static_cast<int>(number(root, path, "cpu", -1, 1023));
+  const double cpu = number(root, path, "cpu", -1, 1023);
+  if (cpu != std::floor(cpu)) throw runtime::StartupError(path + ": cpu: a whole number");
+  config.cpu = static_cast<int>(cpu);
   return config;
 }
 

@@ -39,6 +39,7 @@ struct Rig {
     board.link_up = true;
     board.status_valid = true;
     board.status_utime = now;
+    board.supply_mv = 12600;  // a charged battery
   }
   // One tick: step, then the board answers the command (if the link is up).
   void tick() {
@@ -481,6 +482,68 @@ TEST(Controller, FirmwareMismatchRefusesArming) {
   rig.tick();
   EXPECT_EQ(rig.controller.request_arm(true, rig.now), ArmResult::kRefusedFault);
   EXPECT_EQ(rig.controller.state().mode, Mode::kFault);
+}
+
+TEST(Controller, LowSupplyHoldsThenDisarmsAndRefusesArmingUntilItRecovers) {
+  Rig rig;
+  rig.arm();
+  ASSERT_EQ(rig.controller.submit_trajectory(trajectory(rig, {"left_s0"}, {0.5}, 2.0), rig.now),
+            InputResult::kAccepted);
+  rig.ticks(20);
+  // A sag shorter than low_voltage_time_s: shown, not a fault.
+  const int low_ticks = static_cast<int>(std::lround(rig.params.low_voltage_time_s / 0.01));
+  const uint16_t low_mv = static_cast<uint16_t>(rig.params.low_voltage_v * 1000 - 300);
+  rig.board.supply_mv = low_mv;
+  rig.ticks(low_ticks - 2);
+  EXPECT_TRUE(rig.controller.state().supply_low);
+  EXPECT_NEAR(rig.controller.state().supply_v, low_mv * 1e-3, 1e-9);
+  EXPECT_EQ(rig.controller.state().faults, 0);
+  EXPECT_EQ(rig.controller.state().mode, Mode::kFollowing);
+  rig.board.supply_mv = 12600;
+  rig.tick();
+  EXPECT_FALSE(rig.controller.state().supply_low);
+  // Low for longer: a latched fault; the pulses hold where they are...
+  rig.board.supply_mv = low_mv;
+  int detected_after = -1;
+  for (int k = 0; k < 2 * low_ticks && detected_after < 0; ++k) {
+    rig.tick();
+    if (rig.controller.state().faults & Status::FAULT_LOW_VOLTAGE) detected_after = k;
+  }
+  ASSERT_GE(detected_after, low_ticks - 1);
+  EXPECT_LE(detected_after, low_ticks + 1);
+  EXPECT_EQ(rig.controller.state().mode, Mode::kFault);
+  EXPECT_NE(rig.controller.state().fault_text.find("supply"), std::string::npos);
+  const auto held = rig.command.target_half_us;
+  rig.ticks(5);
+  EXPECT_EQ(rig.command.target_half_us, held);
+  EXPECT_TRUE(rig.command.armed);
+  // ...then the servos are disarmed after the hold.
+  rig.ticks(static_cast<int>(rig.params.hold_before_disarm_s / 0.01) + 2);
+  EXPECT_FALSE(rig.command.armed);
+  EXPECT_EQ(rig.command.target_half_us, held);
+  // No arming while the fault is latched, nor a disarm clearing it while low.
+  EXPECT_EQ(rig.controller.request_arm(true, rig.now), ArmResult::kRefusedFault);
+  EXPECT_EQ(rig.controller.request_arm(false, rig.now), ArmResult::kDisarmed);
+  EXPECT_TRUE(rig.controller.state().faults & Status::FAULT_LOW_VOLTAGE);
+  // Back above the threshold: a disarm clears it and arming works again.
+  rig.board.supply_mv = 12600;
+  rig.tick();
+  EXPECT_EQ(rig.controller.request_arm(false, rig.now), ArmResult::kDisarmed);
+  EXPECT_EQ(rig.controller.state().faults, 0);
+  EXPECT_EQ(rig.controller.request_arm(true, rig.now), ArmResult::kArmed);
+}
+
+TEST(Controller, RefusesToArmOnALowOrAbsentServoSupply) {
+  for (const uint16_t supply_mv : {uint16_t{0}, uint16_t{9000}, uint16_t{10990}}) {
+    Rig rig;
+    rig.board.supply_mv = supply_mv;
+    rig.tick();
+    EXPECT_EQ(rig.controller.request_arm(true, rig.now), ArmResult::kRefusedLowVoltage)
+        << supply_mv;
+    rig.ticks(3);
+    EXPECT_FALSE(rig.command.armed);
+    EXPECT_EQ(rig.controller.state().mode, Mode::kDisarmed);
+  }
 }
 
 }  // namespace

@@ -9,7 +9,10 @@
 #include <string>
 #include <vector>
 
+#include "ardop/plan_request_t.hpp"
+#include "ardop/plan_response_t.hpp"
 #include "ardop/runtime/control_loop.hpp"
+#include "ardop/runtime/request_client.hpp"
 #include "ardop/sim_clock_t.hpp"
 #include "ardop/sim_sync_t.hpp"
 
@@ -112,6 +115,56 @@ TEST(SimTime, ControlLoopTicksInLockStepAndSyncsAfterEachTick) {
   EXPECT_EQ(loop.timing().overruns, 0);
   EXPECT_EQ(loop.timing().ticks, 5);
   EXPECT_NEAR(loop.timing().period_mean_s, 0.01, 1e-9);
+}
+
+TEST(SimTime, RequestClientTimesOutInSimulatedTime) {
+  auto node = make_sim_node("ardop-test-sim-request");
+  const int64_t t0 = kStartUtime + 20000000;  // after the previous tests' times
+  // The simulator side, in lock-step: at most 100 ms per step, never past the
+  // deadline the node names. Nobody answers the request.
+  int64_t last_deadline_utime = -1;
+  node->subscribe<ardop::sim_sync_t>(channels::kSimSync, [&](const ardop::sim_sync_t& s) {
+    last_deadline_utime = s.next_deadline_utime;
+    publish_clock(*node, std::min(s.next_deadline_utime, s.done_utime + 100000), true);
+  });
+  publish_clock(*node, t0, true);
+  node->spin_once(0.05);
+  ASSERT_EQ(ardop::runtime::now_utime(), t0);
+  ardop::runtime::RequestClient<ardop::plan_request_t, ardop::plan_response_t> planner(
+      *node, channels::kPlanRequest, channels::kPlanResponse);
+  ardop::plan_request_t request{};
+  request.request_id = 42;
+  const int64_t wall0 = ardop::runtime::wall_utime();
+  EXPECT_FALSE(planner.call(request, 3.0).has_value());
+  // Exactly 3 simulated seconds passed (the timeout was announced as a
+  // deadline), in far less wall time than that.
+  EXPECT_EQ(ardop::runtime::now_utime(), t0 + 3000000);
+  EXPECT_EQ(last_deadline_utime, t0 + 3000000);
+  EXPECT_LT(ardop::runtime::wall_utime() - wall0, 2500000);
+}
+
+TEST(SimTime, RequestClientTakesAnAnswerThatComesInSimulatedTime) {
+  auto node = make_sim_node("ardop-test-sim-answer");
+  const int64_t t0 = kStartUtime + 40000000;
+  // Simulated time stands still (no lock-step, one clock message): the call
+  // neither times out nor misses the answer published on the request.
+  node->subscribe<ardop::plan_request_t>(channels::kPlanRequest,
+                                         [&](const ardop::plan_request_t& request) {
+                                           ardop::plan_response_t response{};
+                                           response.request_id = request.request_id;
+                                           response.utime = ardop::runtime::now_utime();
+                                           node->publish(channels::kPlanResponse, response);
+                                         });
+  publish_clock(*node, t0, false);
+  node->spin_once(0.05);
+  ardop::runtime::RequestClient<ardop::plan_request_t, ardop::plan_response_t> planner(
+      *node, channels::kPlanRequest, channels::kPlanResponse);
+  ardop::plan_request_t request{};
+  request.request_id = 7;
+  const auto answer = planner.call(request, 0.001);
+  ASSERT_TRUE(answer.has_value());
+  EXPECT_EQ(answer->request_id, 7);
+  EXPECT_EQ(answer->utime, t0);
 }
 
 }  // namespace

@@ -13,9 +13,13 @@
 namespace ardop::controller {
 namespace {
 
-constexpr int32_t kLatchedFaults = controller_status_t::FAULT_SERIAL_LINK |
-                                   controller_status_t::FAULT_BOARD_WATCHDOG |
-                                   controller_status_t::FAULT_FIRMWARE_MISMATCH;
+constexpr int32_t kLatchedFaults =
+    controller_status_t::FAULT_SERIAL_LINK | controller_status_t::FAULT_BOARD_WATCHDOG |
+    controller_status_t::FAULT_FIRMWARE_MISMATCH | controller_status_t::FAULT_LOW_VOLTAGE;
+// Faults a disarm clears once their cause is gone (the firmware mismatch stays).
+constexpr int32_t kClearedByDisarm = controller_status_t::FAULT_SERIAL_LINK |
+                                     controller_status_t::FAULT_BOARD_WATCHDOG |
+                                     controller_status_t::FAULT_LOW_VOLTAGE;
 constexpr double kGoalSnap_rad = 1e-4;      // below a tenth of a pulse unit
 constexpr double kGoalSnapVelocity = 0.02;  // rad/s
 
@@ -75,6 +79,8 @@ const char* to_string(ArmResult result) {
       return "refused: no fresh board status";
     case ArmResult::kRefusedFault:
       return "refused: a fault is latched (disarm to clear it)";
+    case ArmResult::kRefusedLowVoltage:
+      return "refused: the servo supply voltage is low";
   }
   return "?";
 }
@@ -107,6 +113,20 @@ Controller::Controller(const RobotDescription& robot, const ControllerParams& pa
 bool Controller::fresh(const BoardFeedback& board, int64_t now_utime) const {
   return board.link_up && board.status_valid &&
          static_cast<double>(now_utime - board.status_utime) * 1e-6 <= params_.status_fresh_s;
+}
+
+bool Controller::supply_low(const BoardFeedback& board) const {
+  return board.supply_mv * 1e-3 < params_.low_voltage_v;
+}
+
+InputResult Controller::admit(int64_t msg_utime, int64_t now_utime, double* age_s) const {
+  if (state_.estop_engaged) return InputResult::kEstop;
+  if (!state_.want_armed || holding_to_disarm_ || (state_.faults & kLatchedFaults)) {
+    return InputResult::kNotArmed;
+  }
+  *age_s = static_cast<double>(now_utime - msg_utime) * 1e-6;
+  if (std::fabs(*age_s) > params_.max_input_age_s) return InputResult::kStale;
+  return InputResult::kAccepted;
 }
 
 void Controller::hold_all() {
@@ -161,13 +181,11 @@ InputResult Controller::submit_trajectory(const joint_trajectory_t& msg, int64_t
     return reject_trajectory(r, format("id %lld: %s%s%s", static_cast<long long>(msg.trajectory_id),
                                        to_string(r), detail.empty() ? "" : ": ", detail.c_str()));
   };
-  if (state_.estop_engaged) return reject(InputResult::kEstop, "");
-  if (!state_.want_armed || holding_to_disarm_ || (state_.faults & kLatchedFaults)) {
-    return reject(InputResult::kNotArmed, "");
-  }
-  const double age_s = static_cast<double>(now_utime - msg.utime) * 1e-6;
-  if (std::fabs(age_s) > params_.max_input_age_s) {
-    return reject(InputResult::kStale, format("%.3f s old", age_s));
+  double age_s = 0.0;
+  const InputResult admitted = admit(msg.utime, now_utime, &age_s);
+  if (admitted != InputResult::kAccepted) {
+    return reject(admitted,
+                  admitted == InputResult::kStale ? format("%.3f s old", age_s) : std::string());
   }
   const int n = msg.num_joints;
   const int m = msg.num_points;
@@ -284,13 +302,11 @@ InputResult Controller::submit_target(const joint_target_t& msg, int64_t now_uti
     return reject_target(
         r, format("%s%s%s", to_string(r), detail.empty() ? "" : ": ", detail.c_str()));
   };
-  if (state_.estop_engaged) return reject(InputResult::kEstop, "");
-  if (!state_.want_armed || holding_to_disarm_ || (state_.faults & kLatchedFaults)) {
-    return reject(InputResult::kNotArmed, "");
-  }
-  const double age_s = static_cast<double>(now_utime - msg.utime) * 1e-6;
-  if (std::fabs(age_s) > params_.max_input_age_s) {
-    return reject(InputResult::kStale, format("%.3f s old", age_s));
+  double age_s = 0.0;
+  const InputResult admitted = admit(msg.utime, now_utime, &age_s);
+  if (admitted != InputResult::kAccepted) {
+    return reject(admitted,
+                  admitted == InputResult::kStale ? format("%.3f s old", age_s) : std::string());
   }
   const int n = msg.num_joints;
   if (n < 1 || n > joint_count_ || msg.name.size() != static_cast<size_t>(n) ||
@@ -346,14 +362,19 @@ ArmResult Controller::request_arm(bool arm, int64_t now_utime) {
     hold_all();
     // Latched faults whose cause is gone are cleared by a disarm.
     if (fresh(last_board_, now_utime)) {
-      state_.faults &=
-          ~(controller_status_t::FAULT_SERIAL_LINK | controller_status_t::FAULT_BOARD_WATCHDOG);
+      int32_t cleared = kClearedByDisarm;
+      if (supply_low(last_board_)) cleared &= ~controller_status_t::FAULT_LOW_VOLTAGE;
+      state_.faults &= ~cleared;
     }
     return ArmResult::kDisarmed;
   }
   if (state_.estop_engaged) return ArmResult::kRefusedEstop;
   if (state_.faults & kLatchedFaults) return ArmResult::kRefusedFault;
   if (!fresh(last_board_, now_utime)) return ArmResult::kRefusedStale;
+  // Servos on a sagging supply brown out (and a board powered from USB while
+  // the servo supply is off would make them jump to their targets when it
+  // returns): no arming below the threshold.
+  if (supply_low(last_board_)) return ArmResult::kRefusedLowVoltage;
   if (!state_.want_armed) {
     state_.want_armed = true;
     seen_board_armed_ = false;
@@ -455,6 +476,26 @@ void Controller::step(const BoardFeedback& board, int64_t now_utime, BoardComman
       est.pulse_rad = pulse_units_to_position(robot_.joints[j], board.pulse_half_us[j]);
   }
   state_.board_armed = is_fresh && (board.flags & ARDOP_STATUS_ARMED);
+  // The supply: low for low_voltage_time_s while armed is a latched fault
+  // (hold, then disarm, like a lost link); a shorter sag (servo current
+  // peaks) is only shown.
+  if (is_fresh) {
+    state_.supply_v = board.supply_mv * 1e-3;
+    state_.supply_low = supply_low(board);
+    if (!state_.supply_low) {
+      low_since_utime_ = 0;
+    } else if (low_since_utime_ == 0) {
+      low_since_utime_ = now_utime;
+    }
+    if (state_.supply_low && state_.want_armed &&
+        (state_.faults & controller_status_t::FAULT_LOW_VOLTAGE) == 0 &&
+        static_cast<double>(now_utime - low_since_utime_) * 1e-6 >= params_.low_voltage_time_s) {
+      fault(controller_status_t::FAULT_LOW_VOLTAGE,
+            format("servo supply %.2f V below %.2f V for %.1f s: holding, then disarming",
+                   state_.supply_v, params_.low_voltage_v, params_.low_voltage_time_s),
+            now_utime);
+    }
+  }
 
   if (!state_.want_armed && !holding_to_disarm_) {
     // Disarmed: follow what the board drives (fresh status only), so arming

@@ -41,6 +41,8 @@ struct ControllerParams {
   double hold_before_disarm_s = 0.5;  // s, e-stop / link loss: hold this long, then disarm
   double status_fresh_s = 0.1;        // s, board status older than this is stale
   double limit_tolerance = 0.05;      // 1, relative slack on velocity/acceleration checks
+  double low_voltage_v = 11.0;        // V, board supply below this is low
+  double low_voltage_time_s = 1.0;    // s, low this long while armed: fault (hold, disarm)
 };
 
 enum class Mode : int8_t {
@@ -67,11 +69,12 @@ enum class InputResult : int8_t {
 const char* to_string(InputResult result);
 
 enum class ArmResult {
-  kArmed,         // arming (the board is told on the next step)
-  kDisarmed,      // disarm request done; latched faults whose cause is gone cleared
-  kRefusedEstop,  // the e-stop is latched
-  kRefusedStale,  // no fresh board status
-  kRefusedFault,  // a fault is latched (disarm first, once its cause is gone)
+  kArmed,              // arming (the board is told on the next step)
+  kDisarmed,           // disarm request done; latched faults whose cause is gone cleared
+  kRefusedEstop,       // the e-stop is latched
+  kRefusedStale,       // no fresh board status
+  kRefusedFault,       // a fault is latched (disarm first, once its cause is gone)
+  kRefusedLowVoltage,  // the board's supply is below low_voltage_v
 };
 const char* to_string(ArmResult result);
 
@@ -116,6 +119,8 @@ struct ControllerState {
   int64_t commands_limited = 0;
   int64_t board_link_timeouts_seen = 0;  // STATUS replies with LINK_TIMEOUT
   int64_t link_losses = 0;               // times the link was found lost
+  double supply_v = 0;                   // V, the board's latest supply reading
+  bool supply_low = false;               // supply_v < low_voltage_v (fresh status)
   std::array<JointEstimate, kMaxJoints> joints{};
 };
 
@@ -172,6 +177,10 @@ class Controller {
   InputResult reject_target(InputResult result, const std::string& text);
   void advance_target(int joint, double dt_s, double& position, double& velocity);
   void start_target(int joint);
+  // The checks every motion input passes first: e-stop, armed, utime age
+  // (age_s out). kAccepted when it may go on.
+  InputResult admit(int64_t msg_utime, int64_t now_utime, double* age_s) const;
+  bool supply_low(const BoardFeedback& board) const;
 
   RobotDescription robot_;
   ControllerParams params_;
@@ -185,6 +194,7 @@ class Controller {
   int64_t hold_since_utime_ = 0;  // e-stop or link fault: when the hold started
   bool holding_to_disarm_ = false;
   bool seen_board_armed_ = false;
+  int64_t low_since_utime_ = 0;  // us, since when the supply is low (0: it is not)
   bool initialised_from_board_ = false;
   int64_t accepted_counter_ = 0;
 };
