@@ -27,6 +27,27 @@ if(TARGET ardop-board-sim)
   # late. The test runs board, proxy and controller at SCHED_FIFO where
   # permitted, with generous link timeouts, and repeats a trajectory the
   # machine stalled; serial, so two boards do not compete for the cores.
+  # A motion service that dies mid-trajectory (ardop-motion killed while the
+  # controller follows its plan).
+  if(TARGET ardop-motion)
+    add_executable(motion_death_test motion_death_test.cpp)
+    target_link_libraries(motion_death_test PRIVATE ardop_description ardop_controller_harness
+      PkgConfig::LCM)
+    target_compile_definitions(motion_death_test PRIVATE ARDOP_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+    set_target_properties(motion_death_test PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+    add_dependencies(motion_death_test ardop-controller ardop-board-sim ardop-motion)
+    ardop_script_test(test_controller_motion_dies LABEL controller TIMEOUT 120
+      COMMAND ${CMAKE_BINARY_DIR}/tests/motion_death_test ${CMAKE_BINARY_DIR} ${ARDOP_ROBOT_DESCRIPTION})
+    set_tests_properties(test_controller_motion_dies PROPERTIES RUN_SERIAL TRUE)
+  endif()
+  # A low servo supply: the controller refuses to arm.
+  add_executable(low_supply_test low_supply_test.cpp)
+  target_link_libraries(low_supply_test PRIVATE ardop_controller_harness PkgConfig::LCM)
+  target_compile_definitions(low_supply_test PRIVATE ARDOP_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+  set_target_properties(low_supply_test PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+  add_dependencies(low_supply_test ardop-controller ardop-board-sim)
+  ardop_script_test(test_controller_low_supply LABEL controller TIMEOUT 60
+    COMMAND ${CMAKE_BINARY_DIR}/tests/low_supply_test ${CMAKE_BINARY_DIR} ${ARDOP_ROBOT_DESCRIPTION})
   set_tests_properties(test_controller_board_sim test_controller_libserialport PROPERTIES
     RUN_SERIAL TRUE)
 endif()

@@ -42,32 +42,9 @@ namespace {
 using Status = ardop::controller_status_t;
 namespace harness = ardop::controller::harness;
 
-// Link timings of the controller under test, generous for a shared machine:
-// the virtual machine the tests run on stalls every process for up to ~0.6 s
-// now and then (measured, docs/performance.md). The 100 ms detection with the
-// real configuration is tested on the core (test_controller); here the
-// detection is checked against these values.
-constexpr double kTestStatusFresh_s = 1.0;
-constexpr double kTestReplyTimeout_s = 0.1;
-
-// config/controller.yaml with the test's link timings.
-std::string write_test_controller_config(const std::string& description_path,
-                                         const std::string& dir) {
-  const std::string source =
-      description_path.substr(0, description_path.find_last_of('/') + 1) + "controller.yaml";
-  std::ifstream in(source);
-  std::ofstream out(dir + "/controller.yaml");
-  std::string line;
-  while (std::getline(in, line)) {
-    if (line.rfind("status_fresh:", 0) == 0) {
-      line = "status_fresh: " + std::to_string(kTestStatusFresh_s);
-    } else if (line.rfind("reply_timeout:", 0) == 0) {
-      line = "reply_timeout: " + std::to_string(kTestReplyTimeout_s);
-    }
-    out << line << "\n";
-  }
-  return dir + "/controller.yaml";
-}
+// The controller under test runs with generous link timings (a shared machine
+// stalls now and then; see harness.hpp).
+constexpr double kTestStatusFresh_s = harness::kLoadedMachineStatusFresh_s;
 
 int g_failures = 0;
 void check(bool ok, const std::string& what) {
@@ -261,8 +238,8 @@ int main(int argc, char** argv) {
   Proxy proxy(board_pty, tmp + "/servo");
   const pid_t controller =
       harness::spawn({build + "/bin/ardop-controller", "--config", config, "--controller-config",
-                      write_test_controller_config(config, tmp), "--port", tmp + "/servo",
-                      "--transport", transport},
+                      harness::write_loaded_machine_controller_config(config, tmp), "--port",
+                      tmp + "/servo", "--transport", transport},
                      tmp + "/controller.log");
 
   lcm::LCM lcm;

@@ -105,6 +105,24 @@ BoardSim start_board_sim(const std::string& build_dir, const std::vector<std::st
   return board;
 }
 
+std::string write_loaded_machine_controller_config(const std::string& description_path,
+                                                   const std::string& dir) {
+  const std::string source =
+      description_path.substr(0, description_path.find_last_of('/') + 1) + "controller.yaml";
+  std::ifstream in(source);
+  std::ofstream out(dir + "/controller.yaml");
+  std::string line;
+  while (std::getline(in, line)) {
+    if (line.rfind("status_fresh:", 0) == 0) {
+      line = "status_fresh: " + std::to_string(kLoadedMachineStatusFresh_s);
+    } else if (line.rfind("reply_timeout:", 0) == 0) {
+      line = "reply_timeout: " + std::to_string(kLoadedMachineReplyTimeout_s);
+    }
+    out << line << "\n";
+  }
+  return dir + "/controller.yaml";
+}
+
 StatusWatcher::StatusWatcher(lcm::LCM& lcm) {
   lcm.subscribe("ARDOP_CONTROLLER_STATUS", &StatusWatcher::on, this);
 }

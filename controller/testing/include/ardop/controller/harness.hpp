@@ -46,6 +46,18 @@ struct BoardSim {
 BoardSim start_board_sim(const std::string& build_dir, const std::vector<std::string>& extra_args,
                          const std::string& work_dir, int fifo_priority = 0);
 
+// Link timings for a controller under test on a shared machine: the virtual
+// machine the tests run on stalls every process for up to ~0.6 s now and then
+// (measured, docs/performance.md), which the real configuration (100 ms)
+// would rightly call a lost link. The 100 ms detection itself is tested on
+// the controller core (tests/controller/test_controller.cpp).
+constexpr double kLoadedMachineStatusFresh_s = 1.0;
+constexpr double kLoadedMachineReplyTimeout_s = 0.1;
+// Writes dir/controller.yaml: the controller.yaml next to description_path
+// with status_fresh and reply_timeout set to the values above; its path.
+std::string write_loaded_machine_controller_config(const std::string& description_path,
+                                                   const std::string& dir);
+
 // The latest ARDOP_CONTROLLER_STATUS on lcm and how many arrived.
 class StatusWatcher {
  public:
