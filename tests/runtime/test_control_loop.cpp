@@ -1,8 +1,10 @@
 // The fixed-rate control loop on the wall clock (memq://, one process):
-// tick count and period, overrun accounting, stopping, and the percentile
-// window it reports.
+// tick count and period, overrun accounting, stopping, the percentile
+// window it reports, and inputs served between ticks (never inside one).
+#include <fcntl.h>
 #include <gtest/gtest.h>
 #include <time.h>
+#include <unistd.h>
 
 #include "ardop/runtime/control_loop.hpp"
 
@@ -86,6 +88,65 @@ TEST(ControlLoop, ALongTickIsCountedAsOverrunsWithoutCatchUpBurst) {
   // The tick after the long one is on the next future deadline, not a backlog.
   EXPECT_GE(deadlines[3] - deadlines[2], 5 * 2000000);
   EXPECT_GE(timing.run_time_max_us, 9000.0);
+}
+
+TEST(ControlLoop, ServesInputsBetweenTicksAsTheyArrive) {
+  auto node = make_node();
+  ControlLoop loop(*node, {0.01, false, 50, 100});
+  int fds[2];
+  ASSERT_EQ(pipe2(fds, O_NONBLOCK | O_CLOEXEC), 0);
+  bool in_tick = false;
+  std::vector<int64_t> tick_ends, tick_starts, handled;
+  loop.add_input([&] { return fds[0]; },
+                 [&] {
+                   EXPECT_FALSE(in_tick) << "an input was served inside a tick";
+                   char byte;
+                   while (read(fds[0], &byte, 1) == 1)
+                     handled.push_back(ardop::runtime::monotonic_ns());
+                 });
+  loop.add_input([] { return -1; }, [] { ADD_FAILURE() << "a closed input was served"; });
+  loop.run([&](const ControlLoop::Tick& tick) {
+    in_tick = true;
+    tick_starts.push_back(tick.start_mono_ns);
+    if (tick.index == 2 || tick.index == 4) {
+      ASSERT_EQ(write(fds[1], "x", 1), 1);
+    }
+    if (tick.index == 6) node->stop();
+    tick_ends.push_back(ardop::runtime::monotonic_ns());
+    in_tick = false;
+  });
+  close(fds[0]);
+  close(fds[1]);
+  // Each byte was handled after the tick that wrote it and before the next.
+  ASSERT_EQ(handled.size(), 2u);
+  EXPECT_GT(handled[0], tick_ends[2]);
+  EXPECT_LT(handled[0], tick_starts[3]);
+  EXPECT_GT(handled[1], tick_ends[4]);
+  EXPECT_LT(handled[1], tick_starts[5]);
+}
+
+TEST(ControlLoop, AHungUpInputIsNotSpunOn) {
+  auto node = make_node();
+  ControlLoop loop(*node, {0.005, false, 50, 100, 0.001});
+  int fds[2];
+  ASSERT_EQ(pipe2(fds, O_NONBLOCK | O_CLOEXEC), 0);
+  close(fds[1]);  // the read end now reports a hang-up forever
+  int calls = 0;
+  loop.add_input([&] { return fds[0]; }, [&] { ++calls; });
+  std::vector<int64_t> deadlines, starts;
+  loop.run([&](const ControlLoop::Tick& tick) {
+    deadlines.push_back(tick.deadline_ns);
+    starts.push_back(tick.start_mono_ns);
+    if (tick.index == 19) node->stop();
+  });
+  close(fds[0]);
+  ASSERT_EQ(deadlines.size(), 20u);
+  // At most one call per wait between ticks, not a busy loop.
+  EXPECT_LE(calls, 21);
+  EXPECT_GE(calls, 1);
+  // Waking ahead and spinning never starts a tick before its deadline.
+  for (size_t i = 0; i < starts.size(); ++i) EXPECT_GE(starts[i], deadlines[i]);
+  EXPECT_GE(loop.timing().wake_latency_p99_us, 0.0);
 }
 
 }  // namespace
