@@ -9,9 +9,9 @@
 //   serial_rtt_ms at 1,000,000 and 115,200 baud: request-to-STATUS times
 //     through the controller's BoardLink, the 115200 firmware build for the
 //     latter.
-//   the machine's floor: a bare SCHED_FIFO thread's wake-up latency under the
-//     same load, before the main run (--floor-duration, 10 s), so the
-//     controller's figures can be told from the machine's;
+//   the machine's floor: a bare SCHED_FIFO thread's wake-up latency and
+//     period jitter during the main run, so the controller's figures can be
+//     told from the machine's;
 //   the load average (1 min) at the start and the end.
 // Each run first waits one timing window (1000 ticks) so start-up is not in
 // the percentiles. --quick: 8 s, 3 s per rate. Output: one flat JSON (--out).
@@ -29,6 +29,7 @@
 #include <functional>
 #include <lcm/lcm-cpp.hpp>
 #include <map>
+#include <memory>
 #include <string>
 #include <thread>
 #include <vector>
@@ -77,34 +78,50 @@ double percentile(std::vector<double> v, double q) {
   return v[std::min(v.size() - 1, static_cast<size_t>(std::ceil(q * v.size())) - (q > 0 ? 1 : 0))];
 }
 
-// The machine's own floor: wake-up latency of a bare SCHED_FIFO thread
-// sleeping to absolute 10 ms deadlines (clock_nanosleep), under the same load
-// as the controller will be (the spinning thread and the simulated board).
+// The machine's own floor, measured during the controller's run: a bare
+// SCHED_FIFO thread (priority 79, below the controller's 80) sleeping to
+// absolute 10 ms deadlines (clock_nanosleep), its wake-up latency and its
+// period jitter computed as the controller's (|period - target|).
 struct WakeFloor {
   double p50_us = 0, p99_us = 0, max_us = 0;
+  double jitter_p99_us = 0;
   bool realtime = false;
 };
-WakeFloor measure_wake_floor(double seconds) {
-  WakeFloor floor;
-  std::thread sleeper([&] {
-    floor.realtime = harness::make_realtime(80);
-    std::vector<double> late_us;
-    int64_t deadline = monotonic_ns() + 10000000;
-    const int64_t end = deadline + static_cast<int64_t>(seconds * 1e9);
-    while (deadline < end) {
-      const timespec ts{static_cast<time_t>(deadline / 1000000000),
-                        static_cast<long>(deadline % 1000000000)};
-      clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr);
-      late_us.push_back(static_cast<double>(monotonic_ns() - deadline) * 1e-3);
-      deadline += 10000000;
-    }
-    floor.p50_us = percentile(late_us, 0.5);
-    floor.p99_us = percentile(late_us, 0.99);
-    floor.max_us = late_us.empty() ? 0 : *std::max_element(late_us.begin(), late_us.end());
-  });
-  sleeper.join();
-  return floor;
-}
+class WakeFloorProbe {
+ public:
+  WakeFloorProbe() {
+    thread_ = std::thread([this] {
+      result_.realtime = harness::make_realtime(79);
+      int64_t deadline = monotonic_ns() + 10000000;
+      int64_t last_wake = -1;
+      while (!stop_) {
+        const timespec ts{static_cast<time_t>(deadline / 1000000000),
+                          static_cast<long>(deadline % 1000000000)};
+        clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr);
+        const int64_t wake = monotonic_ns();
+        late_us_.push_back(static_cast<double>(wake - deadline) * 1e-3);
+        if (last_wake >= 0) jitter_us_.push_back(std::fabs((wake - last_wake) * 1e-3 - 10000.0));
+        last_wake = wake;
+        deadline += 10000000;
+      }
+    });
+  }
+  WakeFloor finish() {
+    stop_ = true;
+    thread_.join();
+    result_.p50_us = percentile(late_us_, 0.5);
+    result_.p99_us = percentile(late_us_, 0.99);
+    result_.max_us = late_us_.empty() ? 0 : *std::max_element(late_us_.begin(), late_us_.end());
+    result_.jitter_p99_us = percentile(jitter_us_, 0.99);
+    return result_;
+  }
+
+ private:
+  std::atomic<bool> stop_{false};
+  std::vector<double> late_us_, jitter_us_;
+  WakeFloor result_;
+  std::thread thread_;
+};
 
 struct RunResult {
   double jitter_p50_us = 0, jitter_p99_us = 0, jitter_max_us = 0;
@@ -119,12 +136,11 @@ struct RunResult {
 };
 
 RunResult run_controller(const std::string& build, const std::string& tmp, double rate_hz,
-                         double duration_s, double floor_s) {
+                         double duration_s, bool probe_floor) {
   RunResult result;
   const harness::BoardSim board =
       harness::start_board_sim(build, {"--firmware", build + "/firmware/ardop_firmware.elf"}, tmp);
   if (board.pty.empty()) return result;
-  if (floor_s > 0) result.floor = measure_wake_floor(floor_s);
   const std::string log = tmp + "/controller_" + std::to_string(std::lround(rate_hz)) + "hz.log";
   const pid_t controller = harness::spawn(
       {build + "/bin/ardop-controller", "--port", board.pty, "--rate", std::to_string(rate_hz)},
@@ -154,6 +170,8 @@ RunResult run_controller(const std::string& build, const std::string& tmp, doubl
   // Warm-up: one whole timing window (1000 ticks) after start-up, so the
   // window percentiles measure the steady state only.
   spin_for(1000.0 / rate_hz + 1.0, [&] { return status.ticks > 1100; });
+  std::unique_ptr<WakeFloorProbe> probe;
+  if (probe_floor) probe = std::make_unique<WakeFloorProbe>();
   const double cpu0 = cpu_seconds(controller);
   const int64_t wall0 = wall_utime();
   const int64_t overruns0 = status.overruns;
@@ -183,6 +201,7 @@ RunResult run_controller(const std::string& build, const std::string& tmp, doubl
   }
   const double cpu1 = cpu_seconds(controller);
   const int64_t wall1 = wall_utime();
+  if (probe) result.floor = probe->finish();
   auto worst = [](const std::vector<double>& v) {
     return v.empty() ? 0.0 : *std::max_element(v.begin(), v.end());
   };
@@ -202,12 +221,12 @@ RunResult run_controller(const std::string& build, const std::string& tmp, doubl
       static_cast<long long>(result.overruns), result.tick_to_wire_p99_us,
       result.target_to_wire_p99_ms, result.cpu_percent, load_average_1min(),
       result.ok ? "" : " (NOT armed or no status: failed run)");
-  if (floor_s > 0) {
+  if (probe_floor) {
     std::printf(
-        "machine floor (bare SCHED_FIFO%s sleeper, %.0f s): wake p50 %.1f, p99 %.1f, max "
-        "%.1f us\n",
-        result.floor.realtime ? "" : " NOT permitted", floor_s, result.floor.p50_us,
-        result.floor.p99_us, result.floor.max_us);
+        "machine floor (a bare SCHED_FIFO%s sleeper at the same time): wake p50 %.1f, p99 %.1f, "
+        "max %.1f us; period jitter p99 %.1f us\n",
+        result.floor.realtime ? "" : " NOT permitted", result.floor.p50_us, result.floor.p99_us,
+        result.floor.max_us, result.floor.jitter_p99_us);
   }
   std::fflush(stdout);
   harness::stop(controller);
@@ -252,7 +271,7 @@ double serial_rtt_ms(const std::string& build, const std::string& tmp, const std
 
 int main(int argc, char** argv) {
   std::string out = "build/bench/controller.json";
-  double duration_s = 60, rate_duration_s = 10, floor_s = 10;
+  double duration_s = 60, rate_duration_s = 10;
   for (int i = 1; i < argc; ++i) {
     const std::string arg = argv[i];
     if (arg == "--out" && i + 1 < argc)
@@ -261,16 +280,13 @@ int main(int argc, char** argv) {
       duration_s = std::atof(argv[++i]);
     else if (arg == "--rate-duration" && i + 1 < argc)
       rate_duration_s = std::atof(argv[++i]);
-    else if (arg == "--floor-duration" && i + 1 < argc)
-      floor_s = std::atof(argv[++i]);
     else if (arg == "--quick") {
       duration_s = 8;
       rate_duration_s = 3;
-      floor_s = 3;
     } else {
       std::fprintf(stderr,
                    "usage: bench_controller [--out FILE] [--duration S] [--rate-duration S] "
-                   "[--floor-duration S] [--quick]\n");
+                   "[--quick]\n");
       return 2;
     }
   }
@@ -295,13 +311,13 @@ int main(int argc, char** argv) {
   });
 
   const double load_start = load_average_1min();
-  const RunResult main_run = run_controller(build, tmp, 100, duration_s, floor_s);
+  const RunResult main_run = run_controller(build, tmp, 100, duration_s, true);
   // The highest rate tried that holds the goal (p99 < 200 us, no overrun);
   // 0 when none does.
   double max_rate = main_run.meets_goal() ? 100 : 0;
   std::map<int, RunResult> rates;
   for (int rate : {250, 500}) {
-    rates[rate] = run_controller(build, tmp, rate, rate_duration_s, 0);
+    rates[rate] = run_controller(build, tmp, rate, rate_duration_s, false);
     if (rates[rate].meets_goal()) max_rate = rate;
   }
   const double rtt_1m =
@@ -326,7 +342,7 @@ int main(int argc, char** argv) {
       "\"target_to_wire_p99_ms\": %.2f,\n \"serial_rtt_ms_1000000\": %.3f, "
       "\"serial_rtt_ms_115200\": %.3f, \"cpu_percent\": %.2f,\n"
       " \"machine_wake_p50_us\": %.1f, \"machine_wake_p99_us\": %.1f, "
-      "\"machine_wake_max_us\": %.1f,\n"
+      "\"machine_wake_max_us\": %.1f, \"machine_jitter_p99_us\": %.1f,\n"
       " \"period_jitter_p99_us_250hz\": %.1f, \"overruns_250hz\": %lld, "
       "\"cpu_percent_250hz\": %.2f,\n"
       " \"period_jitter_p99_us_500hz\": %.1f, \"overruns_500hz\": %lld, "
@@ -336,9 +352,9 @@ int main(int argc, char** argv) {
       main_run.jitter_max_us, static_cast<long long>(main_run.overruns),
       main_run.tick_to_wire_p99_us, main_run.target_to_wire_p99_ms, rtt_1m, rtt_115k,
       main_run.cpu_percent, main_run.floor.p50_us, main_run.floor.p99_us, main_run.floor.max_us,
-      rates[250].jitter_p99_us, static_cast<long long>(rates[250].overruns), rates[250].cpu_percent,
-      rates[500].jitter_p99_us, static_cast<long long>(rates[500].overruns), rates[500].cpu_percent,
-      max_rate);
+      main_run.floor.jitter_p99_us, rates[250].jitter_p99_us,
+      static_cast<long long>(rates[250].overruns), rates[250].cpu_percent, rates[500].jitter_p99_us,
+      static_cast<long long>(rates[500].overruns), rates[500].cpu_percent, max_rate);
   std::fclose(f);
   std::printf(
       "serial rtt: %.3f ms at 1 Mbaud, %.3f ms at 115200; max rate %.0f Hz; load average %.2f "
