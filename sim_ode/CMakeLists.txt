@@ -33,4 +33,11 @@ target_link_libraries(ardop-sim PRIVATE ardop_sim_physics ardop_sim_board ardop_
   ardop_runtime ardop_scene ardop_lcmtypes ${OpenCV_LIBS})
 
 ardop_bench(sim SOURCES bench/bench_sim.cpp
-  LIBS ardop_sim_physics ardop_sim_render ardop_scene ardop_description)
+  LIBS ardop_sim_physics ardop_sim_render ardop_scene ardop_description ardop_lcmtypes
+  PkgConfig::LCM)
+target_compile_definitions(bench_sim PRIVATE ARDOP_BUILD_DIR="${CMAKE_BINARY_DIR}")
+if(TARGET ardop-controller)
+  add_dependencies(bench_sim ardop-sim ardop-controller)
+else()
+  add_dependencies(bench_sim ardop-sim)
+endif()

@@ -29,6 +29,10 @@ int main(int argc, char** argv) {
   cli.add_option("--seed", &o.seed, "seed of the depth noise");
   cli.add_flag("--exact-depth", &o.exact_depth, "depth without the Kinect v1 noise model");
   cli.add_flag("--no-camera", &o.no_camera, "do not render or publish the Kinect");
+  cli.add_flag("--compress", &o.compress,
+               "publish depth as lossless PNG and colour as JPEG (image_t.compression)");
+  cli.add_option("--jpeg-quality", &o.jpeg_quality, "1..100: JPEG quality of the colour image");
+  cli.add_option("--png-level", &o.png_level, "0..9: zlib level of the depth PNG");
   cli.add_option("--snapshot", &o.snapshot_dir,
                  "DIR: write PNGs of the Kinect view and an overview camera there");
   cli.add_option("--snapshot-every", &o.snapshot_every_s,
@@ -50,6 +54,9 @@ int main(int argc, char** argv) {
     if (!(o.ground_truth_rate_hz > 0))
       throw ardop::runtime::StartupError("--ground-truth-rate: > 0");
     if (!(o.sync_timeout_s > 0)) throw ardop::runtime::StartupError("--sync-timeout: > 0");
+    if (o.jpeg_quality < 1 || o.jpeg_quality > 100)
+      throw ardop::runtime::StartupError("--jpeg-quality: 1..100");
+    if (o.png_level < 0 || o.png_level > 9) throw ardop::runtime::StartupError("--png-level: 0..9");
     ardop::sim::Simulator simulator(node, o);
     return simulator.run();
   });

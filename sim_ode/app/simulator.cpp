@@ -172,9 +172,17 @@ int64_t Simulator::utime() const {
   return epoch_utime_ + world_.steps() * std::llround(options_.step_s * 1e6);
 }
 
-void Simulator::step_once() {
+bool Simulator::serve_pty() {
   const std::vector<uint8_t> in = pty_.read_available();
-  if (!in.empty()) board_->write(in.data(), in.size());
+  if (in.empty()) return false;
+  board_->write(in.data(), in.size());
+  const std::vector<uint8_t> out = board_->read();
+  if (!out.empty()) pty_.write(out);
+  return true;
+}
+
+void Simulator::step_once() {
+  serve_pty();
   world_.step();
   board_->advance_to(world_.time_s());
   const RobotDescription& robot = node_.robot();
@@ -212,12 +220,33 @@ void Simulator::publish_camera() {
   const int64_t now = utime();
   depth_msg_.utime = rgb_msg_.utime = info_msg_.utime = now;
   depth_msg_.sequence = rgb_msg_.sequence = frame_sequence_++;
-  const auto* depth_bytes = reinterpret_cast<const uint8_t*>(frame_.depth_mm.data());
-  depth_msg_.data.assign(depth_bytes,
-                         depth_bytes + frame_.depth_mm.size() * 2);  // little-endian host
+  if (options_.compress) {
+    // Depth: 16-bit PNG, lossless (the decoded image is the rendered one to the
+    // bit). Colour: JPEG of the RGB image (OpenCV encodes BGR), still
+    // FORMAT_RGB8 once decoded. row_stride stays that of the raw image.
+    const cv::Mat depth(frame_.height, frame_.width, CV_16UC1, frame_.depth_mm.data());
+    const cv::Mat rgb(frame_.height, frame_.width, CV_8UC3, frame_.rgb.data());
+    cv::cvtColor(rgb, bgr_, cv::COLOR_RGB2BGR);
+    const bool ok = cv::imencode(".png", depth, depth_msg_.data,
+                                 {cv::IMWRITE_PNG_COMPRESSION, options_.png_level}) &&
+                    cv::imencode(".jpg", bgr_, rgb_msg_.data,
+                                 {cv::IMWRITE_JPEG_QUALITY, options_.jpeg_quality});
+    if (!ok) {
+      ARDOP_LOG_WARN("frame %lld: PNG/JPEG encoding failed; frame not published",
+                     static_cast<long long>(depth_msg_.sequence));
+      return;
+    }
+    depth_msg_.compression = image_t::COMPRESSION_PNG;
+    rgb_msg_.compression = image_t::COMPRESSION_JPEG;
+  } else {
+    const auto* depth_bytes = reinterpret_cast<const uint8_t*>(frame_.depth_mm.data());
+    depth_msg_.data.assign(depth_bytes,
+                           depth_bytes + frame_.depth_mm.size() * 2);  // little-endian host
+    rgb_msg_.data.assign(frame_.rgb.begin(), frame_.rgb.end());
+  }
   depth_msg_.size = static_cast<int32_t>(depth_msg_.data.size());
-  rgb_msg_.data.assign(frame_.rgb.begin(), frame_.rgb.end());
   rgb_msg_.size = static_cast<int32_t>(rgb_msg_.data.size());
+  published_bytes_ += depth_msg_.data.size() + rgb_msg_.data.size();
   node_.publish(ch::kKinectDepth, depth_msg_);
   node_.publish(ch::kKinectRgb, rgb_msg_);
   node_.publish(ch::kKinectInfo, info_msg_);
@@ -361,8 +390,12 @@ int Simulator::run_lockstep() {
     // 1. The world is at time T: announce it.
     const int64_t hold = utime();
     publish_clock(true);
-    // 2. Wait until every participant has served its deadlines <= T.
+    // 2. Wait until every participant has served its deadlines <= T. The board
+    //    answers the bytes that arrive meanwhile at once, at time T, as the
+    //    real board answers within its millisecond: a controller that waits
+    //    for its reply inside the tick gets it before its SIM_SYNC.
     const Clock::time_point asked = Clock::now();
+    bool pty_bytes = false, pty_hung_up = false;
     for (;;) {
       if (node_.stopping()) return 0;
       bool all_done = true;
@@ -381,7 +414,13 @@ int Simulator::run_lockstep() {
         }
       }
       if (all_done) break;
-      node_.spin_once(0.001);
+      if (serve_pty()) pty_bytes = true;
+      pollfd fds[2] = {{node_.lcm().getFileno(), POLLIN, 0}, {pty_.master_fd(), POLLIN, 0}};
+      ::poll(fds, pty_hung_up ? 1 : 2, 1);
+      // No peer on the pty (nobody opened it yet, or it closed): poll the bus only.
+      pty_hung_up = pty_hung_up || (fds[1].revents & (POLLHUP | POLLERR)) != 0;
+      if (serve_pty()) pty_bytes = true;
+      node_.spin_once(0.0);
       if (Clock::now() - asked > std::chrono::milliseconds(2))
         publish_clock(true);  // lost datagram
     }
@@ -394,7 +433,7 @@ int Simulator::run_lockstep() {
                         (p.announced_deadline_utime >= 0 && p.announced_deadline_utime <= hold);
       p.announced_deadline_utime = p.next_deadline_utime;
     }
-    if (served_deadline) {
+    if (served_deadline && !pty_bytes) {
       pollfd pfd{pty_.master_fd(), POLLIN, 0};
       ::poll(&pfd, 1, kLateBytesWait_ms);
     }
@@ -418,10 +457,13 @@ int Simulator::run() {
   node_.set_state(heartbeat_t::STATE_RUNNING, options_.fast ? "lock-step" : "real time");
   const int code = options_.fast ? run_lockstep() : run_realtime();
   ARDOP_LOG_INFO(
-      "stopped at simulated time %.3f s (%lld steps, real-time factor %.2f, %lld bad "
-      "commands, %lld pty bytes dropped)",
+      "stopped at simulated time %.3f s (%lld steps, real-time factor %.2f, %lld camera frames "
+      "of %.0f kB on average%s, %lld bad commands, %lld pty bytes dropped)",
       world_.time_s(), static_cast<long long>(world_.steps()), measured_rtf_,
-      static_cast<long long>(bad_commands_), static_cast<long long>(pty_.dropped_bytes()));
+      static_cast<long long>(frame_sequence_),
+      frame_sequence_ > 0 ? published_bytes_ / 1e3 / frame_sequence_ : 0.0,
+      options_.compress ? " compressed" : "", static_cast<long long>(bad_commands_),
+      static_cast<long long>(pty_.dropped_bytes()));
   return code;
 }
 

@@ -6,6 +6,7 @@
 
 #include <map>
 #include <memory>
+#include <opencv2/core.hpp>
 #include <string>
 #include <vector>
 
@@ -32,6 +33,9 @@ struct SimulatorOptions {
   double snapshot_every_s = 0;   // s of simulated time, 0 = at start and on request only
   bool exact_depth = false;      // noise model off
   bool no_camera = false;        // no Kinect rendering (physics and board only)
+  bool compress = false;         // depth as lossless PNG, colour as JPEG
+  int jpeg_quality = 90;         // 1..100, colour JPEG quality with compress
+  int png_level = 1;             // 0..9, zlib level of the depth PNG (1: fastest)
   std::string participants;      // lock-step: comma-separated names to wait for
   double sync_timeout_s = 10.0;  // s of wall-clock silence before a participant is declared dead
   double duration_s = 0;         // s of simulated time, 0 = until stopped
@@ -56,6 +60,7 @@ class Simulator {
   };
 
   int64_t utime() const;
+  bool serve_pty();  // host bytes to the board, its replies back; false if none came
   void step_once();
   void publish_due();
   void publish_camera();
@@ -75,6 +80,8 @@ class Simulator {
   std::vector<RenderPrimitive> primitives_;
   Frame frame_;
   image_t depth_msg_, rgb_msg_;
+  cv::Mat bgr_;                  // colour in OpenCV's order, for the JPEG encoder
+  int64_t published_bytes_ = 0;  // image bytes put on the bus (KINECT_DEPTH + RGB)
   camera_info_t info_msg_;
   int64_t epoch_utime_ = 0;
   int64_t frame_sequence_ = 0;

@@ -4,20 +4,47 @@
 //                   the resting objects sleep as in ardop-sim
 //  physics_rtf_no_sleep  the same with every object integrated every step
 //  render_hz        Kinect depth + colour at 640 x 480 on one core, frames/s (goal >= 60)
-//  camera_drops     frames ardop-sim published at 30 Hz and a subscriber did not receive
-//                   (goal 0); measured by tests/sim/camera_drops.sh, merged when given
+//  camera_drops     KINECT_DEPTH + KINECT_RGB frames ardop-sim published in real time
+//                   at 30 Hz for --camera-seconds (60) and a subscriber on the same
+//                   (isolated, real UDP multicast) bus did not receive, by sequence
+//                   number (goal 0); camera_drops_compressed the same with --compress;
+//                   camera_hz / camera_mb_per_s what arrived, raw and compressed
+//  lockstep_rtf     ardop-sim --fast with ardop-controller --sim-time on its pty:
+//                   simulated s per wall s while the controller moves left_s1 by
+//                   1 rad (goal >= 5); lockstep_move_error_rad where it stopped
+// The process figures run on a private network namespace (tools/netns-run);
+// --no-processes leaves them out.
 // Usage: bench_sim --out FILE [--physics-seconds S] [--render-frames N]
+//                  [--camera-seconds S] [--no-processes] [--verbose]
+#include <fcntl.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <fstream>
+#include <functional>
+#include <lcm/lcm-cpp.hpp>
+#include <set>
 #include <string>
+#include <thread>
+#include <vector>
 
+#include "ardop/arm_request_t.hpp"
+#include "ardop/controller_status_t.hpp"
+#include "ardop/image_t.hpp"
+#include "ardop/joint_target_t.hpp"
 #include "ardop/scene/scene.hpp"
 #include "ardop/sim/renderer.hpp"
 #include "ardop/sim/scene_objects.hpp"
 #include "ardop/sim/world.hpp"
+#include "ardop/sim_clock_t.hpp"
+#include "ardop/sim_ground_truth_t.hpp"
 
 namespace {
 
@@ -42,13 +69,232 @@ void populate(ardop::sim::World& world) {
   }
 }
 
+// The runtime's default bus with its receive buffer (services/runtime/src/node.cpp).
+constexpr const char* kBusUrl = "udpm://239.255.76.67:7667?ttl=0&recv_buf_size=4194304";
+
+double wall_s() {
+  return std::chrono::duration<double>(Clock::now().time_since_epoch()).count();
+}
+
+pid_t spawn(const std::vector<std::string>& args, const std::string& log) {
+  const pid_t pid = fork();
+  if (pid == 0) {
+    const int fd = ::open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    dup2(fd, STDERR_FILENO);
+    dup2(fd, STDOUT_FILENO);
+    std::vector<char*> argv;
+    for (const std::string& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+    argv.push_back(nullptr);
+    execv(argv[0], argv.data());
+    _exit(127);
+  }
+  return pid;
+}
+
+void stop(pid_t pid) {
+  if (pid <= 0) return;
+  kill(pid, SIGTERM);
+  int status = 0;
+  for (int i = 0; i < 50; ++i) {
+    if (waitpid(pid, &status, WNOHANG) == pid) return;
+    usleep(100000);
+  }
+  kill(pid, SIGKILL);
+  waitpid(pid, &status, 0);
+}
+
+// Typed LCM handler from a lambda.
+template <class T>
+struct Handler {
+  std::function<void(const T&)> fn;
+  void on(const lcm::ReceiveBuffer*, const std::string&, const T* m) { fn(*m); }
+};
+
+struct CameraResult {
+  int64_t published = 0, received = 0;  // frames of both channels, by sequence
+  double hz = 0, mb_per_s = 0;
+};
+
+// ardop-sim in real time with the pick-and-place scene; counts the depth and
+// colour frames that arrive for `seconds` and the sequence numbers missing.
+CameraResult camera_run(const std::string& tmp, double seconds, bool compress) {
+  CameraResult result;
+  lcm::LCM lcm(kBusUrl);
+  std::set<int64_t> depth_seq, rgb_seq;
+  double bytes = 0;
+  bool counting = false;
+  Handler<ardop::image_t> depth{[&](const ardop::image_t& m) {
+    if (!counting) return;
+    depth_seq.insert(m.sequence);
+    bytes += m.data.size();
+  }};
+  Handler<ardop::image_t> rgb{[&](const ardop::image_t& m) {
+    if (!counting) return;
+    rgb_seq.insert(m.sequence);
+    bytes += m.data.size();
+  }};
+  lcm.subscribe("KINECT_DEPTH", &Handler<ardop::image_t>::on, &depth);
+  lcm.subscribe("KINECT_RGB", &Handler<ardop::image_t>::on, &rgb);
+  std::vector<std::string> args = {ARDOP_BUILD_DIR "/bin/ardop-sim", "--scene",
+                                   ARDOP_SOURCE_DIR "/config/scenes/pick_and_place.yaml"};
+  if (compress) args.push_back("--compress");
+  const pid_t sim = spawn(args, tmp + (compress ? "/camera_compressed.log" : "/camera.log"));
+  // Start-up (scene, first frames) is not counted.
+  const double warm_end = wall_s() + 3.0;
+  while (wall_s() < warm_end) lcm.handleTimeout(50);
+  counting = true;
+  const double start = wall_s(), end = start + seconds;
+  while (wall_s() < end) lcm.handleTimeout(50);
+  counting = false;
+  const double elapsed = wall_s() - start;
+  stop(sim);
+  for (const std::set<int64_t>* seq : {&depth_seq, &rgb_seq}) {
+    if (seq->empty()) continue;
+    result.published += *seq->rbegin() - *seq->begin() + 1;
+    result.received += static_cast<int64_t>(seq->size());
+  }
+  result.hz = depth_seq.size() / elapsed;
+  result.mb_per_s = bytes / 1e6 / elapsed;
+  std::printf("camera%s: %lld of %lld frames received in %.0f s, %.1f Hz, %.1f MB/s\n",
+              compress ? " (compressed)" : "", static_cast<long long>(result.received),
+              static_cast<long long>(result.published), elapsed, result.hz, result.mb_per_s);
+  std::fflush(stdout);
+  return result;
+}
+
+struct LockstepResult {
+  double rtf = 0;
+  double move_error_rad = -1;
+};
+
+// ardop-sim --fast with ardop-controller --sim-time on its pty: arm, one joint
+// target for left_s1, lock-step until the true joint is there (or 60 s wall).
+// No scene: raised forward from hanging, the arm would meet the table.
+LockstepResult lockstep_run(const ardop::RobotDescription& robot, const std::string& tmp,
+                            bool verbose) {
+  LockstepResult result;
+  const std::string link = tmp + "/servo.pty";
+  unlink(link.c_str());
+  lcm::LCM lcm(kBusUrl);
+  ardop::sim_ground_truth_t truth;
+  int64_t truth_count = 0;
+  ardop::controller_status_t status;
+  int64_t status_count = 0;
+  int64_t clock_utime = 0;
+  Handler<ardop::sim_ground_truth_t> on_truth{[&](const ardop::sim_ground_truth_t& m) {
+    truth = m;
+    ++truth_count;
+  }};
+  Handler<ardop::controller_status_t> on_status{[&](const ardop::controller_status_t& m) {
+    status = m;
+    ++status_count;
+  }};
+  Handler<ardop::sim_clock_t> on_clock{[&](const ardop::sim_clock_t& m) { clock_utime = m.utime; }};
+  lcm.subscribe("SIM_GROUND_TRUTH", &Handler<ardop::sim_ground_truth_t>::on, &on_truth);
+  lcm.subscribe("ARDOP_CONTROLLER_STATUS", &Handler<ardop::controller_status_t>::on, &on_status);
+  lcm.subscribe("SIM_CLOCK", &Handler<ardop::sim_clock_t>::on, &on_clock);
+  const pid_t sim = spawn({ARDOP_BUILD_DIR "/bin/ardop-sim", "--fast", "--participants",
+                           "ardop-controller", "--pty-link", link, "--no-camera"},
+                          tmp + "/lockstep_sim.log");
+  for (int i = 0; i < 100 && access(link.c_str(), F_OK) != 0; ++i) usleep(100000);
+  const pid_t controller = spawn(
+      {ARDOP_BUILD_DIR "/bin/ardop-controller", "--sim-time", "--port", link, "--no-realtime"},
+      tmp + "/lockstep_controller.log");
+  auto spin_until = [&](double timeout_s, const std::function<bool()>& done) {
+    const double end = wall_s() + timeout_s;
+    while (wall_s() < end) {
+      lcm.handleTimeout(5);
+      if (done()) return true;
+    }
+    return false;
+  };
+  const int s1 = robot.find_joint("left_s1");
+  auto true_s1 = [&] { return truth.joint_position.at(s1); };
+  bool ok = spin_until(30, [&] {
+    return status_count > 0 && status.link_state != ardop::controller_status_t::LINK_DOWN &&
+           truth_count > 0;
+  });
+  if (ok) {
+    ardop::arm_request_t arm;
+    arm.utime = clock_utime;
+    arm.arm = true;
+    arm.source = "bench_sim";
+    lcm.publish("ARDOP_ARM", &arm);
+    ok = spin_until(10, [&] { return status.armed; });
+  }
+  if (ok) {
+    const double target = true_s1() - 1.0;  // raise the arm forward by 1 rad
+    ardop::joint_target_t move;
+    move.utime = clock_utime;
+    move.num_joints = 1;
+    move.name = {"left_s1"};
+    move.position = {target};
+    move.max_velocity = {0.0};
+    const double sim0 = truth.sim_time_s, wall0 = wall_s();
+    lcm.publish("ARDOP_JOINT_TARGET", &move);
+    // There, and held for 0.5 s of simulated time.
+    double arrived_s = -1;
+    double next_print = wall_s();
+    ok = spin_until(60, [&] {
+      if (verbose && wall_s() > next_print) {
+        next_print += 2;
+        std::printf(
+            "  t %.2f s1 %.4f target %.4f mode %d accepted %lld rejected %lld limited %lld fault "
+            "'%s'\n",
+            truth.sim_time_s, true_s1(), target, status.mode, (long long)status.targets_accepted,
+            (long long)status.targets_rejected, (long long)status.commands_limited,
+            status.fault_text.c_str());
+        std::fflush(stdout);
+      }
+      if (std::fabs(true_s1() - target) > 0.02) {
+        arrived_s = -1;
+        return false;
+      }
+      if (arrived_s < 0) arrived_s = truth.sim_time_s;
+      return truth.sim_time_s - arrived_s >= 0.5;
+    });
+    result.rtf = (truth.sim_time_s - sim0) / (wall_s() - wall0);
+    result.move_error_rad = std::fabs(true_s1() - target);
+    std::printf("lock-step: %s, %.2f s simulated in %.2f s wall, rtf %.2f, error %.4f rad\n",
+                ok ? "moved" : "did NOT reach the target", truth.sim_time_s - sim0,
+                wall_s() - wall0, result.rtf, result.move_error_rad);
+  } else {
+    std::printf("lock-step: the controller did not connect or arm (see %s/lockstep_*.log)\n",
+                tmp.c_str());
+  }
+  std::fflush(stdout);
+  stop(controller);
+  stop(sim);
+  if (!ok) result.rtf = 0;
+  return result;
+}
+
+// Re-runs this program on an isolated bus (tools/netns-run) unless already there.
+void enter_netns(int argc, char** argv) {
+  if (std::getenv("ARDOP_IN_NETNS") != nullptr) return;
+  char self[4096];
+  const ssize_t n = readlink("/proc/self/exe", self, sizeof self - 1);
+  if (n <= 0) return;
+  self[n] = 0;
+  std::vector<std::string> args = {ARDOP_SOURCE_DIR "/tools/netns-run", self};
+  for (int i = 1; i < argc; ++i) args.push_back(argv[i]);
+  std::vector<char*> c;
+  for (auto& a : args) c.push_back(a.data());
+  c.push_back(nullptr);
+  execv(c[0], c.data());
+  std::perror(c[0]);
+  std::exit(1);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   std::string out_path;
   double physics_seconds = 10.0;
   int render_frames = 120;
-  double camera_drops = -1;
+  double camera_seconds = 60;
+  bool processes = true;
+  bool verbose = false;  // lock-step progress every 2 s
   for (int i = 1; i < argc; ++i) {
     const std::string arg = argv[i];
     if (arg == "--out" && i + 1 < argc)
@@ -57,15 +303,20 @@ int main(int argc, char** argv) {
       physics_seconds = std::atof(argv[++i]);
     else if (arg == "--render-frames" && i + 1 < argc)
       render_frames = std::atoi(argv[++i]);
-    else if (arg == "--camera-drops" && i + 1 < argc)
-      camera_drops = std::atof(argv[++i]);
+    else if (arg == "--camera-seconds" && i + 1 < argc)
+      camera_seconds = std::atof(argv[++i]);
+    else if (arg == "--no-processes")
+      processes = false;
+    else if (arg == "--verbose")
+      verbose = true;
     else {
       std::fprintf(stderr,
                    "usage: bench_sim --out FILE [--physics-seconds S] [--render-frames N] "
-                   "[--camera-drops N]\n");
+                   "[--camera-seconds S] [--no-processes] [--verbose]\n");
       return 2;
     }
   }
+  if (processes) enter_netns(argc, argv);
   const ardop::RobotDescription robot = ardop::load_robot_description(ARDOP_ROBOT_DESCRIPTION);
 
   // The arms swing while the objects rest: the solver sees moving chains.
@@ -112,7 +363,24 @@ int main(int argc, char** argv) {
                      ", \"physics_objects\": " + std::to_string(world.object_names().size()) +
                      ", \"render_hz\": " + std::to_string(render_hz) +
                      ", \"render_primitives\": " + std::to_string(primitives.size());
-  if (camera_drops >= 0) json += ", \"camera_drops\": " + std::to_string(camera_drops);
+  if (processes) {
+    char tmp_template[] = "/tmp/ardop-bench-sim.XXXXXX";
+    const std::string tmp = mkdtemp(tmp_template);
+    const CameraResult raw = camera_run(tmp, camera_seconds, false);
+    const CameraResult packed = camera_run(tmp, camera_seconds, true);
+    const LockstepResult lockstep = lockstep_run(robot, tmp, verbose);
+    json += ", \"camera_drops\": " + std::to_string(raw.published - raw.received) +
+            ", \"camera_frames\": " + std::to_string(raw.published) +
+            ", \"camera_hz\": " + std::to_string(raw.hz) +
+            ", \"camera_mb_per_s\": " + std::to_string(raw.mb_per_s) +
+            ", \"camera_drops_compressed\": " + std::to_string(packed.published - packed.received) +
+            ", \"camera_frames_compressed\": " + std::to_string(packed.published) +
+            ", \"camera_hz_compressed\": " + std::to_string(packed.hz) +
+            ", \"camera_mb_per_s_compressed\": " + std::to_string(packed.mb_per_s) +
+            ", \"camera_seconds\": " + std::to_string(camera_seconds) +
+            ", \"lockstep_rtf\": " + std::to_string(lockstep.rtf) +
+            ", \"lockstep_move_error_rad\": " + std::to_string(lockstep.move_error_rad);
+  }
   json += "}\n";
   std::fputs(json.c_str(), stdout);
   if (!out_path.empty()) {

@@ -6,11 +6,14 @@ ardop_gtest(test_sim_board LABEL sim SOURCES test_board_link.cpp
 ardop_gtest(test_sim_renderer LABEL sim SOURCES test_renderer.cpp
   LIBS ardop_sim_render ardop_description)
 # ardop-sim as a process: on its own isolated bus (tools/netns-run).
+find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
 add_executable(test_sim_process test_sim_process.cpp)
 target_link_libraries(test_sim_process PRIVATE ardop_description ardop_protocol ardop_lcmtypes
-  GTest::gtest_main)
+  GTest::gtest_main ${OpenCV_LIBS})
+target_include_directories(test_sim_process PRIVATE ${OpenCV_INCLUDE_DIRS})
 target_compile_definitions(test_sim_process PRIVATE
-  ARDOP_ROBOT_DESCRIPTION="${ARDOP_ROBOT_DESCRIPTION}" ARDOP_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
+  ARDOP_ROBOT_DESCRIPTION="${ARDOP_ROBOT_DESCRIPTION}" ARDOP_BIN_DIR="${CMAKE_BINARY_DIR}/bin"
+  ARDOP_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 set_target_properties(test_sim_process PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
 add_dependencies(test_sim_process ardop-sim)
 ardop_script_test(test_sim_process LABEL sim TIMEOUT 300

@@ -16,6 +16,9 @@
 #include <cmath>
 #include <fstream>
 #include <lcm/lcm-cpp.hpp>
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 #include <sstream>
 #include <thread>
 
@@ -165,7 +168,7 @@ TEST(SimProcess, BoardMovesTheTrueJointAndCommandsChangeTheWorld) {
       "KINECT_DEPTH",
       [](const lcm::ReceiveBuffer*, const std::string&, const ardop::image_t* m, int* n) {
         ++*n;
-        EXPECT_EQ(m->pixel_format, ardop::image_t::FORMAT_DEPTH_U16_MM);
+        EXPECT_EQ(m->pixel_format, +ardop::image_t::FORMAT_DEPTH_U16_MM);
         EXPECT_EQ(m->size, 640 * 480 * 2);
       },
       &depth_frames);
@@ -302,6 +305,69 @@ TEST(SimProcess, LockStepRunsWithTheSameInputsGiveBitIdenticalGroundTruth) {
   for (size_t i = 0; i < a.size(); ++i) ASSERT_EQ(a[i], b[i]) << "ground truth message " << i;
   // The commanded motion happened: the last joint state differs from the first.
   EXPECT_NE(a.front(), a.back());
+}
+
+// The first depth and colour frames of a run (sequence 0), as published.
+std::pair<ardop::image_t, ardop::image_t> first_frames(const std::vector<std::string>& extra,
+                                                       const std::string& tag) {
+  lcm::LCM lcm(kBusUrl);
+  EXPECT_TRUE(lcm.good());
+  std::pair<ardop::image_t, ardop::image_t> frames;
+  frames.first.sequence = frames.second.sequence = -1;
+  lcm.subscribeFunction<ardop::image_t, ardop::image_t*>(
+      "KINECT_DEPTH",
+      [](const lcm::ReceiveBuffer*, const std::string&, const ardop::image_t* m,
+         ardop::image_t* out) {
+        if (m->sequence == 0) *out = *m;
+      },
+      &frames.first);
+  lcm.subscribeFunction<ardop::image_t, ardop::image_t*>(
+      "KINECT_RGB",
+      [](const lcm::ReceiveBuffer*, const std::string&, const ardop::image_t* m,
+         ardop::image_t* out) {
+        if (m->sequence == 0) *out = *m;
+      },
+      &frames.second);
+  // The head starts level: a wall 1.2 m ahead and a ball fill the view.
+  std::vector<std::string> args = {
+      "--exact-depth", "--duration", "0.3", "--objects",
+      "wall,box,1.2,0,0,0.1,4,4,0,90,140,200;ball,sphere,0.8,0.1,0.2,0.1,0,0,0,230,90,20"};
+  args.insert(args.end(), extra.begin(), extra.end());
+  Process sim(args, tag);
+  const auto start = Clock::now();
+  while ((frames.first.sequence < 0 || frames.second.sequence < 0) &&
+         Clock::now() - start < std::chrono::seconds(30)) {
+    lcm.handleTimeout(20);
+  }
+  EXPECT_EQ(sim.wait_exit(30.0), 0) << sim.log();
+  return frames;
+}
+
+TEST(SimProcess, CompressedDepthIsLosslessAndColourIsCloseJpeg) {
+  auto raw = first_frames({}, "raw");
+  const auto packed = first_frames({"--compress", "--jpeg-quality", "90"}, "compressed");
+  ASSERT_EQ(raw.first.sequence, 0);
+  ASSERT_EQ(packed.first.sequence, 0);
+  ASSERT_EQ(packed.first.compression, +ardop::image_t::COMPRESSION_PNG);
+  ASSERT_EQ(packed.second.compression, +ardop::image_t::COMPRESSION_JPEG);
+  EXPECT_EQ(packed.first.pixel_format, +ardop::image_t::FORMAT_DEPTH_U16_MM);
+  EXPECT_EQ(packed.second.pixel_format, +ardop::image_t::FORMAT_RGB8);
+  EXPECT_EQ(packed.first.size, static_cast<int32_t>(packed.first.data.size()));
+  EXPECT_LT(packed.first.size + packed.second.size, (raw.first.size + raw.second.size) / 4);
+  // Depth: bit-identical once decoded.
+  const cv::Mat depth = cv::imdecode(packed.first.data, cv::IMREAD_UNCHANGED);
+  ASSERT_EQ(depth.type(), CV_16UC1);
+  ASSERT_EQ(depth.cols, 640);
+  ASSERT_EQ(depth.rows, 480);
+  const cv::Mat raw_depth(480, 640, CV_16UC1, raw.first.data.data());
+  EXPECT_EQ(cv::norm(depth, raw_depth, cv::NORM_INF), 0.0);
+  EXPECT_GT(cv::countNonZero(raw_depth), 640 * 480 / 2);  // the wall is in view
+  // Colour: JPEG, decoded (BGR) back to RGB, close to the rendered image.
+  cv::Mat bgr = cv::imdecode(packed.second.data, cv::IMREAD_COLOR), rgb;
+  ASSERT_FALSE(bgr.empty());
+  cv::cvtColor(bgr, rgb, cv::COLOR_BGR2RGB);
+  const cv::Mat raw_rgb(480, 640, CV_8UC3, raw.second.data.data());
+  EXPECT_LT(cv::norm(rgb, raw_rgb, cv::NORM_L1) / (640.0 * 480 * 3), 3.0);  // grey levels
 }
 
 TEST(SimProcess, SilentParticipantStopsTheRunWithAnErrorNamingIt) {
