@@ -33,6 +33,10 @@ int main(int argc, char** argv) {
                "publish depth as lossless PNG and colour as JPEG (image_t.compression)");
   cli.add_option("--jpeg-quality", &o.jpeg_quality, "1..100: JPEG quality of the colour image");
   cli.add_option("--png-level", &o.png_level, "0..9: zlib level of the depth PNG");
+  cli.add_option("--camera-rate", &o.camera_rate_hz,
+                 "Hz of the Kinect frames (0: the description's camera.rate); a lower rate "
+                 "makes lock-step runs that need few frames faster",
+                 ardop::runtime::NumberRange::non_negative());
   cli.add_option("--snapshot", &o.snapshot_dir,
                  "DIR: write PNGs of the Kinect view and an overview camera there");
   cli.add_option("--snapshot-every", &o.snapshot_every_s,

@@ -36,6 +36,7 @@ struct SimulatorOptions {
   bool compress = false;         // depth as lossless PNG, colour as JPEG
   int jpeg_quality = 90;         // 1..100, colour JPEG quality with compress
   int png_level = 1;             // 0..9, zlib level of the depth PNG (1: fastest)
+  double camera_rate_hz = 0;     // Hz of the Kinect frames, 0 = the description's camera.rate
   std::string participants;      // lock-step: comma-separated names to wait for
   double sync_timeout_s = 10.0;  // s of wall-clock silence before a participant is declared dead
   double duration_s = 0;         // s of simulated time, 0 = until stopped
