@@ -3,11 +3,18 @@
 // three.js from libjs-three only, a screenshot of a known joint state shows
 // each arm where the description's forward kinematics projects it (and not
 // where it was before), and one click on the e-stop publishes ARDOP_ESTOP.
+#include <octomap/OcTree.h>
+
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <sstream>
 
 #include "ardop/estop_t.hpp"
+#include "ardop/joint_trajectory_t.hpp"
 #include "ardop/motion/collision.hpp"
+#include "ardop/octomap_t.hpp"
+#include "ardop/plan_request_t.hpp"
+#include "ardop/plan_response_t.hpp"
 #include "viewer_test_util.hpp"
 
 using namespace ardop;
@@ -152,4 +159,100 @@ TEST(ViewerBrowser, OneClickOnTheEstopPublishesIt) {
   EXPECT_TRUE(estops.messages[0].engaged);
   EXPECT_EQ(estops.messages[0].source, "ardop-view");
   EXPECT_EQ(estops.messages.size(), 1u);
+}
+
+// A flat 10 x 10 slab of 1 cm voxels: the page draws it as 6 rectangles.
+octomap_t slab_map() {
+  octomap::OcTree tree(0.01);
+  for (int i = 0; i < 10; ++i) {
+    for (int j = 0; j < 10; ++j) {
+      tree.updateNode(octomap::point3d(0.505f + 0.01f * i, -0.045f + 0.01f * j, -0.755f), true);
+    }
+  }
+  std::ostringstream stream;
+  tree.writeBinary(stream);
+  const std::string bytes = stream.str();
+  octomap_t msg{};
+  msg.frame = "base";
+  msg.resolution = 0.01;
+  msg.binary = true;
+  msg.num_occupied = 100;
+  msg.data.assign(bytes.begin(), bytes.end());
+  msg.size = static_cast<int32_t>(msg.data.size());
+  return msg;
+}
+
+TEST(ViewerBrowser, DraggingTheGoalMarkerRequestsAPlanThatIsDrawnButNotExecuted) {
+  auto viewer = start_viewer();
+  lcm::LCM lcm;
+  Collector<plan_request_t> requests(lcm, runtime::channels::kPlanRequest);
+  Collector<joint_trajectory_t> trajectories(lcm, runtime::channels::kTrajectory);
+  constexpr int kPageWidth = 900, kPageHeight = 700;
+  // The camera looks at the left gripper at rest, from the front left.
+  const Eigen::Vector3d gripper = motion::ArmKinematics(robot(), ArmSide::kLeft)
+                                      .forward(motion::JointVector::Zero())
+                                      .translation();
+  const Eigen::Vector3d eye = gripper + Eigen::Vector3d(1.2, 0.9, 0.5), target = gripper;
+  char url[256];
+  std::snprintf(url, sizeof url,
+                "http://127.0.0.1:8765/?cam=%.4f,%.4f,%.4f&look=%.4f,%.4f,%.4f&fov=40", eye.x(),
+                eye.y(), eye.z(), target.x(), target.y(), target.z());
+  Browser browser(url, kPageWidth, kPageHeight, 9224, temp_dir());
+  ASSERT_TRUE(browser.ok()) << browser.error();
+  ASSERT_TRUE(browser.wait_until("ardopView.connected && ardopView.sceneReceived", 30.0));
+
+  // The voxel map: only the slab's outer faces, merged.
+  const octomap_t map = slab_map();
+  lcm.publish(runtime::channels::kOctomap, &map);
+  ASSERT_TRUE(browser.wait_until("ardopView.voxelCount === 100 && ardopView.voxelQuads", 10.0));
+  EXPECT_EQ(browser.evaluate("ardopView.voxelQuads")->get<int>(), 6);
+
+  // The left arm at rest; the goal marker sits on its gripper.
+  const std::vector<double> q(robot().joints.size(), 0.0);
+  const joint_state_t state = joint_state(robot(), q, 77);
+  for (int i = 0; i < 20 && !browser.wait_until("ardopView.posesApplied > 0", 0.3); ++i) {
+    lcm.publish(runtime::channels::kJointState, &state);
+  }
+  ASSERT_TRUE(browser.wait_until("ardopView.goal && ardopView.goal.placed", 5.0));
+  const auto at = project(gripper, eye, target, 40.0, kPageWidth, kPageHeight);
+  ASSERT_TRUE(at);
+  ASSERT_LT(at->x(), kPageWidth - 340) << "the marker is under the panel";
+  // Drag the marker's centre handle (it moves in the view plane) up and left.
+  browser.wait_until("new Promise(r => requestAnimationFrame(() => r(true)))", 5.0);
+  ASSERT_TRUE(browser.drag(at->x(), at->y(), at->x() - 40, at->y() - 30)) << browser.error();
+  ASSERT_TRUE(requests.wait(1, 5.0)) << "no plan request after the drag";
+  const plan_request_t& request = requests.messages.back();
+  EXPECT_FALSE(request.execute);
+  EXPECT_EQ(int(request.arm), int(plan_request_t::ARM_LEFT));
+  const Eigen::Vector3d goal(request.position[0], request.position[1], request.position[2]);
+  EXPECT_GT((goal - gripper).norm(), 0.01) << "the goal did not move with the drag";
+  const auto goal_pixel = project(goal, eye, target, 40.0, kPageWidth, kPageHeight);
+  ASSERT_TRUE(goal_pixel);
+  EXPECT_LT((*goal_pixel - Eigen::Vector2d(at->x() - 40, at->y() - 30)).norm(), 8.0)
+      << "the goal is not where the marker was dropped";
+
+  // The planner's answer is drawn; with no armed controller it cannot be executed.
+  plan_response_t response{};
+  response.request_id = request.request_id;
+  response.error_code = plan_response_t::OK;
+  joint_trajectory_t& t = response.trajectory;
+  t.trajectory_id = 4711;
+  for (int i = 0; i < 6; ++i) t.joint_names.push_back("left_s" + std::to_string(i));
+  t.num_joints = 6;
+  t.num_points = 2;
+  t.time_from_start = {0.0, 1.0};
+  t.positions = {std::vector<double>(6, 0.0), {0.1, 0.5, -0.3, 0.0, 0.2, 0.0}};
+  t.velocities = {std::vector<double>(6, 0.0), std::vector<double>(6, 0.0)};
+  for (int i = 0; i < 20 && !browser.wait_until("ardopView.plan", 0.3); ++i) {
+    lcm.publish(runtime::channels::kPlanResponse, &response);
+  }
+  ASSERT_TRUE(browser.wait_until("ardopView.plan && ardopView.plan.trajectory_id === 4711", 5.0));
+  EXPECT_TRUE(browser.evaluate("ardopView.plan.executable")->get<bool>());
+  EXPECT_TRUE(browser.evaluate("document.getElementById('execute').disabled")->get<bool>());
+  const auto button =
+      browser.evaluate("document.getElementById('execute').getBoundingClientRect().toJSON()");
+  ASSERT_TRUE(button);
+  browser.click((*button)["x"].get<double>() + 5, (*button)["y"].get<double>() + 5);
+  drain(lcm, 0.5);
+  EXPECT_TRUE(trajectories.messages.empty()) << "a plan was executed without an armed controller";
 }

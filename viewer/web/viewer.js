@@ -431,10 +431,11 @@ function applyController(msg) {
   hooks.controller = msg;
   const faults = msg.faults.length ? `<span class="fault">faults: ${escapeHtml(msg.faults.join(', '))}</span> ${escapeHtml(msg.fault_text)}<br>` : '';
   document.getElementById('controller').innerHTML =
-      `mode <b>${escapeHtml(msg.mode_name)}</b>, ${msg.armed ? 'armed' : 'not armed'}<br>${faults}` +
+      `mode <b>${escapeHtml(msg.mode_name)}</b>, ${msg.armed ? 'armed' : 'not armed'}` +
+      `${msg.estop_engaged ? ', <span class="fault">e-stop latched</span>' : ''}<br>${faults}` +
       `trajectory ${msg.trajectory_id} ${(msg.progress * 100).toFixed(0)}%<br>` +
       `period ${(msg.period_mean_s * 1e3).toFixed(2)} ms (target ${(msg.period_target_s * 1e3).toFixed(2)}), ` +
-      `jitter ${msg.jitter_ms.toFixed(2)} ms, overruns ${msg.overruns}<br>` +
+      `jitter p99 ${msg.jitter_p99_us.toFixed(0)} µs (max ${msg.jitter_max_us.toFixed(0)}), overruns ${msg.overruns}<br>` +
       `link ${['down', 'up', 'degraded'][msg.link_state] || msg.link_state}, ` +
       `${msg.supply_voltage.toFixed(1)} V, frame errors ${msg.frame_errors}`;
   document.getElementById('progress').style.width = `${(msg.progress * 100).toFixed(1)}%`;
@@ -552,7 +553,11 @@ function frame(now) {
     document.getElementById('plan-time').value = fraction * 1000;
     if (fraction >= 1) planPlaying = false;
   }
-  if (!goalPlaced && hooks.posesApplied > 0) { goalToGripper(); goalPlaced = true; }
+  if (!goalPlaced && hooks.posesApplied > 0) {
+    goalToGripper();
+    goalPlaced = true;
+    hooks.goal = {placed: true};
+  }
   if (voxels.dirty) { rebuildVoxelMesh(); needsRender = true; }
   if (now - fpsSince >= 1000) {
     hooks.fps = fpsFrames * 1000 / (now - fpsSince);

@@ -95,7 +95,9 @@ json fault_names(int32_t faults) {
       {controller_status_t::FAULT_LIMIT, "limit"},
       {controller_status_t::FAULT_OVERRUN, "overrun"},
       {controller_status_t::FAULT_BAD_TRAJECTORY, "bad trajectory"},
-      {controller_status_t::FAULT_LOW_VOLTAGE, "low voltage"}};
+      {controller_status_t::FAULT_LOW_VOLTAGE, "low voltage"},
+      {controller_status_t::FAULT_BOARD_NACK, "board NACK"},
+      {controller_status_t::FAULT_FIRMWARE_MISMATCH, "firmware mismatch"}};
   json names = json::array();
   for (const auto& [bit, name] : kNames) {
     if (faults & bit) names.push_back(name);
@@ -762,7 +764,8 @@ bool ViewerState::on_trajectory(const joint_trajectory_t& msg, PageMessage* out,
 
 bool ViewerState::on_controller_status(const controller_status_t& msg, double now_s,
                                        PageMessage* out, std::string* error) {
-  if (!finite(msg.trajectory_progress) || !finite(msg.period_mean_s) || !finite(msg.period_max_s)) {
+  if (!finite(msg.trajectory_progress) || !finite(msg.period_mean_s) || !finite(msg.period_max_s) ||
+      !finite(msg.period_jitter_p99_us) || !finite(msg.period_jitter_max_us)) {
     return reject("ARDOP_CONTROLLER_STATUS", "timing or progress not finite", error);
   }
   status_ = msg;
@@ -773,6 +776,7 @@ bool ViewerState::on_controller_status(const controller_status_t& msg, double no
                           {"mode", msg.mode},
                           {"mode_name", mode_name(msg.mode)},
                           {"armed", msg.armed},
+                          {"estop_engaged", msg.estop_engaged},
                           {"faults", fault_names(msg.faults)},
                           {"fault_text", msg.fault_text},
                           {"trajectory_id", msg.trajectory_id},
@@ -781,6 +785,8 @@ bool ViewerState::on_controller_status(const controller_status_t& msg, double no
                           {"period_mean_s", msg.period_mean_s},
                           {"period_max_s", msg.period_max_s},
                           {"jitter_ms", (msg.period_max_s - msg.period_target_s) * 1e3},
+                          {"jitter_p99_us", msg.period_jitter_p99_us},
+                          {"jitter_max_us", msg.period_jitter_max_us},
                           {"run_time_max_s", msg.run_time_max_s},
                           {"ticks", msg.ticks},
                           {"overruns", msg.overruns},

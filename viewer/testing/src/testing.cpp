@@ -383,6 +383,27 @@ bool Browser::click(double x, double y) {
   return true;
 }
 
+bool Browser::drag(double x0, double y0, double x1, double y1, int steps) {
+  const auto mouse = [&](const char* type, double x, double y, const char* button, int buttons) {
+    return call("Input.dispatchMouseEvent", {{"type", type},
+                                             {"x", x},
+                                             {"y", y},
+                                             {"button", button},
+                                             {"buttons", buttons},
+                                             {"clickCount", 1}})
+        .has_value();
+  };
+  // Hover first: three.js controls pick their handle on mouse move.
+  if (!mouse("mouseMoved", x0, y0, "none", 0) || !mouse("mousePressed", x0, y0, "left", 1)) {
+    return false;
+  }
+  for (int i = 1; i <= steps; ++i) {
+    const double f = double(i) / steps;
+    if (!mouse("mouseMoved", x0 + f * (x1 - x0), y0 + f * (y1 - y0), "left", 1)) return false;
+  }
+  return mouse("mouseReleased", x1, y1, "left", 0);
+}
+
 std::array<int, 3> Image::rgb(int x, int y) const {
   if (x < 0 || y < 0 || x >= width || y >= height) return {-1, -1, -1};
   const uint8_t* p = &rgba[(size_t(y) * width + x) * 4];

@@ -98,6 +98,8 @@ class Browser {
   bool wait_until(const std::string& condition, double timeout_s);
   std::optional<std::string> screenshot_png();
   bool click(double x, double y);
+  // Left button down at (x0, y0), moved in steps to (x1, y1), released there.
+  bool drag(double x0, double y0, double x1, double y1, int steps = 10);
   pid_t pid() const { return child_ ? child_->pid() : -1; }
 
  private:
