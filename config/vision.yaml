@@ -49,10 +49,18 @@ detection:
   max_depth_rejection: 0.05 # m, blob pixels farther than this from the blob's median depth are background
   ball:   {radius: 0.03,  hsv_min: [5, 150, 80],   hsv_max: [20, 255, 255]}     # orange, section 3.2
   cup:    {radius: 0.035, hsv_min: [100, 150, 60], hsv_max: [125, 255, 255]}    # blue, section 3.2
+  # The Tic-Tac-Toe colours are those of config/scenes/tictactoe.yaml (the world
+  # the simulator renders): board [245,245,240] (H 30 S 5), O [200,30,30] (H 0
+  # S 217), X [30,60,200] (H 115 S 217); the simulator's headlight shading keeps
+  # H and S and scales V by 0.35..1. The board's V floor (200) keeps out the
+  # aluminium arms ([185,188,192], V <= 192) and is met by the sheet seen from
+  # the head (V 210-235 at the view's incidence). X shares its hue with the
+  # scenes' cup, and O with their ball: shape and place tell them apart (a token
+  # counts for the board only when it lies on the sheet).
   board:  {width: 0.297, length: 0.42, cell_width: 0.09, cell_length: 0.13,
            hsv_min: [0, 0, 200], hsv_max: [179, 40, 255]}                       # white A3 sheet, section 3.3
-  token_o: {radius: 0.035, hsv_min: [0, 150, 80], hsv_max: [4, 255, 255]}       # red discs, section 3.3
-  token_x: {side: 0.03,   hsv_min: [40, 120, 60], hsv_max: [80, 255, 255]}      # green squares, section 3.3
+  token_o: {radius: 0.035, hsv_min: [0, 150, 60], hsv_max: [6, 255, 255]}       # red discs, section 3.3
+  token_x: {side: 0.03,   hsv_min: [105, 150, 60], hsv_max: [125, 255, 255]}    # blue squares, section 3.3
   strip:  {hsv_min: [140, 120, 60], hsv_max: [170, 255, 255]}                   # magenta strip, section 3.1
   # Further colour classes by name, reported as class "blob:<name>".
   blobs:

@@ -280,9 +280,11 @@ void Detector::detect(const cv::Mat& rgb, const DepthView& depth,
       out->detections.push_back(d);
       for (Detection& token : out->detections) {
         if (token.class_name != "token_o" && token.class_name != "token_x") continue;
+        // The scene's cell convention (services/scene, Board): row 0 nearest
+        // the robot (board -x), col 0 on the robot's right (board -y).
         const Eigen::Vector3d p = board_from_base * token.position;
-        const double row_f = 1.0 - p.x() / config_.cell_width_m;
-        const double col_f = 1.0 - p.y() / config_.cell_length_m;
+        const double row_f = 1.0 + p.x() / config_.cell_width_m;
+        const double col_f = 1.0 + p.y() / config_.cell_length_m;
         const int row = static_cast<int>(std::lround(row_f)),
                   col = static_cast<int>(std::lround(col_f));
         if (std::fabs(p.z()) > 0.03 || row < 0 || row > 2 || col < 0 || col > 2 ||

@@ -214,8 +214,9 @@ Eigen::Vector3d board_cell_centre(const Eigen::Vector2d& c, double yaw, int cell
                                   double cell_length) {
   const int row = cell / 3, col = cell % 3;
   // Board frame: x towards the far edge (cell_width rows), y to the robot's left
-  // (cell_length columns) at yaw 0.
-  const Eigen::Vector2d local((1 - row) * cell_width, (1 - col) * cell_length);
+  // (cell_length columns) at yaw 0; row 0 nearest the robot, col 0 on its
+  // right, as services/scene's Board::cell_center.
+  const Eigen::Vector2d local((row - 1) * cell_width, (col - 1) * cell_length);
   const Eigen::Vector2d p = c + Eigen::Rotation2Dd(yaw) * local;
   return Eigen::Vector3d(p.x(), p.y(), kTableTopZ + 0.002);
 }

@@ -40,8 +40,9 @@ struct Detection {
 struct BoardState {
   bool found = false;
   bool complete = false;  // the whole board in view: cells are meaningful
-  std::array<int, 9>
-      cells{};  // 0 empty, 1 X, 2 O; row 0 farthest from the robot, col 0 on its left
+  // 0 empty, 1 X, 2 O; index row * 3 + col in the scene's convention
+  // (services/scene Board): row 0 nearest the robot, col 0 on its right (-y).
+  std::array<int, 9> cells{};
   std::array<Eigen::Vector3d, 4>
       corners;  // m, base frame: far-left, far-right, near-right, near-left
   Eigen::Isometry3d base_from_board = Eigen::Isometry3d::Identity();  // x far, y left, z up

@@ -62,7 +62,7 @@ inline constexpr Rgb kBall{255, 110, 0};
 inline constexpr Rgb kCup{20, 60, 220};
 inline constexpr Rgb kBoard{235, 235, 235};
 inline constexpr Rgb kTokenO{220, 10, 10};
-inline constexpr Rgb kTokenX{20, 200, 40};
+inline constexpr Rgb kTokenX{30, 60, 200};  // config/scenes/tictactoe.yaml
 inline constexpr Rgb kStrip{220, 20, 200};
 inline constexpr Rgb kYellow{240, 220, 20};
 }  // namespace colours
@@ -73,7 +73,8 @@ constexpr double kTableTopZ = -0.81;  // m, base frame (config/scenes/pick_and_p
 Scene table_scene(double far_x = 2.4, double half_width = 1.2);
 
 // Cell states of a Tic-Tac-Toe board: 0 empty, 1 X, 2 O; index row * 3 + col
-// with row 0 farthest from the robot and col 0 on the robot's left.
+// with row 0 nearest the robot and col 0 on the robot's right (-y), the
+// convention of services/scene's Board.
 using BoardCells = std::array<int, 9>;
 // Board centre on the table, yaw about z (0: long side along base y); tokens on top.
 void add_board(Scene* scene, const Eigen::Vector2d& centre_xy, double yaw_rad,

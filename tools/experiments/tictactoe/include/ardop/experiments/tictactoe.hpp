@@ -4,10 +4,12 @@
 // an opponent (random, perfect, or a script of cells). Pure logic: the
 // experiment program reads the board by vision and places tokens with the arms.
 //
-// Cells are numbered 0..8 row by row from the robot's view:
-//   0 1 2
+// Cells are numbered 0..8 as row * 3 + col in the scene's convention
+// (services/scene, Board; also ardop-vision's board_cells): row 0 nearest the
+// robot, col 0 on the robot's right. to_grid() prints row 0 first:
+//   0 1 2    (nearest row, right to left)
 //   3 4 5
-//   6 7 8
+//   6 7 8    (farthest row)
 #pragma once
 
 #include <array>
@@ -75,6 +77,8 @@ class Opponent {
   // taken cell; reason() says why).
   virtual int choose(const Board& board, Mark me) = 0;
   virtual std::string name() const = 0;
+  // A new game starts (a script plays its cells from the first again).
+  virtual void new_game() {}
   const std::string& reason() const { return reason_; }
 
  protected:
@@ -103,6 +107,7 @@ class ScriptOpponent : public Opponent {
   explicit ScriptOpponent(std::vector<int> cells) : cells_(std::move(cells)) {}
   int choose(const Board& board, Mark me) override;
   std::string name() const override;
+  void new_game() override { next_ = 0; }
 
  private:
   std::vector<int> cells_;

@@ -1,0 +1,202 @@
+// The robot's side of the Tic-Tac-Toe experiment: trusted board reads, the
+// referee and the head aim (tictactoe_play.hpp).
+#include "ardop/experiments/tictactoe_play.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace ardop::experiments::tictactoe {
+
+std::optional<Board> board_from_codes(const std::array<int8_t, kCellCount>& codes) {
+  Board board;
+  for (int i = 0; i < kCellCount; ++i) {
+    switch (codes[i]) {
+      case 0:
+        break;
+      case 1:
+        board.place(i, Mark::kX);
+        break;
+      case 2:
+        board.place(i, Mark::kO);
+        break;
+      default:
+        return std::nullopt;
+    }
+  }
+  return board;
+}
+
+std::optional<Board> StableBoardReader::add(const Board& board, bool complete) {
+  if (!complete) {
+    run_ = 0;
+    return std::nullopt;
+  }
+  run_ = (run_ > 0 && board == last_) ? run_ + 1 : 1;
+  last_ = board;
+  if (run_ < required_) return std::nullopt;
+  run_ = 0;  // the next trusted read needs a new run
+  return board;
+}
+
+BoardChange compare_boards(const Board& expected, const Board& seen, Mark mover) {
+  BoardChange out;
+  std::string differences;
+  int placed = 0, other = 0;
+  for (int i = 0; i < kCellCount; ++i) {
+    const Mark was = expected.at(i), now = seen.at(i);
+    if (was == now) continue;
+    const std::string where = "cell " + std::to_string(i) + " (row " + std::to_string(row_of(i)) +
+                              ", col " + std::to_string(col_of(i)) + ")";
+    std::string what;
+    if (was == Mark::kEmpty && now == mover) {
+      ++placed;
+      out.cell = i;
+      what = std::string("new ") + to_char(now);
+    } else {
+      ++other;
+      if (was == Mark::kEmpty)
+        what = std::string("unexpected ") + to_char(now);
+      else if (now == Mark::kEmpty)
+        what = std::string(1, to_char(was)) + " gone";
+      else
+        what = std::string(1, to_char(was)) + " became " + to_char(now);
+    }
+    differences += (differences.empty() ? "" : "; ") + where + ": " + what;
+  }
+  if (placed == 0 && other == 0) return out;
+  if (placed == 1 && other == 0) {
+    out.change = Change::kPlaced;
+    return out;
+  }
+  out.change = Change::kIllegal;
+  out.cell = -1;
+  out.reason =
+      (placed > 1 ? std::to_string(placed) + " new " + to_char(mover) + " at once; " : "") +
+      differences;
+  return out;
+}
+
+GameLoop::GameLoop(Mark first)
+    : phase_(first == Mark::kX ? Phase::kRobotToMove : Phase::kHumanToMove) {
+  if (phase_ == Phase::kRobotToMove) robot_cell_ = perfect_move(board_, Mark::kX);
+}
+
+void GameLoop::start_robot_move() {
+  if (phase_ == Phase::kRobotToMove) phase_ = Phase::kRobotPlacing;
+}
+
+void GameLoop::fail(const std::string& reason) {
+  if (phase_ == Phase::kOver || phase_ == Phase::kError) return;
+  phase_ = Phase::kError;
+  error_ = reason;
+}
+
+void GameLoop::after_move() {
+  if (board_.outcome() != Outcome::kOngoing) {
+    phase_ = Phase::kOver;
+    robot_cell_ = -1;
+    return;
+  }
+  if (phase_ == Phase::kHumanToMove) {
+    phase_ = Phase::kRobotToMove;
+    robot_cell_ = perfect_move(board_, Mark::kX);
+  } else {
+    phase_ = Phase::kHumanToMove;
+    robot_cell_ = -1;
+  }
+}
+
+bool GameLoop::observe(const Board& seen) {
+  if (phase_ != Phase::kHumanToMove && phase_ != Phase::kRobotPlacing) {
+    // Between moves (the robot has not started, or the game ended) the board must not change.
+    if (phase_ == Phase::kRobotToMove && !(seen == board_)) {
+      fail("the board changed while the robot was to move: " +
+           compare_boards(board_, seen, Mark::kX).reason);
+    }
+    return false;
+  }
+  const Mark mover = phase_ == Phase::kHumanToMove ? Mark::kO : Mark::kX;
+  const BoardChange change = compare_boards(board_, seen, mover);
+  switch (change.change) {
+    case Change::kNone:
+      return false;
+    case Change::kIllegal:
+      fail(std::string(phase_ == Phase::kHumanToMove
+                           ? "illegal human move: "
+                           : "the robot's X is not where it was placed: ") +
+           change.reason);
+      return false;
+    case Change::kPlaced:
+      if (phase_ == Phase::kRobotPlacing && change.cell != robot_cell_) {
+        fail("misplaced X: meant for cell " + std::to_string(robot_cell_) + ", seen in cell " +
+             std::to_string(change.cell));
+        return false;
+      }
+      board_.place(change.cell, mover);
+      moves_.push_back(change.cell);
+      after_move();
+      return true;
+  }
+  return false;
+}
+
+const char* to_string(GameLoop::Phase phase) {
+  switch (phase) {
+    case GameLoop::Phase::kHumanToMove:
+      return "human to move";
+    case GameLoop::Phase::kRobotToMove:
+      return "robot to move";
+    case GameLoop::Phase::kRobotPlacing:
+      return "robot placing";
+    case GameLoop::Phase::kOver:
+      return "over";
+    case GameLoop::Phase::kError:
+      return "error";
+  }
+  return "?";
+}
+
+namespace {
+double aim_error(const motion::HeadKinematics& head, const Eigen::Vector3d& target, double pan,
+                 double tilt) {
+  const Eigen::Isometry3d cam = head.base_from_camera_optical(pan, tilt);
+  const Eigen::Vector3d to = (target - cam.translation()).normalized();
+  return std::acos(std::clamp(to.dot(cam.linear().col(2)), -1.0, 1.0));
+}
+}  // namespace
+
+HeadAim aim_head_at(const motion::HeadKinematics& head, const Eigen::Vector3d& target) {
+  const auto& limits = head.limits();
+  const double pan_lo = limits[0].min_position, pan_hi = limits[0].max_position;
+  const double tilt_lo = limits[1].min_position, tilt_hi = limits[1].max_position;
+  // Coarse grid over the whole range, then a shrinking pattern search around the best.
+  HeadAim best{pan_lo, tilt_lo, aim_error(head, target, pan_lo, tilt_lo)};
+  constexpr int kGrid = 36;
+  for (int i = 0; i <= kGrid; ++i) {
+    for (int j = 0; j <= kGrid; ++j) {
+      const double pan = pan_lo + (pan_hi - pan_lo) * i / kGrid;
+      const double tilt = tilt_lo + (tilt_hi - tilt_lo) * j / kGrid;
+      const double e = aim_error(head, target, pan, tilt);
+      if (e < best.error_rad) best = {pan, tilt, e};
+    }
+  }
+  for (double step = std::max(pan_hi - pan_lo, tilt_hi - tilt_lo) / kGrid; step > 1e-7;
+       step *= 0.5) {
+    bool improved = true;
+    while (improved) {
+      improved = false;
+      for (const auto& [dp, dt] : {std::pair{1, 0}, {-1, 0}, {0, 1}, {0, -1}}) {
+        const double pan = std::clamp(best.pan_rad + dp * step, pan_lo, pan_hi);
+        const double tilt = std::clamp(best.tilt_rad + dt * step, tilt_lo, tilt_hi);
+        const double e = aim_error(head, target, pan, tilt);
+        if (e < best.error_rad - 1e-12) {
+          best = {pan, tilt, e};
+          improved = true;
+        }
+      }
+    }
+  }
+  return best;
+}
+
+}  // namespace ardop::experiments::tictactoe
