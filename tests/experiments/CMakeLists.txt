@@ -10,3 +10,17 @@ ardop_gtest(test_tictactoe_board_read LABEL experiments SOURCES test_tictactoe_b
   LIBS ardop_tictactoe_play ardop_sim_physics ardop_sim_render ardop_vision ardop_scene)
 ardop_gtest(test_tictactoe_play LABEL experiments SOURCES test_tictactoe_play.cpp
   LIBS ardop_tictactoe_play)
+
+# The experiments' shared library: its pure logic, and the closed loop end to
+# end (motion -> controller -> simulator in lock-step, on an isolated bus).
+ardop_gtest(test_experiment_logic LABEL experiments SOURCES test_experiment_logic.cpp
+  LIBS ardop_experiment_logic ardop_trajectory)
+if(TARGET ardop-sim AND TARGET ardop-controller AND TARGET ardop-motion)
+  add_executable(loop_test loop_test.cpp)
+  target_link_libraries(loop_test PRIVATE ardop_experiment ardop_kinematics)
+  set_target_properties(loop_test PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+  add_dependencies(loop_test ardop-sim ardop-controller ardop-motion)
+  ardop_script_test(test_closed_loop LABEL experiments TIMEOUT 300
+    COMMAND ${CMAKE_SOURCE_DIR}/tools/netns-run ${CMAKE_BINARY_DIR}/tests/loop_test --sim --fast
+            --config ${ARDOP_ROBOT_DESCRIPTION})
+endif()
