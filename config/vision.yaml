@@ -19,14 +19,20 @@ map:
   bounds_max: [1.40, 1.00, 0.30]
   prob_hit: 0.7             # OctoMap's defaults (Hornung et al. 2013), tuned for Kinect-class sensors
   prob_miss: 0.4
-  clamping_min: 0.1192
+  # Free space is clamped at 0.2 (log-odds -1.39) instead of OctoMap's 0.1192
+  # (-2.0): an obstacle put into space seen free then needs 2 consecutive
+  # frames to be occupied instead of 3, so it reaches the map and the planner
+  # within issue 11's 200 ms (bench_vision_obstacle), while one frame's noise
+  # (a single stray hit) still leaves free space free.
+  clamping_min: 0.2
   clamping_max: 0.971
   # false: rays stop at the first voxel another ray of the same frame already
   # cleared (agreement with OctoMap's own insert measured in bench_vision);
   # true: every ray is traversed to the camera, exactly like insertPointCloud.
   exact_rays: false
   publish_period: 1.0       # s, ARDOP_OCTOMAP at least this often
-  min_change_interval: 0.1  # s, and on change at most this often
+  min_change_interval: 0.03 # s, and on change at most this often: every Kinect frame (30 Hz)
+                            # that changed it, so a new obstacle is not held back
 
 # Where the head looks for the table-top experiments (sections 3.1 and 3.2):
 # the experiment programs and the simulator tests point it here. The paper
@@ -81,10 +87,18 @@ detection:
   # apart: a ball or cup blob must stand out of the table (detectors.cpp).
   ball:   {radius: 0.03,  hsv_min: [2, 150, 40],   hsv_max: [10, 255, 255]}     # red-orange, section 3.2
   cup:    {radius: 0.035, hsv_min: [105, 150, 50], hsv_max: [112, 255, 255]}    # blue, section 3.2
+  # The Tic-Tac-Toe colours are those of config/scenes/tictactoe.yaml (the world
+  # the simulator renders): board [245,245,240] (H 30 S 5), O [200,30,30] (H 0
+  # S 217), X [30,60,200] (H 115 S 217); the simulator's headlight shading keeps
+  # H and S and scales V by 0.35..1. The board's V floor (200) keeps out the
+  # aluminium arms ([185,188,192], V <= 192) and is met by the sheet seen from
+  # the head (V 210-235 at the view's incidence). X shares its hue with the
+  # scenes' cup, and O with their ball: shape and place tell them apart (a token
+  # counts for the board only when it lies on the sheet).
   board:  {width: 0.297, length: 0.42, cell_width: 0.09, cell_length: 0.13,
            hsv_min: [0, 0, 200], hsv_max: [179, 40, 255]}                       # white A3 sheet, section 3.3
-  token_o: {radius: 0.035, hsv_min: [0, 150, 80], hsv_max: [4, 255, 255]}       # red discs, section 3.3
-  token_x: {side: 0.03,   hsv_min: [40, 120, 60], hsv_max: [80, 255, 255]}      # green squares, section 3.3
+  token_o: {radius: 0.035, hsv_min: [0, 150, 60], hsv_max: [6, 255, 255]}       # red discs, section 3.3
+  token_x: {side: 0.03,   hsv_min: [113, 150, 60], hsv_max: [117, 255, 255]}    # blue squares (H 115: between the cup and the strip), section 3.3
   strip:  {hsv_min: [118, 150, 25], hsv_max: [123, 255, 255]}                   # navy card strip, section 3.1
   # Further colour classes by name, reported as class "blob:<name>".
   blobs:

@@ -3,9 +3,10 @@
 
 #include <Eigen/Eigenvalues>
 #include <algorithm>
-#include <array>
 #include <cmath>
 #include <opencv2/imgproc.hpp>
+
+#include "ardop/vision/box_localisation.hpp"
 
 namespace ardop::vision {
 namespace {
@@ -39,53 +40,56 @@ Eigen::Vector3d fit_sphere(const std::vector<Eigen::Vector3d>& points, double ra
   return c;
 }
 
-// Centre (x, y) of a cup's rim of known outer radius from the points of its
-// top band. The camera sees only part of a cup from above at an angle, so
-// the mean of the band's points leans towards the part seen (9 mm for a cup
-// 24 cm in front of the robot). Around the current centre, the farthest point
-// in each 10-degree sector lies on the outer edge (for a hollow rim and for a
-// solid top alike); a circle of the known radius is fitted to those
-// (Gauss-Newton), twice, starting from the mean.
-Eigen::Vector2d fit_rim_xy(const std::vector<Eigen::Vector3d>& points, double radius) {
-  constexpr int kSectors = 36;
-  constexpr double kPi = 3.14159265358979323846;
-  Eigen::Vector2d c = mean(points).head<2>();
-  for (int round = 0; round < 2; ++round) {
-    std::array<int, kSectors> farthest;
-    farthest.fill(-1);
-    std::array<double, kSectors> distance{};
-    for (size_t i = 0; i < points.size(); ++i) {
-      const Eigen::Vector2d d = points[i].head<2>() - c;
-      const int k =
-          std::clamp(static_cast<int>((std::atan2(d.y(), d.x()) + kPi) / (2 * kPi) * kSectors), 0,
-                     kSectors - 1);
-      if (farthest[k] < 0 || d.norm() > distance[k]) {
-        farthest[k] = static_cast<int>(i);
-        distance[k] = d.norm();
-      }
+// Axis (x, y) of a vertical cylinder of known radius through the points
+// (Gauss-Newton on the horizontal distances, trimmed): the wall of a cup. The
+// start is the points' centroid pushed away from the camera, behind the
+// visible front wall.
+Eigen::Vector3d fit_vertical_cylinder(const std::vector<Eigen::Vector3d>& points, double radius,
+                                      const Eigen::Vector3d& camera) {
+  const Eigen::Vector3d m = mean(points);
+  Eigen::Vector2d away = (m - camera).head<2>();
+  away = away.norm() > 1e-9 ? away.normalized() : Eigen::Vector2d::Zero();
+  Eigen::Vector2d c = m.head<2>() + 0.5 * radius * away;
+  for (int iteration = 0; iteration < 15; ++iteration) {
+    Eigen::Matrix2d JtJ = Eigen::Matrix2d::Zero();
+    Eigen::Vector2d Jtr = Eigen::Vector2d::Zero();
+    const double trim = iteration < 3 ? radius : radius / 3;
+    for (const auto& p : points) {
+      const Eigen::Vector2d d = c - p.head<2>();
+      const double n = d.norm();
+      if (n < 1e-9 || std::fabs(n - radius) > trim) continue;
+      const Eigen::Vector2d J = d / n;
+      JtJ += J * J.transpose();
+      Jtr += J * (n - radius);
     }
-    std::vector<Eigen::Vector2d> edge;
-    for (int k : farthest)
-      if (k >= 0) edge.push_back(points[k].head<2>());
-    if (edge.size() < 3) return c;  // too little of the rim: keep the mean
-    for (int iteration = 0; iteration < 20; ++iteration) {
-      Eigen::Matrix2d JtJ = Eigen::Matrix2d::Zero();
-      Eigen::Vector2d Jtr = Eigen::Vector2d::Zero();
-      for (const Eigen::Vector2d& p : edge) {
-        const Eigen::Vector2d d = c - p;
-        const double n = d.norm();
-        if (n < 1e-9) continue;
-        const Eigen::Vector2d J = d / n;
-        JtJ += J * J.transpose();
-        Jtr += J * (n - radius);
-      }
-      if (std::fabs(JtJ.determinant()) < 1e-12) break;
-      const Eigen::Vector2d step = JtJ.ldlt().solve(-Jtr);
-      c += step;
-      if (step.norm() < 1e-7) break;
-    }
+    if (JtJ.determinant() < 1e-12) break;
+    const Eigen::Vector2d step = JtJ.ldlt().solve(-Jtr);
+    c += step;
+    if (step.norm() < 1e-7) break;
   }
-  return c;
+  // The near side shows the outer wall, the far side the inner one, a wall's
+  // thickness closer to the axis: with the radius fixed the axis would move
+  // half a wall towards the camera. A circle of free radius through the same
+  // inliers (algebraic fit) has no such bias; it is kept when its radius is
+  // plausible (both walls seen), else the fixed-radius axis stands.
+  Eigen::Matrix3d AtA = Eigen::Matrix3d::Zero();
+  Eigen::Vector3d Atb = Eigen::Vector3d::Zero();
+  int inliers = 0;
+  for (const auto& p : points) {
+    const Eigen::Vector2d q = p.head<2>() - c;  // centred: well conditioned
+    if (std::fabs(q.norm() - radius) > radius / 3) continue;
+    const Eigen::Vector3d a(q.x(), q.y(), 1.0);
+    AtA += a * a.transpose();
+    Atb += a * (-q.squaredNorm());
+    ++inliers;
+  }
+  if (inliers >= 10 && std::fabs(AtA.determinant()) > 1e-18) {
+    const Eigen::Vector3d def = AtA.ldlt().solve(Atb);
+    const Eigen::Vector2d centre(-0.5 * def.x(), -0.5 * def.y());
+    const double r2 = centre.squaredNorm() - def.z();
+    if (r2 > 0 && std::sqrt(r2) > 0.8 * radius && std::sqrt(r2) < 1.05 * radius) c += centre;
+  }
+  return Eigen::Vector3d(c.x(), c.y(), m.z());
 }
 
 // Four sub-pixel corners of a quadrilateral contour (a rectangle seen in
@@ -205,14 +209,7 @@ Eigen::Matrix3d Detector::covariance(const Blob& blob, const Eigen::Isometry3d& 
   double z = 0;
   for (double d : blob.depths) z += d;
   z /= std::max<size_t>(blob.depths.size(), 1);
-  const double sz = noise_.sigma_z_per_m2 * z * z;
-  const double sx = z * noise_.sigma_pixel / camera_.fx, sy = z * noise_.sigma_pixel / camera_.fy;
-  const Eigen::Matrix3d optical = Eigen::Vector3d(sx * sx, sy * sy, sz * sz).asDiagonal();
-  const Eigen::Matrix3d R = base_from_optical.linear();
-  // Quantisation (1 mm) bounds the variance from below.
-  const double floor_m2 = 1e-6 / 12.0;
-  return R * optical * R.transpose() / std::max(divisor, 1.0) +
-         floor_m2 * Eigen::Matrix3d::Identity();
+  return surface_covariance(z, divisor, noise_, camera_, base_from_optical);
 }
 
 bool Detector::rectangle(const Blob& blob, const Eigen::Isometry3d& base_from_optical,
@@ -275,15 +272,19 @@ void Detector::detect(const cv::Mat& rgb, const DepthView& depth,
   for (const Blob& b : blobs(hsv, config_.cup, depth, base_from_optical, min_area)) {
     if (relief(b) < 0.5 * config_.cup_radius_m) continue;
     Detection d = base("cup", b);
-    double top = -1e9;
-    for (const auto& p : b.points) top = std::max(top, p.z());
-    std::vector<Eigen::Vector3d> rim;
-    for (const auto& p : b.points)
-      if (p.z() > top - 0.005) rim.push_back(p);
-    d.position = mean(rim);
-    d.position.head<2>() = fit_rim_xy(rim, config_.cup_radius_m);
+    // The rim's height: a high quantile of the wall, not its highest point (a
+    // noise outlier). Its centre: the axis of a vertical cylinder of the cup's
+    // radius through the wall points (the visible outer and inner walls both
+    // lie within a wall's thickness of it); points off it by more than a
+    // third of the radius (the bottom seen through the opening) are dropped.
+    std::vector<double> heights;
+    for (const auto& p : b.points) heights.push_back(p.z());
+    const size_t q = std::min(heights.size() - 1, static_cast<size_t>(0.97 * heights.size()));
+    std::nth_element(heights.begin(), heights.begin() + q, heights.end());
+    const double top = heights[q];
+    d.position = fit_vertical_cylinder(b.points, config_.cup_radius_m, camera);
     d.position.z() = top;
-    d.covariance = covariance(b, base_from_optical, std::sqrt(rim.size()));
+    d.covariance = covariance(b, base_from_optical, std::sqrt(b.points.size()));
     d.size = Eigen::Vector3d(2 * config_.cup_radius_m, 2 * config_.cup_radius_m, 0);
     out->detections.push_back(d);
   }
@@ -343,9 +344,11 @@ void Detector::detect(const cv::Mat& rgb, const DepthView& depth,
       out->detections.push_back(d);
       for (Detection& token : out->detections) {
         if (token.class_name != "token_o" && token.class_name != "token_x") continue;
+        // The scene's cell convention (services/scene, Board): row 0 nearest
+        // the robot (board -x), col 0 on the robot's right (board -y).
         const Eigen::Vector3d p = board_from_base * token.position;
-        const double row_f = 1.0 - p.x() / config_.cell_width_m;
-        const double col_f = 1.0 - p.y() / config_.cell_length_m;
+        const double row_f = 1.0 + p.x() / config_.cell_width_m;
+        const double col_f = 1.0 + p.y() / config_.cell_length_m;
         const int row = static_cast<int>(std::lround(row_f)),
                   col = static_cast<int>(std::lround(col_f));
         if (std::fabs(p.z()) > 0.03 || row < 0 || row > 2 || col < 0 || col > 2 ||
