@@ -13,21 +13,15 @@
 #include <fstream>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
-#include <random>
 #include <sstream>
 
 #include "ardop/calibrate/calibration.hpp"
-#include "ardop/motion/kinematics.hpp"
-#include "ardop/sim/renderer.hpp"
+#include "ardop/calibrate/chessboard_views.hpp"
 
 namespace {
 
 using namespace ardop;
 using namespace ardop::calibrate;
-using ardop::sim::Frame;
-using ardop::sim::Renderer;
-using ardop::sim::RenderPrimitive;
-using ardop::sim::ShapeKind;
 
 // Intrinsics tolerances, px: the renderer is an ideal pinhole, so what is left
 // is corner localisation on 640 x 480 anti-aliased images (reprojection RMS
@@ -48,71 +42,18 @@ const RobotDescription& robot() {
 
 const ChessboardSpec kSpec{9, 6, 0.025};
 
-// The chessboard as the renderer draws it: a white box with 10 x 7 squares
-// on its faces and one square of white border; its -z face is the printed
-// face of the board frame base_from_board (z into the board).
-RenderPrimitive chessboard(const Eigen::Isometry3d& base_from_board) {
-  constexpr double kThickness_m = 0.004;
-  RenderPrimitive p;
-  p.shape = ShapeKind::kBox;
-  p.checker_cols = kSpec.inner_cols + 1;
-  p.checker_rows = kSpec.inner_rows + 1;
-  p.checker_square_m = kSpec.square_m;
-  p.size = Eigen::Vector3d((p.checker_cols + 2) * kSpec.square_m,
-                           (p.checker_rows + 2) * kSpec.square_m, kThickness_m);
-  p.pose = base_from_board * Eigen::Translation3d(0, 0, 0.5 * kThickness_m);
-  p.color_rgb = {235, 235, 235};
-  return p;
-}
-
 cv::Mat render_bgr(const CameraDescription& camera, const Eigen::Isometry3d& base_from_optical,
                    const Eigen::Isometry3d& base_from_board) {
-  Renderer renderer(camera);
-  renderer.noise().enabled = false;
-  Frame frame;
-  renderer.render({chessboard(base_from_board)}, base_from_optical, &frame);
-  cv::Mat rgb(frame.height, frame.width, CV_8UC3, frame.rgb.data()), bgr;
-  cv::cvtColor(rgb, bgr, cv::COLOR_RGB2BGR);
-  return bgr;
+  return render_chessboard(kSpec, camera, base_from_optical, base_from_board);
 }
 
-// Seeded board poses in front of the camera (optical frame): 0.45-0.75 m
-// away (squares of 15 px and more), tilted up to 35 degrees, spread over the image, the whole board
-// in view.
-std::vector<Eigen::Isometry3d> calibration_views(const CameraDescription& camera, int count,
-                                                 uint32_t seed) {
-  std::mt19937 rng(seed);
-  std::uniform_real_distribution<double> unit(0.0, 1.0);
-  std::vector<Eigen::Isometry3d> views;
-  const RenderPrimitive shape = chessboard(Eigen::Isometry3d::Identity());
-  while (static_cast<int>(views.size()) < count) {
-    const double z = 0.45 + 0.3 * unit(rng);
-    const double u = camera.width * (0.25 + 0.5 * unit(rng));
-    const double v = camera.height * (0.25 + 0.5 * unit(rng));
-    Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-    T.linear() = (Eigen::AngleAxisd(0.6 * (2 * unit(rng) - 1), Eigen::Vector3d::UnitX()) *
-                  Eigen::AngleAxisd(0.6 * (2 * unit(rng) - 1), Eigen::Vector3d::UnitY()) *
-                  Eigen::AngleAxisd(0.3 * (2 * unit(rng) - 1), Eigen::Vector3d::UnitZ()))
-                     .toRotationMatrix();
-    T.translation() =
-        Eigen::Vector3d((u - camera.cx) / camera.fx * z, (v - camera.cy) / camera.fy * z, z);
-    bool inside = true;
-    for (int k = 0; k < 4 && inside; ++k) {
-      const Eigen::Vector3d corner =
-          T * Eigen::Vector3d((k & 1 ? 0.5 : -0.5) * shape.size.x(),
-                              (k & 2 ? 0.5 : -0.5) * shape.size.y(), 0.0);
-      const double pu = camera.cx + camera.fx * corner.x() / corner.z();
-      const double pv = camera.cy + camera.fy * corner.y() / corner.z();
-      inside = pu > 5 && pu < camera.width - 6 && pv > 5 && pv < camera.height - 6;
-    }
-    if (inside) views.push_back(T);
-  }
-  return views;
+std::vector<Eigen::Isometry3d> views_of(const CameraDescription& camera, int count, uint32_t seed) {
+  return calibration_views(kSpec, camera, count, seed);
 }
 
 IntrinsicsResult calibrate_rendered(const CameraDescription& camera, int count) {
   std::vector<std::vector<cv::Point2f>> corners;
-  for (const Eigen::Isometry3d& view : calibration_views(camera, count, 5)) {
+  for (const Eigen::Isometry3d& view : views_of(camera, count, 5)) {
     std::vector<cv::Point2f> found;
     EXPECT_TRUE(
         find_corners(render_bgr(camera, Eigen::Isometry3d::Identity(), view), kSpec, &found));
@@ -274,27 +215,8 @@ TEST(Calibration, ColourMessagesDecodeAndBadOnesAreRefused) {
   EXPECT_FALSE(decode_colour_image(bad, &out, &why));
 }
 
-struct HeadView {
-  Eigen::Isometry3d base_from_h2, base_from_optical, base_from_board;
-};
-
-// The head at pan, tilt; the board 0.65 m in front of the described camera,
-// tilted by 20 degrees; `mounting` moves the real camera in H2.
-HeadView head_view(double pan, double tilt, const Eigen::Isometry3d& mounting) {
-  const motion::HeadKinematics head(robot());
-  HeadView view;
-  view.base_from_h2 = head.base_from_h2(pan, tilt);
-  const Eigen::Isometry3d described = head.base_from_camera_optical(pan, tilt);
-  Eigen::Isometry3d optical_from_board = Eigen::Isometry3d::Identity();
-  optical_from_board.linear() = (Eigen::AngleAxisd(0.35, Eigen::Vector3d::UnitX()) *
-                                 Eigen::AngleAxisd(-0.2, Eigen::Vector3d::UnitY()))
-                                    .toRotationMatrix();
-  optical_from_board.translation() = Eigen::Vector3d(0.03, 0.02, 0.65);
-  view.base_from_board = described * optical_from_board;
-  Eigen::Isometry3d h2_from_optical = Eigen::Isometry3d::Identity();
-  h2_from_optical.linear() = robot().camera.optical_in_h2;
-  view.base_from_optical = view.base_from_h2 * mounting * h2_from_optical;
-  return view;
+HeadView view_at(double pan, double tilt, const Eigen::Isometry3d& mounting) {
+  return head_view(robot(), pan, tilt, mounting);
 }
 
 ExtrinsicCheck check_view(const HeadView& view) {
@@ -309,7 +231,7 @@ TEST(ExtrinsicCheck, DescribedHeadPoseIsFoundExactly) {
   for (const auto& [pan, tilt] :
        {std::pair{0.0, -0.6}, std::pair{0.4, -0.9}, std::pair{-0.3, 0.2}}) {
     SCOPED_TRACE("pan " + std::to_string(pan) + " tilt " + std::to_string(tilt));
-    const ExtrinsicCheck c = check_view(head_view(pan, tilt, Eigen::Isometry3d::Identity()));
+    const ExtrinsicCheck c = check_view(view_at(pan, tilt, Eigen::Isometry3d::Identity()));
     EXPECT_LT(c.translation_error_m, kPoseTolerance_m);
     EXPECT_LT(c.rotation_error_rad * 180 / M_PI, kPoseTolerance_deg);
     EXPECT_LT(c.reprojection_rms_px, 0.3);
@@ -326,7 +248,7 @@ TEST(ExtrinsicCheck, MisMountedCameraIsMeasured) {
   mounting.linear() =
       Eigen::AngleAxisd(1.5 * M_PI / 180, Eigen::Vector3d::UnitY()).toRotationMatrix();
   mounting.translation() = Eigen::Vector3d(0, 0, 0.012);
-  const ExtrinsicCheck c = check_view(head_view(0.1, -0.7, mounting));
+  const ExtrinsicCheck c = check_view(view_at(0.1, -0.7, mounting));
   EXPECT_NEAR(c.translation_error_m, 0.012, kPoseTolerance_m);
   EXPECT_NEAR(c.rotation_error_rad * 180 / M_PI, 1.5, kPoseTolerance_deg);
   EXPECT_NEAR(c.optical_in_h2_translation_m.z(), 0.012, kPoseTolerance_m);
@@ -365,7 +287,7 @@ TEST(CalibrateCameraTool, IntrinsicsUpdateTheDescriptionAndExtrinsicsPassOrFail)
   const CameraDescription& camera = robot().camera;
   std::string images;
   int k = 0;
-  for (const Eigen::Isometry3d& view : calibration_views(camera, 12, 9)) {
+  for (const Eigen::Isometry3d& view : views_of(camera, 12, 9)) {
     const std::string path = dir + "/view" + std::to_string(k++) + ".png";
     ASSERT_TRUE(cv::imwrite(path, render_bgr(camera, Eigen::Isometry3d::Identity(), view)));
     images += " " + path;
@@ -404,7 +326,7 @@ TEST(CalibrateCameraTool, IntrinsicsUpdateTheDescriptionAndExtrinsicsPassOrFail)
   EXPECT_EQ(run(tool + " sideways " + dir + "/view0.png", &out), 2);
 
   // Extrinsic: the described head pose passes, a 15 mm offset fails (exit 3).
-  const HeadView good = head_view(0.2, -0.6, Eigen::Isometry3d::Identity());
+  const HeadView good = view_at(0.2, -0.6, Eigen::Isometry3d::Identity());
   ASSERT_TRUE(cv::imwrite(dir + "/good.png",
                           render_bgr(camera, good.base_from_optical, good.base_from_board)));
   EXPECT_EQ(run(tool + " extrinsic " + dir + "/good.png --head 0.2,-0.6 --target " +
@@ -415,7 +337,7 @@ TEST(CalibrateCameraTool, IntrinsicsUpdateTheDescriptionAndExtrinsicsPassOrFail)
   EXPECT_NE(out.find("extrinsic OK"), std::string::npos) << out;
   Eigen::Isometry3d mounting = Eigen::Isometry3d::Identity();
   mounting.translation() = Eigen::Vector3d(0.015, 0, 0);
-  const HeadView bad = head_view(0.2, -0.6, mounting);
+  const HeadView bad = view_at(0.2, -0.6, mounting);
   ASSERT_TRUE(cv::imwrite(dir + "/bad.png",
                           render_bgr(camera, bad.base_from_optical, bad.base_from_board)));
   EXPECT_EQ(run(tool + " extrinsic " + dir + "/bad.png --head 0.2,-0.6 --target " +

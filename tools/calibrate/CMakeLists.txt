@@ -17,3 +17,11 @@ target_link_libraries(ardop-calibrate-camera PRIVATE ardop_calibration ardop_kin
 
 add_executable(ardop-camera-capture src/ardop_camera_capture_main.cpp)
 target_link_libraries(ardop-camera-capture PRIVATE ardop_calibration ardop_runtime)
+
+# Rendered chessboard views (the simulator's renderer) for tests and the bench.
+add_library(ardop_calibration_views views/src/chessboard_views.cpp)
+target_include_directories(ardop_calibration_views PUBLIC views/include)
+target_link_libraries(ardop_calibration_views PUBLIC ardop_calibration ardop_sim_render
+  ardop_kinematics)
+ardop_bench(calibration SOURCES bench/bench_calibration.cpp
+  LIBS ardop_calibration_views ardop_kinect)
