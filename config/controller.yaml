@@ -53,9 +53,9 @@ reconnect_interval: 0.5        # s
 # 99th percentile on the 2-core development VM under load, even at SCHED_FIFO
 # (measured, docs/performance.md). The loop wakes this much before each
 # deadline and spins the rest, so a late wake-up still starts the tick on
-# time. Costs wake_ahead x rate of a core: 3 % at 100 Hz. 0: sleep to the
-# deadline itself.
-wake_ahead: 0.0003             # s
+# time. Costs wake_ahead x rate of a core: 2 % at 100 Hz (the CPU goal is 5 %
+# in all). 0: sleep to the deadline itself.
+wake_ahead: 0.0002             # s
 
 # Pin the control loop to this CPU (with SCHED_FIFO), -1: let the scheduler
 # choose. Not pinned by default: on the laptop vision runs on both cores.

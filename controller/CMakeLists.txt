@@ -9,10 +9,11 @@ target_link_libraries(ardop_controller PUBLIC ardop_description ardop_trajectory
   ardop_protocol)
 
 pkg_check_modules(LIBSERIALPORT REQUIRED IMPORTED_TARGET libserialport)
-add_library(ardop_serial_link STATIC serial/src/serial_port.cpp serial/src/board_link.cpp)
+add_library(ardop_serial_link STATIC serial/src/serial_port.cpp serial/src/serial_reader.cpp
+  serial/src/board_link.cpp)
 target_include_directories(ardop_serial_link PUBLIC serial/include)
 target_link_libraries(ardop_serial_link PUBLIC ardop_controller ardop_protocol ardop_runtime
-  PRIVATE PkgConfig::LIBSERIALPORT)
+  Threads::Threads PRIVATE PkgConfig::LIBSERIALPORT)
 
 add_executable(ardop-controller process/ardop_controller_main.cpp process/controller_params.cpp)
 target_link_libraries(ardop-controller PRIVATE ardop_serial_link ardop_runtime ardop_fw_limits

@@ -123,10 +123,15 @@ class WakeFloorProbe {
   std::thread thread_;
 };
 
+// The simulated board stands for a microcontroller of its own, which the
+// laptop's load does not slow: SCHED_FIFO (below the controller) when
+// permitted, as in the controller's bus tests.
+constexpr int kBoardPriority = 70;
+
 struct RunResult {
   double jitter_p50_us = 0, jitter_p99_us = 0, jitter_max_us = 0;
   int64_t overruns = 0;
-  double wake_latency_p99_us = 0;  // deadline to tick start, worst window
+  int64_t link_timeouts = 0;  // replies later than the reply timeout
   double tick_to_wire_p99_us = 0;
   double target_to_wire_p99_ms = 0;
   double cpu_percent = 0;
@@ -138,12 +143,18 @@ struct RunResult {
 RunResult run_controller(const std::string& build, const std::string& tmp, double rate_hz,
                          double duration_s, bool probe_floor) {
   RunResult result;
-  const harness::BoardSim board =
-      harness::start_board_sim(build, {"--firmware", build + "/firmware/ardop_firmware.elf"}, tmp);
+  const harness::BoardSim board = harness::start_board_sim(
+      build, {"--firmware", build + "/firmware/ardop_firmware.elf"}, tmp, kBoardPriority);
   if (board.pty.empty()) return result;
   const std::string log = tmp + "/controller_" + std::to_string(std::lround(rate_hz)) + "hz.log";
+  // Link timings for a loaded machine (harness.hpp): on this shared VM the
+  // pty's kernel worker delays replies past the real 100 ms now and then,
+  // which would end the run in a (correct) link fault; late replies are
+  // still counted (link_timeouts, replies later than 0.1 s).
   const pid_t controller = harness::spawn(
-      {build + "/bin/ardop-controller", "--port", board.pty, "--rate", std::to_string(rate_hz)},
+      {build + "/bin/ardop-controller", "--port", board.pty, "--rate", std::to_string(rate_hz),
+       "--controller-config",
+       harness::write_loaded_machine_controller_config(ARDOP_ROBOT_DESCRIPTION, tmp)},
       log);
   lcm::LCM lcm;
   harness::StatusWatcher watcher(lcm);
@@ -175,6 +186,7 @@ RunResult run_controller(const std::string& build, const std::string& tmp, doubl
   const double cpu0 = cpu_seconds(controller);
   const int64_t wall0 = wall_utime();
   const int64_t overruns0 = status.overruns;
+  const int64_t timeouts0 = status.link_timeouts;
   int k = 0;
   const int64_t end = wall0 + static_cast<int64_t>(duration_s * 1e6);
   while (wall_utime() < end) {
@@ -210,16 +222,19 @@ RunResult run_controller(const std::string& build, const std::string& tmp, doubl
   result.jitter_p99_us = worst(p99s);
   result.jitter_max_us = worst(maxes);
   result.overruns = status.overruns - overruns0;
+  result.link_timeouts = status.link_timeouts - timeouts0;
   result.tick_to_wire_p99_us = worst(tick_to_wire);
   result.target_to_wire_p99_ms = percentile(target_to_wire, 0.99);
   result.cpu_percent = 100.0 * (cpu1 - cpu0) / ((wall1 - wall0) * 1e-6);
   result.ok = status.armed && !p99s.empty();
   std::printf(
       "%.0f Hz, %.0f s: jitter p50 %.1f us, p99 %.1f us, max %.1f us, overruns %lld, "
-      "tick-to-wire p99 %.1f us, target-to-wire p99 %.2f ms, cpu %.2f %%, load %.2f%s\n",
+      "tick-to-wire p99 %.1f us, target-to-wire p99 %.2f ms, cpu %.2f %%, %lld late replies, "
+      "load %.2f%s\n",
       rate_hz, duration_s, result.jitter_p50_us, result.jitter_p99_us, result.jitter_max_us,
       static_cast<long long>(result.overruns), result.tick_to_wire_p99_us,
-      result.target_to_wire_p99_ms, result.cpu_percent, load_average_1min(),
+      result.target_to_wire_p99_ms, result.cpu_percent,
+      static_cast<long long>(result.link_timeouts), load_average_1min(),
       result.ok ? "" : " (NOT armed or no status: failed run)");
   if (probe_floor) {
     std::printf(
@@ -238,7 +253,8 @@ RunResult run_controller(const std::string& build, const std::string& tmp, doubl
 // SET_TARGETS holding the home pulses, one at a time.
 double serial_rtt_ms(const std::string& build, const std::string& tmp, const std::string& elf,
                      int baud, int samples) {
-  const harness::BoardSim board = harness::start_board_sim(build, {"--firmware", elf}, tmp);
+  const harness::BoardSim board =
+      harness::start_board_sim(build, {"--firmware", elf}, tmp, kBoardPriority);
   if (board.pty.empty()) return -1;
   const std::string& pty = board.pty;
   ardop::controller::BoardLinkOptions options;
@@ -310,6 +326,10 @@ int main(int argc, char** argv) {
     while (!stop_load) x = x * 1.0000001 + 1e-9;
   });
 
+  // This thread publishes the targets and stamps them: at SCHED_FIFO (below
+  // the controller and the board) so target-to-wire measures the controller,
+  // not this program's wait for a core. The load thread stays normal.
+  harness::make_realtime(60);
   const double load_start = load_average_1min();
   const RunResult main_run = run_controller(build, tmp, 100, duration_s, true);
   // The highest rate tried that holds the goal (p99 < 200 us, no overrun);
@@ -340,7 +360,7 @@ int main(int argc, char** argv) {
       " \"period_jitter_p50_us\": %.1f, \"period_jitter_p99_us\": %.1f, "
       "\"period_jitter_max_us\": %.1f,\n \"overruns\": %lld, \"tick_to_wire_p99_us\": %.1f, "
       "\"target_to_wire_p99_ms\": %.2f,\n \"serial_rtt_ms_1000000\": %.3f, "
-      "\"serial_rtt_ms_115200\": %.3f, \"cpu_percent\": %.2f,\n"
+      "\"serial_rtt_ms_115200\": %.3f, \"cpu_percent\": %.2f, \"link_timeouts\": %lld,\n"
       " \"machine_wake_p50_us\": %.1f, \"machine_wake_p99_us\": %.1f, "
       "\"machine_wake_max_us\": %.1f, \"machine_jitter_p99_us\": %.1f,\n"
       " \"period_jitter_p99_us_250hz\": %.1f, \"overruns_250hz\": %lld, "
@@ -351,10 +371,11 @@ int main(int argc, char** argv) {
       duration_s, load_start, load_end, main_run.jitter_p50_us, main_run.jitter_p99_us,
       main_run.jitter_max_us, static_cast<long long>(main_run.overruns),
       main_run.tick_to_wire_p99_us, main_run.target_to_wire_p99_ms, rtt_1m, rtt_115k,
-      main_run.cpu_percent, main_run.floor.p50_us, main_run.floor.p99_us, main_run.floor.max_us,
-      main_run.floor.jitter_p99_us, rates[250].jitter_p99_us,
-      static_cast<long long>(rates[250].overruns), rates[250].cpu_percent, rates[500].jitter_p99_us,
-      static_cast<long long>(rates[500].overruns), rates[500].cpu_percent, max_rate);
+      main_run.cpu_percent, static_cast<long long>(main_run.link_timeouts), main_run.floor.p50_us,
+      main_run.floor.p99_us, main_run.floor.max_us, main_run.floor.jitter_p99_us,
+      rates[250].jitter_p99_us, static_cast<long long>(rates[250].overruns), rates[250].cpu_percent,
+      rates[500].jitter_p99_us, static_cast<long long>(rates[500].overruns), rates[500].cpu_percent,
+      max_rate);
   std::fclose(f);
   std::printf(
       "serial rtt: %.3f ms at 1 Mbaud, %.3f ms at 115200; max rate %.0f Hz; load average %.2f "

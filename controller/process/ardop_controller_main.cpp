@@ -188,11 +188,22 @@ int main(int argc, char** argv) {
 
     JointStatePublisher joint_state(node.lcm(), channels::kJointState, robot);
     JointStatePublisher joint_command(node.lcm(), kJointCommandChannel, robot);
-    ControlLoop loop(
-        node, {config.params.period_s, !no_realtime, 80, 1000, config.wake_ahead_s, config.cpu});
+    constexpr int kLoopPriority = 80;
+    ControlLoop loop(node, {config.params.period_s, !no_realtime, kLoopPriority, 1000,
+                            config.wake_ahead_s, config.cpu});
+    // The serial reader thread just below the loop: a starved reader would
+    // make the board's replies late, which the loop rightly calls a lost link.
+    if (!no_realtime && !node.clock().simulated()) {
+      if (link.set_reader_priority(kLoopPriority - 1)) {
+        ARDOP_LOG_INFO("real-time: serial reader thread SCHED_FIFO priority %d", kLoopPriority - 1);
+      } else {
+        ARDOP_LOG_WARN("real-time: serial reader thread stays at normal scheduling");
+      }
+    }
     // Replies are read as they arrive between ticks: fresh feedback at the
     // next tick and a true round-trip time, with no wait inside the tick.
-    loop.add_input([&] { return link.fd(); }, [&] { link.read_available(runtime::now_utime()); });
+    loop.add_input([&] { return link.input_fd(); },
+                   [&] { link.read_available(runtime::now_utime()); });
     runtime::SampleWindow tick_to_wire_us(1000);
     controller_status_t status;
     int64_t last_status_utime = 0;

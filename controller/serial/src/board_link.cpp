@@ -27,6 +27,7 @@ BoardLink::BoardLink(const BoardLinkOptions& options, EventLog log)
 }
 
 void BoardLink::close_port() {
+  reader_.attach(-1);
   port_.reset();
   phase_ = LinkPhase::kClosed;
   feedback_.link_up = false;
@@ -61,6 +62,7 @@ void BoardLink::try_open(int64_t now_utime) {
   }
   last_open_error_.clear();
   port_path_ = path;
+  reader_.attach(port_->fd());
   if (opened_before_) ++stats_.reconnects;
   opened_before_ = true;
   ardop_decoder_init(&decoder_);
@@ -135,7 +137,7 @@ void BoardLink::expire(int64_t now_utime) {
   }
 }
 
-void BoardLink::handle(const ardop_frame_t& frame, int64_t now_utime) {
+void BoardLink::handle(const ardop_frame_t& frame, int64_t now_utime, int64_t arrival_mono_ns) {
   ++stats_.frames_received;
   Pending* request = nullptr;
   for (Pending& p : pending_) {
@@ -146,7 +148,7 @@ void BoardLink::handle(const ardop_frame_t& frame, int64_t now_utime) {
     return;
   }
   const uint8_t request_type = request->type;
-  stats_.round_trip_s = static_cast<double>(runtime::monotonic_ns() - request->sent_mono_ns) * 1e-9;
+  stats_.round_trip_s = static_cast<double>(arrival_mono_ns - request->sent_mono_ns) * 1e-9;
   request->used = false;
 
   if (frame.type == ARDOP_MSG_VERSION) {
@@ -208,12 +210,13 @@ void BoardLink::handle(const ardop_frame_t& frame, int64_t now_utime) {
   }
 }
 
-bool BoardLink::consume(const uint8_t* bytes, long count, int64_t now_utime) {
+bool BoardLink::consume(const uint8_t* bytes, long count, int64_t now_utime,
+                        int64_t arrival_mono_ns) {
   for (long i = 0; i < count; ++i) {
     ardop_frame_t frame;
     const ardop_decode_result_t result = ardop_decoder_push(&decoder_, bytes[i], &frame);
     if (result == ARDOP_DECODE_FRAME) {
-      handle(frame, now_utime);
+      handle(frame, now_utime, arrival_mono_ns);
       if (!port_) return false;
     } else if (result != ARDOP_DECODE_PENDING) {
       ++stats_.frame_errors;
@@ -223,16 +226,15 @@ bool BoardLink::consume(const uint8_t* bytes, long count, int64_t now_utime) {
 }
 
 void BoardLink::read_available(int64_t now_utime) {
-  uint8_t buffer[512];
-  for (int round = 0; round < 16 && port_; ++round) {
-    const long n = port_->read_some(buffer, sizeof buffer);
-    if (n < 0) {
-      lost("the port closed");
-      return;
-    }
-    if (!consume(buffer, n, now_utime)) return;
-    if (n < static_cast<long>(sizeof buffer)) break;
+  // What the reader thread read (bounded per call; the rest stays signalled).
+  for (int n = 0; n < SerialReader::kChunks && port_ && reader_.pop(&chunk_); ++n) {
+    if (!consume(chunk_.bytes, chunk_.size, now_utime, chunk_.arrival_mono_ns)) return;
   }
+  if (port_ && reader_.take_error()) {
+    lost("the port closed");
+    return;
+  }
+  stats_.reader_overflows = reader_.overflows();
   feedback_.link_up = port_ != nullptr && phase_ == LinkPhase::kUp;
 }
 
@@ -290,16 +292,15 @@ void BoardLink::wait_replies(double max_wait_s, int64_t now_utime) {
     if (!any) return;
     const int64_t left_ns = end - runtime::monotonic_ns();
     if (left_ns <= 0) return;
-    pollfd p{port_->fd(), POLLIN, 0};
-    if (p.fd < 0) return;
+    pollfd p{reader_.wake_fd(), POLLIN, 0};
     const timespec wait{0, static_cast<long>(left_ns)};
     if (ppoll(&p, 1, &wait, nullptr) <= 0) return;
     read_available(now_utime);
   }
 }
 
-int BoardLink::fd() const {
-  return port_ ? port_->fd() : -1;
+int BoardLink::input_fd() const {
+  return reader_.wake_fd();
 }
 
 bool BoardLink::take_nack(std::string* text) {

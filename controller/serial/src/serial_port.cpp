@@ -62,13 +62,6 @@ class TermiosPort : public SerialPort {
     }
     return true;
   }
-  long read_some(uint8_t* out, size_t capacity) override {
-    const ssize_t n = ::read(fd_, out, capacity);
-    if (n > 0) return n;
-    if (n < 0 && (errno == EAGAIN || errno == EINTR)) return 0;
-    // 0 (hang-up) or an error such as EIO: the other side is gone.
-    return -1;
-  }
   int fd() const override { return fd_; }
   const std::string& path() const override { return path_; }
   const char* kind() const override { return "termios"; }
@@ -88,24 +81,6 @@ class LibSerialPort : public SerialPort {
   bool write_all(const uint8_t* data, size_t size) override {
     const sp_return n = sp_blocking_write(port_, data, size, kWriteWait_ms);
     return n == static_cast<int>(size);
-  }
-  long read_some(uint8_t* out, size_t capacity) override {
-    const sp_return n = sp_nonblocking_read(port_, out, capacity);
-    if (n < 0) return -1;
-    if (n == 0) {
-      // libserialport reports no error for a vanished device: ask the descriptor.
-      int fd = -1;
-      if (sp_get_port_handle(port_, &fd) == SP_OK && fd >= 0) {
-        pollfd p{fd, POLLIN, 0};
-        if (poll(&p, 1, 0) > 0) {
-          if (p.revents & (POLLHUP | POLLERR | POLLNVAL)) return -1;
-          // Readable: either bytes arrived just now, or end of file.
-          const sp_return again = sp_nonblocking_read(port_, out, capacity);
-          return again > 0 ? again : -1;
-        }
-      }
-    }
-    return n;
   }
   int fd() const override {
     int fd = -1;

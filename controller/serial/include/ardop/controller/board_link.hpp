@@ -1,8 +1,11 @@
 // The host side of firmware/PROTOCOL.md over a SerialPort, driven once per
 // control tick and never blocking it:
-//   read_available(now)  reads every byte there and decodes replies
-//               (ardop_protocol); call it whenever fd() is readable, so
-//               replies are stamped when they arrive, not at the next tick;
+//   read_available(now)  decodes the replies (ardop_protocol) that its
+//               SerialReader thread has read; call it whenever input_fd() is
+//               readable, so replies are handled when they arrive, not at the
+//               next tick (round trips use the reader's arrival times). The
+//               calling thread never reads or polls the tty itself (why:
+//               serial_reader.hpp);
 //   poll(now)   read_available(), then expires requests whose reply is late
 //               (counted, retried), re-opens a lost port every
 //               reconnect_interval;
@@ -24,6 +27,7 @@
 
 #include "ardop/controller/controller.hpp"
 #include "ardop/controller/serial_port.hpp"
+#include "ardop/controller/serial_reader.hpp"
 #include "ardop/protocol.h"
 
 namespace ardop::controller {
@@ -54,6 +58,7 @@ struct BoardLinkStats {
   double round_trip_s = 0;             // s, latest request-to-reply time
   int64_t last_write_end_mono_ns = 0;  // CLOCK_MONOTONIC when the last frame was written
   bool missed_recently = false;        // a reply was lost in the last second
+  int64_t reader_overflows = 0;        // chunks the reader thread dropped (ring full)
 };
 
 enum class LinkPhase { kClosed, kPinging, kConfiguring, kUp, kWrongFirmware };
@@ -65,8 +70,9 @@ class BoardLink {
 
   void poll(int64_t now_utime);
   void read_available(int64_t now_utime);
-  // The port's descriptor (-1 while closed), to wait on between ticks.
-  int fd() const;
+  // Readable while received bytes wait for read_available() (an eventfd,
+  // never the tty), to wait on between ticks.
+  int input_fd() const;
   void send(const BoardCommand& command, int64_t now_utime);
   // Waits (poll() on the port, at most max_wait_s of wall time) until every
   // request sent is answered, handling the replies; now_utime stamps them.
@@ -84,6 +90,8 @@ class BoardLink {
   // The firmware's build id did not match (arming must be refused).
   bool wrong_firmware() const { return phase_ == LinkPhase::kWrongFirmware; }
   const std::string& wrong_firmware_text() const { return wrong_firmware_text_; }
+  // SCHED_FIFO at this priority for the reader thread (best effort; true if set).
+  bool set_reader_priority(int priority) { return reader_.set_fifo_priority(priority); }
   // Closes the port (tests, shutdown): the board's watchdog takes over.
   void close_port();
 
@@ -101,14 +109,16 @@ class BoardLink {
   void request(uint8_t type, int64_t now_utime);  // PING / GET_STATUS by type
   void send_watchdog(int64_t now_utime);          // SET_WATCHDOG of the options
   // Decodes bytes, handling each frame; false if the port was lost meanwhile.
-  bool consume(const uint8_t* bytes, long count, int64_t now_utime);
-  void handle(const ardop_frame_t& frame, int64_t now_utime);
+  bool consume(const uint8_t* bytes, long count, int64_t now_utime, int64_t arrival_mono_ns);
+  void handle(const ardop_frame_t& frame, int64_t now_utime, int64_t arrival_mono_ns);
   void expire(int64_t now_utime);
   bool pending_type(uint8_t type) const;
 
   BoardLinkOptions options_;
   EventLog log_;
   std::unique_ptr<SerialPort> port_;
+  SerialReader reader_;
+  SerialReader::Chunk chunk_;  // read_available()'s buffer
   std::string port_path_;
   LinkPhase phase_ = LinkPhase::kClosed;
   ardop_decoder_t decoder_{};

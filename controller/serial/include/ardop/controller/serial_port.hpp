@@ -2,8 +2,9 @@
 // real ports (the Mega's USB serial, found by USB VID/PID or the udev name
 // /dev/ardop-servo) and plain termios for pseudo-terminals (ardop-board-sim),
 // which libserialport 0.1.1 refuses. Both move the same bytes; the protocol is
-// in BoardLink (board_link.hpp). Non-blocking: read_some/write_all never wait
-// long, so a control tick can call them.
+// in BoardLink (board_link.hpp). write_all never waits long, so a control tick
+// can call it; reading is done by BoardLink's SerialReader thread on fd()
+// (serial_reader.hpp says why the control thread does not read the tty).
 #pragma once
 
 #include <cstddef>
@@ -18,9 +19,7 @@ class SerialPort {
   virtual ~SerialPort() = default;
   // Writes every byte (waiting at most a few ms for room); false: the port failed.
   virtual bool write_all(const uint8_t* data, size_t size) = 0;
-  // Reads what is there without waiting: bytes read, 0 if none, -1 if the port failed.
-  virtual long read_some(uint8_t* out, size_t capacity) = 0;
-  // The descriptor to poll() for input, -1 if none.
+  // The descriptor the reader thread reads (non-blocking), -1 if none.
   virtual int fd() const = 0;
   virtual const std::string& path() const = 0;
   virtual const char* kind() const = 0;  // "termios" or "libserialport"
