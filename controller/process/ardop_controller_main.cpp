@@ -335,6 +335,10 @@ int main(int argc, char** argv) {
       joint_command.publish();
       const bool changed = static_cast<int8_t>(s.mode) != last_mode || s.faults != last_faults ||
                            link_state() != last_link || s.trajectory_id != last_trajectory;
+      if (last_faults >= 0 && (s.faults & ~last_faults) != 0) {
+        // A new latched fault: one line with what it is (the status has it too).
+        ARDOP_LOG_WARN("fault 0x%x: %s", static_cast<unsigned>(s.faults), s.fault_text.c_str());
+      }
       if (changed || (now - last_status_utime) * 1e-6 >= kStatusPeriod_s) publish_status(now);
     });
     // Leave the servos disarmed (PROTOCOL.md's session end); the board's

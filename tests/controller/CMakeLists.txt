@@ -1,6 +1,9 @@
 ardop_gtest(test_controller LABEL controller
   SOURCES test_controller.cpp
   LIBS ardop_controller)
+ardop_gtest(test_serial_reader LABEL controller
+  SOURCES test_serial_reader.cpp
+  LIBS ardop_serial_link)
 
 # ardop-controller + ardop-board-sim (the real firmware) on an isolated bus.
 if(TARGET ardop-board-sim)
