@@ -23,6 +23,7 @@ target_link_libraries(ardop-controller PRIVATE ardop_serial_link ardop_runtime a
 add_library(ardop_controller_harness STATIC testing/src/harness.cpp)
 target_include_directories(ardop_controller_harness PUBLIC testing/include)
 target_link_libraries(ardop_controller_harness PUBLIC ardop_lcmtypes PkgConfig::LCM)
+target_compile_definitions(ardop_controller_harness PRIVATE ARDOP_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 
 # ardop-board-sim (tools/board_sim) is built whenever the firmware simulation is.
 if(TARGET ardop_fw_sim)

@@ -51,7 +51,7 @@ ControllerConfig load_controller_config(const std::string& path) {
   config.params.start_tolerance_rad = number(root, path, "start_tolerance", 0.0, 0.5);
   config.params.max_input_age_s = number(root, path, "max_input_age", 0.01, 60);
   config.params.hold_before_disarm_s = number(root, path, "hold_before_disarm", 0.0, 10);
-  config.params.status_fresh_s = number(root, path, "status_fresh", 0.005, 1.0);
+  config.params.status_fresh_s = number(root, path, "status_fresh", 0.005, 5.0);
   config.params.limit_tolerance = number(root, path, "limit_tolerance", 0.0, 0.5);
   config.params.low_voltage_v = number(root, path, "low_voltage", 0.0, 30.0);
   config.params.low_voltage_time_s = number(root, path, "low_voltage_time", 0.0, 60.0);

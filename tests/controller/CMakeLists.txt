@@ -11,7 +11,6 @@ if(TARGET ardop-board-sim)
   target_link_libraries(controller_bus_test PRIVATE ardop_controller ardop_controller_harness
   ardop_protocol PkgConfig::LCM)
   set_target_properties(controller_bus_test PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
-  target_compile_definitions(controller_bus_test PRIVATE ARDOP_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
   add_dependencies(controller_bus_test ardop-controller ardop-board-sim)
   # It runs itself in a private network namespace (isolated bus).
   ardop_script_test(test_controller_board_sim LABEL controller TIMEOUT 120
@@ -36,7 +35,6 @@ if(TARGET ardop-board-sim)
     add_executable(motion_death_test motion_death_test.cpp)
     target_link_libraries(motion_death_test PRIVATE ardop_description ardop_controller_harness
       PkgConfig::LCM)
-    target_compile_definitions(motion_death_test PRIVATE ARDOP_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
     set_target_properties(motion_death_test PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
     add_dependencies(motion_death_test ardop-controller ardop-board-sim ardop-motion)
     ardop_script_test(test_controller_motion_dies LABEL controller TIMEOUT 120
@@ -46,7 +44,6 @@ if(TARGET ardop-board-sim)
   # A low servo supply: the controller refuses to arm.
   add_executable(low_supply_test low_supply_test.cpp)
   target_link_libraries(low_supply_test PRIVATE ardop_controller_harness PkgConfig::LCM)
-  target_compile_definitions(low_supply_test PRIVATE ARDOP_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
   set_target_properties(low_supply_test PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
   add_dependencies(low_supply_test ardop-controller ardop-board-sim)
   ardop_script_test(test_controller_low_supply LABEL controller TIMEOUT 60

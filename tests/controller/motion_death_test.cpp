@@ -33,19 +33,6 @@ namespace {
 using Status = ardop::controller_status_t;
 namespace harness = ardop::controller::harness;
 
-int g_failures = 0;
-void check(bool ok, const std::string& what) {
-  std::printf("%s: %s\n", ok ? "ok" : "FAIL", what.c_str());
-  std::fflush(stdout);
-  if (!ok) ++g_failures;
-}
-
-int64_t wall_utime() {
-  timespec ts{};
-  clock_gettime(CLOCK_REALTIME, &ts);
-  return static_cast<int64_t>(ts.tv_sec) * 1000000 + ts.tv_nsec / 1000;
-}
-
 // The last pulse width (us) per channel in ardop-board-sim's --pulse-log,
 // and the board time of the last line.
 struct LastPulses {
@@ -70,24 +57,19 @@ LastPulses read_last_pulses(const std::string& path) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  if (argc < 3) {
-    std::fprintf(stderr, "usage: motion_death_test BUILD_DIR CONFIG\n");
-    return 2;
-  }
-  if (!harness::reexec_in_private_netns(argc, argv,
-                                        std::string(ARDOP_SOURCE_DIR) + "/tools/netns-run")) {
-    return 1;
-  }
-  const std::string build = argv[1];
-  const std::string config = argv[2];
-  char tmp_template[] = "/tmp/ardop-motion-death.XXXXXX";
-  const std::string tmp = mkdtemp(tmp_template);
+  harness::TestSetup setup;
+  if (const int code = harness::begin_bus_test(argc, argv, "motion-death",
+                                               "motion_death_test BUILD_DIR CONFIG", &setup))
+    return code;
+  const std::string& build = setup.build_dir;
+  const std::string& config = setup.config;
+  const std::string& tmp = setup.work_dir;
   const ardop::RobotDescription robot = ardop::load_robot_description(config);
   harness::make_realtime(70);
 
   const harness::BoardSim board = harness::start_board_sim(
       build, {"--config", config, "--pulse-log", tmp + "/pulses.csv"}, tmp, 75);
-  check(!board.pty.empty(), "ardop-board-sim wrote its pty path");
+  harness::check(!board.pty.empty(), "ardop-board-sim wrote its pty path");
   if (board.pty.empty()) return 1;
   const pid_t controller = harness::spawn(
       {build + "/bin/ardop-controller", "--config", config, "--controller-config",
@@ -113,8 +95,8 @@ int main(int argc, char** argv) {
   }};
   lcm.subscribe("ARDOP_PLAN_RESPONSE", &Handler::on, &handler);
   auto run_until = [&](double timeout_s, const std::function<bool()>& done) {
-    const int64_t end = wall_utime() + static_cast<int64_t>(timeout_s * 1e6);
-    while (wall_utime() < end) {
+    const int64_t end = harness::wall_utime() + static_cast<int64_t>(timeout_s * 1e6);
+    while (harness::wall_utime() < end) {
       pollfd fd{lcm.getFileno(), POLLIN, 0};
       if (poll(&fd, 1, 5) > 0) lcm.handleTimeout(0);
       if (done && done()) return true;
@@ -122,21 +104,22 @@ int main(int argc, char** argv) {
     return false;
   };
 
-  check(run_until(10, [&] { return watcher.count() > 0 && status.link_state == Status::LINK_UP; }),
-        "controller reports the board link up");
+  harness::check(
+      run_until(10, [&] { return watcher.count() > 0 && status.link_state == Status::LINK_UP; }),
+      "controller reports the board link up");
   ardop::arm_request_t arm{};
-  arm.utime = wall_utime();
+  arm.utime = harness::wall_utime();
   arm.arm = true;
   arm.source = "motion_death_test";
   lcm.publish("ARDOP_ARM", &arm);
-  check(run_until(3, [&] { return status.armed && status.mode == Status::MODE_HOLDING; }),
-        "armed, holding");
+  harness::check(run_until(3, [&] { return status.armed && status.mode == Status::MODE_HOLDING; }),
+                 "armed, holding");
   // The planner needs the controller's joint states before it plans from them.
   run_until(1.5, nullptr);
 
   // A slow left-arm move (a tenth of the velocity limits: a few seconds).
   ardop::plan_request_t request{};
-  request.utime = wall_utime();
+  request.utime = harness::wall_utime();
   request.request_id = 9001;
   request.arm = ardop::plan_request_t::ARM_LEFT;
   request.goal_type = ardop::plan_request_t::GOAL_JOINTS;
@@ -148,7 +131,7 @@ int main(int argc, char** argv) {
   int64_t trajectory_id = -1;
   for (int attempt = 0; attempt < 5 && trajectory_id < 0; ++attempt) {
     answered = false;
-    request.utime = wall_utime();
+    request.utime = harness::wall_utime();
     lcm.publish("ARDOP_PLAN_REQUEST", &request);
     if (!run_until(5, [&] { return answered; })) continue;
     if (response.error_code != ardop::plan_response_t::OK) {
@@ -158,32 +141,34 @@ int main(int argc, char** argv) {
     }
     trajectory_id = response.trajectory.trajectory_id;
   }
-  check(trajectory_id >= 0, "ardop-motion planned the move and sent it for execution");
+  harness::check(trajectory_id >= 0, "ardop-motion planned the move and sent it for execution");
   if (trajectory_id < 0) return 1;
   const double duration_s = response.trajectory.time_from_start.back();
-  check(duration_s > 1.0, "the move lasts long enough to kill the planner in it (" +
-                              std::to_string(duration_s) + " s)");
-  check(run_until(duration_s,
-                  [&] {
-                    return status.trajectory_id == trajectory_id &&
-                           status.mode == Status::MODE_FOLLOWING &&
-                           status.trajectory_progress > 0.25;
-                  }),
-        "the controller follows the planned trajectory (a quarter done)");
+  harness::check(duration_s > 1.0, "the move lasts long enough to kill the planner in it (" +
+                                       std::to_string(duration_s) + " s)");
+  harness::check(run_until(duration_s,
+                           [&] {
+                             return status.trajectory_id == trajectory_id &&
+                                    status.mode == Status::MODE_FOLLOWING &&
+                                    status.trajectory_progress > 0.25;
+                           }),
+                 "the controller follows the planned trajectory (a quarter done)");
   const double progress_at_kill = status.trajectory_progress;
   kill(motion, SIGKILL);
   int motion_status = 0;
   waitpid(motion, &motion_status, 0);
-  check(WIFSIGNALED(motion_status) && progress_at_kill < 0.6,
-        "ardop-motion killed mid-trajectory (progress " + std::to_string(progress_at_kill) + ")");
+  harness::check(
+      WIFSIGNALED(motion_status) && progress_at_kill < 0.6,
+      "ardop-motion killed mid-trajectory (progress " + std::to_string(progress_at_kill) + ")");
 
-  check(run_until(duration_s + 3,
-                  [&] {
-                    return status.trajectory_id == trajectory_id &&
-                           status.trajectory_progress == 1.0 && status.mode == Status::MODE_HOLDING;
-                  }),
-        "the controller finished the trajectory it had (progress 1) and holds");
-  check(status.armed && status.faults == 0, "still armed, no fault");
+  harness::check(run_until(duration_s + 3,
+                           [&] {
+                             return status.trajectory_id == trajectory_id &&
+                                    status.trajectory_progress == 1.0 &&
+                                    status.mode == Status::MODE_HOLDING;
+                           }),
+                 "the controller finished the trajectory it had (progress 1) and holds");
+  harness::check(status.armed && status.faults == 0, "still armed, no fault");
   run_until(0.5, nullptr);  // the last pulses reach the log
   const LastPulses end1 = read_last_pulses(tmp + "/pulses.csv");
   const std::vector<double>& last_point = response.trajectory.positions.back();
@@ -201,7 +186,7 @@ int main(int argc, char** argv) {
       at_goal = false;
     }
   }
-  check(at_goal, "the firmware's pulses are at the trajectory's last point");
+  harness::check(at_goal, "the firmware's pulses are at the trajectory's last point");
   // Holding: a second later, nothing moved and nothing changed.
   run_until(1.0, nullptr);
   const LastPulses end2 = read_last_pulses(tmp + "/pulses.csv");
@@ -213,20 +198,20 @@ int main(int argc, char** argv) {
     unchanged =
         unchanged && later != end2.width_us.end() && std::fabs(later->second - width) <= 0.5;
   }
-  check(unchanged, "a second later the pulses are unchanged (holding)");
-  check(status.mode == Status::MODE_HOLDING && status.armed, "still holding, armed");
+  harness::check(unchanged, "a second later the pulses are unchanged (holding)");
+  harness::check(status.mode == Status::MODE_HOLDING && status.armed, "still holding, armed");
 
   const int controller_exit = harness::stop(controller);
   const int board_exit = harness::stop(board.pid);
-  check(controller_exit == 0, "ardop-controller exits 0 on SIGTERM");
-  check(board_exit == 0, "ardop-board-sim exits 0 on SIGTERM");
-  if (g_failures) {
+  harness::check(controller_exit == 0, "ardop-controller exits 0 on SIGTERM");
+  harness::check(board_exit == 0, "ardop-board-sim exits 0 on SIGTERM");
+  if (harness::failures()) {
     for (const char* name : {"controller.log", "motion.log"}) {
       std::ifstream log(tmp + "/" + name);
       std::printf("--- %s ---\n%s\n", name,
                   std::string(std::istreambuf_iterator<char>(log), {}).c_str());
     }
   }
-  std::printf("%d failure(s)\n", g_failures);
-  return g_failures == 0 ? 0 : 1;
+  std::printf("%d failure(s)\n", harness::failures());
+  return harness::failures() == 0 ? 0 : 1;
 }

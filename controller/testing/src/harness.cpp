@@ -6,6 +6,7 @@
 #include <signal.h>
 #include <sys/prctl.h>
 #include <sys/wait.h>
+#include <time.h>
 #include <unistd.h>
 
 #include <cstdio>
@@ -13,6 +14,46 @@
 #include <fstream>
 
 namespace ardop::controller::harness {
+namespace {
+int g_failures = 0;
+}  // namespace
+
+void check(bool ok, const std::string& what) {
+  std::printf("%s: %s\n", ok ? "ok" : "FAIL", what.c_str());
+  std::fflush(stdout);
+  if (!ok) ++g_failures;
+}
+
+int failures() {
+  return g_failures;
+}
+
+int64_t wall_utime() {
+  timespec ts{};
+  clock_gettime(CLOCK_REALTIME, &ts);
+  return static_cast<int64_t>(ts.tv_sec) * 1000000 + ts.tv_nsec / 1000;
+}
+
+std::string read_file(const std::string& path) {
+  std::ifstream in(path);
+  return std::string(std::istreambuf_iterator<char>(in), {});
+}
+
+int begin_bus_test(int argc, char** argv, const std::string& name, const std::string& usage,
+                   TestSetup* out) {
+  if (argc < 3) {
+    std::fprintf(stderr, "usage: %s\n", usage.c_str());
+    return 2;
+  }
+  if (!reexec_in_private_netns(argc, argv, ARDOP_SOURCE_DIR "/tools/netns-run")) return 1;
+  std::string work = "/tmp/ardop-" + name + ".XXXXXX";
+  if (mkdtemp(work.data()) == nullptr) {
+    std::perror("mkdtemp");
+    return 1;
+  }
+  *out = TestSetup{argv[1], argv[2], work};
+  return 0;
+}
 
 pid_t spawn(const std::vector<std::string>& argv, const std::string& log_path, int fifo_priority) {
   const pid_t parent = getpid();

@@ -17,6 +17,22 @@
 
 namespace ardop::controller::harness {
 
+// One line per check ("ok: what" or "FAIL: what"); failures() counts FAILs.
+void check(bool ok, const std::string& what);
+int failures();
+int64_t wall_utime();  // us, CLOCK_REALTIME
+std::string read_file(const std::string& path);
+
+// The start of a multi-process test `name BUILD_DIR CONFIG [more]`: checks
+// the arguments (usage on stderr), re-runs the program on a private bus
+// (reexec_in_private_netns with this tree's tools/netns-run) and makes a
+// work directory /tmp/ardop-<name>.XXXXXX. 0 to go on, else the exit code.
+struct TestSetup {
+  std::string build_dir, config, work_dir;
+};
+int begin_bus_test(int argc, char** argv, const std::string& name, const std::string& usage,
+                   TestSetup* out);
+
 // Starts argv[0] with stdout and stderr to log_path. The child gets SIGKILL
 // when this process dies (PR_SET_PDEATHSIG), so a crashed harness leaves no
 // board or controller behind. fifo_priority > 0: the child runs SCHED_FIFO
@@ -47,11 +63,12 @@ BoardSim start_board_sim(const std::string& build_dir, const std::vector<std::st
                          const std::string& work_dir, int fifo_priority = 0);
 
 // Link timings for a controller under test on a shared machine: the virtual
-// machine the tests run on stalls every process for up to ~0.6 s now and then
-// (measured, docs/performance.md), which the real configuration (100 ms)
-// would rightly call a lost link. The 100 ms detection itself is tested on
-// the controller core (tests/controller/test_controller.cpp).
-constexpr double kLoadedMachineStatusFresh_s = 1.0;
+// machine the tests run on stalls every process for up to ~0.6 s now and then,
+// and at a load of 17 the kernel workers that carry the pty's bytes were seen
+// to hold replies back for over 1 s (measured, docs/performance.md), which the
+// real configuration (100 ms) would rightly call a lost link. The 100 ms detection itself is tested
+// on the controller core (tests/controller/test_controller.cpp).
+constexpr double kLoadedMachineStatusFresh_s = 2.0;
 constexpr double kLoadedMachineReplyTimeout_s = 0.1;
 // Writes dir/controller.yaml: the controller.yaml next to description_path
 // with status_fresh and reply_timeout set to the values above; its path.
