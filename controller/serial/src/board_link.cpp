@@ -210,25 +210,26 @@ void BoardLink::handle(const ardop_frame_t& frame, int64_t now_utime, int64_t ar
   }
 }
 
-bool BoardLink::consume(const uint8_t* bytes, long count, int64_t now_utime,
+void BoardLink::consume(const uint8_t* bytes, long count, int64_t now_utime,
                         int64_t arrival_mono_ns) {
   for (long i = 0; i < count; ++i) {
     ardop_frame_t frame;
     const ardop_decode_result_t result = ardop_decoder_push(&decoder_, bytes[i], &frame);
     if (result == ARDOP_DECODE_FRAME) {
       handle(frame, now_utime, arrival_mono_ns);
-      if (!port_) return false;
+      if (!port_) return;
     } else if (result != ARDOP_DECODE_PENDING) {
       ++stats_.frame_errors;
     }
   }
-  return true;
 }
 
 void BoardLink::read_available(int64_t now_utime) {
   // What the reader thread read (bounded per call; the rest stays signalled).
-  for (int n = 0; n < SerialReader::kChunks && port_ && reader_.pop(&chunk_); ++n) {
-    if (!consume(chunk_.bytes, chunk_.size, now_utime, chunk_.arrival_mono_ns)) return;
+  // Always taken, so the wake descriptor is cleared: after a loss (or with no
+  // port) the rest belongs to the old port and is dropped.
+  for (int n = 0; n < SerialReader::kChunks && reader_.pop(&chunk_); ++n) {
+    if (port_) consume(chunk_.bytes, chunk_.size, now_utime, chunk_.arrival_mono_ns);
   }
   if (port_ && reader_.take_error()) {
     lost("the port closed");

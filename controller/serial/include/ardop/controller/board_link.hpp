@@ -108,8 +108,8 @@ class BoardLink {
   bool write_frame(ardop_frame_t& frame, int64_t now_utime);
   void request(uint8_t type, int64_t now_utime);  // PING / GET_STATUS by type
   void send_watchdog(int64_t now_utime);          // SET_WATCHDOG of the options
-  // Decodes bytes, handling each frame; false if the port was lost meanwhile.
-  bool consume(const uint8_t* bytes, long count, int64_t now_utime, int64_t arrival_mono_ns);
+  // Decodes bytes, handling each frame; stops if the port is lost meanwhile.
+  void consume(const uint8_t* bytes, long count, int64_t now_utime, int64_t arrival_mono_ns);
   void handle(const ardop_frame_t& frame, int64_t now_utime, int64_t arrival_mono_ns);
   void expire(int64_t now_utime);
   bool pending_type(uint8_t type) const;
