@@ -79,8 +79,22 @@ class LibSerialPort : public SerialPort {
     sp_free_port(port_);
   }
   bool write_all(const uint8_t* data, size_t size) override {
-    const sp_return n = sp_blocking_write(port_, data, size, kWriteWait_ms);
-    return n == static_cast<int>(size);
+    // Non-blocking writes and a bounded wait for room: libserialport's port
+    // is a blocking descriptor, and a blocking write() waits inside the
+    // kernel for the other side's room (measured 166 ms on the loaded
+    // machine) whatever sp_blocking_write's timeout says.
+    size_t done = 0;
+    while (done < size) {
+      const sp_return n = sp_nonblocking_write(port_, data + done, size - done);
+      if (n < 0) return false;
+      done += static_cast<size_t>(n);
+      if (done == size) break;
+      pollfd p{fd(), POLLOUT, 0};
+      if (p.fd < 0 || poll(&p, 1, kWriteWait_ms) <= 0 || (p.revents & (POLLERR | POLLHUP))) {
+        return false;
+      }
+    }
+    return true;
   }
   int fd() const override {
     int fd = -1;
