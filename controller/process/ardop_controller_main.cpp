@@ -188,11 +188,22 @@ int main(int argc, char** argv) {
 
     JointStatePublisher joint_state(node.lcm(), channels::kJointState, robot);
     JointStatePublisher joint_command(node.lcm(), kJointCommandChannel, robot);
-    ControlLoop loop(
-        node, {config.params.period_s, !no_realtime, 80, 1000, config.wake_ahead_s, config.cpu});
+    constexpr int kLoopPriority = 80;
+    ControlLoop loop(node, {config.params.period_s, !no_realtime, kLoopPriority, 1000,
+                            config.wake_ahead_s, config.cpu});
+    // The serial reader thread just below the loop: a starved reader would
+    // make the board's replies late, which the loop rightly calls a lost link.
+    if (!no_realtime && !node.clock().simulated()) {
+      if (link.set_reader_priority(kLoopPriority - 1)) {
+        ARDOP_LOG_INFO("real-time: serial reader thread SCHED_FIFO priority %d", kLoopPriority - 1);
+      } else {
+        ARDOP_LOG_WARN("real-time: serial reader thread stays at normal scheduling");
+      }
+    }
     // Replies are read as they arrive between ticks: fresh feedback at the
     // next tick and a true round-trip time, with no wait inside the tick.
-    loop.add_input([&] { return link.fd(); }, [&] { link.read_available(runtime::now_utime()); });
+    loop.add_input([&] { return link.input_fd(); },
+                   [&] { link.read_available(runtime::now_utime()); });
     runtime::SampleWindow tick_to_wire_us(1000);
     controller_status_t status;
     int64_t last_status_utime = 0;
@@ -324,6 +335,10 @@ int main(int argc, char** argv) {
       joint_command.publish();
       const bool changed = static_cast<int8_t>(s.mode) != last_mode || s.faults != last_faults ||
                            link_state() != last_link || s.trajectory_id != last_trajectory;
+      if (last_faults >= 0 && (s.faults & ~last_faults) != 0) {
+        // A new latched fault: one line with what it is (the status has it too).
+        ARDOP_LOG_WARN("fault 0x%x: %s", static_cast<unsigned>(s.faults), s.fault_text.c_str());
+      }
       if (changed || (now - last_status_utime) * 1e-6 >= kStatusPeriod_s) publish_status(now);
     });
     // Leave the servos disarmed (PROTOCOL.md's session end); the board's
