@@ -4,7 +4,9 @@
 // along, object commands, and bit-exact determinism.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <set>
 
 #include "ardop/arm_statics.hpp"
 #include "ardop/motion/kinematics.hpp"
@@ -317,6 +319,89 @@ TEST(World, SleepingChangesRestingPosesByLessThanAMillimetre) {
   }
   ASSERT_EQ(rest[0].size(), rest[1].size());
   for (size_t i = 0; i < rest[0].size(); ++i) EXPECT_LT((rest[0][i] - rest[1][i]).norm(), 1e-3);
+}
+
+// Runs stages of joint targets (the rest powered at zero), 2.5 s each; returns
+// every self-contact pair seen in the last stage.
+std::set<std::string> run_stages(
+    World& world, const std::vector<std::vector<std::pair<std::string, double>>>& stages) {
+  power_all(world);
+  std::set<std::string> seen;
+  for (const auto& stage : stages) {
+    seen.clear();
+    for (const auto& [name, target] : stage) world.set_target_rad(joint(name), target);
+    for (int i = 0; i < 2500; ++i) {
+      world.step();
+      for (const std::string& pair : world.self_contacts()) seen.insert(pair);
+    }
+  }
+  return seen;
+}
+
+TEST(World, SelfCollisionExcludesOnlyNeighbours) {
+  World world(robot());
+  const std::vector<std::string> excluded = world.self_collision_exclusions();
+  auto has = [&](const std::string& pair) {
+    return std::find(excluded.begin(), excluded.end(), pair) != excluded.end();
+  };
+  EXPECT_TRUE(has("left_upper_arm/left_forearm"));  // the elbow
+  EXPECT_TRUE(has("left_forearm/left_palm"));       // through the shapeless wrist links
+  EXPECT_TRUE(has("left_finger_0/left_finger_1"));  // kept apart by their sliders
+  EXPECT_TRUE(has("shoulder_bar/left_shoulder"));   // mounted on it
+  EXPECT_FALSE(has("left_forearm/right_forearm"));  // the arms meet
+  EXPECT_FALSE(has("upper_base/left_forearm"));     // an arm meets the body
+  EXPECT_FALSE(has("left_upper_arm/left_palm"));    // a folded arm meets itself
+  EXPECT_FALSE(has("kinect/left_finger_0"));        // a hand meets the head
+  // Nothing touches in the home pose.
+  power_all(world);
+  run(world, 0.5);
+  EXPECT_TRUE(world.self_contacts().empty());
+}
+
+TEST(World, ArmDrivenIntoTheBodyStopsThere) {
+  // The left arm turned inward (S0) and swung across (S1): into the upper base.
+  const std::vector<std::vector<std::pair<std::string, double>>> stages = {{{"left_s0", -M_PI / 2}},
+                                                                           {{"left_s1", -1.2}}};
+  ardop::sim::WorldOptions free_options;
+  free_options.self_collision = false;
+  World free_world(robot(), free_options), world(robot());
+  run_stages(free_world, stages);
+  EXPECT_NEAR(free_world.joint_position(joint("left_s1")), -1.2, 0.01);  // passes through
+  const std::set<std::string> contacts = run_stages(world, stages);
+  EXPECT_GT(world.joint_position(joint("left_s1")), -1.2 + 0.5);  // stopped well short
+  EXPECT_LT(std::fabs(world.joint_velocity(joint("left_s1"))), 0.01);
+  EXPECT_TRUE(contacts.count("upper_base/left_upper_arm") ||
+              contacts.count("upper_base/left_forearm"))
+      << "contacts: " << contacts.size();
+}
+
+TEST(World, ArmDrivenIntoTheOtherArmStopsThere) {
+  // Both arms raised forward, the left one swung across the front, then the
+  // right one swung in towards it.
+  const std::vector<std::vector<std::pair<std::string, double>>> stages = {
+      {{"left_s1", -M_PI / 2}, {"right_s1", -M_PI / 2}}, {{"left_s0", -1.2}}, {{"right_s0", 1.2}}};
+  ardop::sim::WorldOptions free_options;
+  free_options.self_collision = false;
+  World free_world(robot(), free_options), world(robot());
+  run_stages(free_world, stages);
+  EXPECT_NEAR(free_world.joint_position(joint("right_s0")), 1.2, 0.01);
+  const std::set<std::string> contacts = run_stages(world, stages);
+  EXPECT_LT(world.joint_position(joint("right_s0")), 1.2 - 0.05);
+  EXPECT_LT(std::fabs(world.joint_velocity(joint("right_s0"))), 0.01);
+  bool arms_touch = false;
+  for (const std::string& pair : contacts) {
+    arms_touch = arms_touch || (pair.find("left_") != std::string::npos &&
+                                pair.find("right_") != std::string::npos);
+  }
+  EXPECT_TRUE(arms_touch);
+  // The arms stay apart: the right forearm's axis no closer to the left
+  // gripper than the forearm's radius (plus ODE's 0.5 mm surface layer and
+  // what the servos' push compresses, a few mm).
+  const Eigen::Vector3d a = world.arm_frame(ArmSide::kRight, 3).translation(),
+                        b = world.arm_frame(ArmSide::kRight, 4).translation(),
+                        p = world.arm_frame(ArmSide::kLeft, 6).translation();
+  const double t = std::clamp((p - a).dot(b - a) / (b - a).squaredNorm(), 0.0, 1.0);
+  EXPECT_GT((a + t * (b - a) - p).norm(), robot().collision.forearm_radius - 0.005);
 }
 
 TEST(World, SameInputsGiveBitIdenticalStates) {

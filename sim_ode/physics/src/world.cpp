@@ -7,6 +7,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <map>
 
 #include "ardop/motion/kinematics.hpp"
@@ -41,6 +43,8 @@ constexpr int kSleepSamples = 10;
 constexpr int kSleepSteps = 50;
 
 enum Category : unsigned long { kCatRobot = 1, kCatBody = 2, kCatObject = 4, kCatHead = 8 };
+// Arm links and fingers touch objects, the body, the head and each other.
+constexpr unsigned long kRobotCollides = kCatObject | kCatBody | kCatHead | kCatRobot;
 
 enum class Role { kRobotLink, kFinger, kFixedBody, kObject, kCamera };
 
@@ -52,6 +56,8 @@ struct GeomInfo {
   int finger = -1;  // 0 or 1 for fingers
   Object* object = nullptr;
   std::array<uint8_t, 3> color;
+  int part = -1;     // robot parts: index in robot_geoms (self-collision pairs)
+  std::string name;  // robot parts: e.g. "left_forearm", "upper_base"
 };
 
 struct Object {
@@ -186,16 +192,23 @@ struct World::Impl {
   std::vector<dGeomID> robot_geoms;              // drawn robot parts, in creation order
   bool sleep_resting_objects = true;
   std::vector<std::unique_ptr<GeomInfo>> robot_infos;
+  // Self-collision: 1 where robot parts i and j (robot_geoms) collide, n x n.
+  std::vector<uint8_t> self_pairs;
+  std::vector<dBodyID> world_mounted;  // bodies hinged to the fixed body (S0 links, head pan)
+  std::vector<std::pair<int, int>> self_contacts;  // robot part pairs in contact this step
   double finger_gain = 0.0, finger_speed = 0.0, finger_force = 0.0, open_gap = 0.0;
 
-  GeomInfo* info(Role role, std::array<uint8_t, 3> color, int arm = -1, int finger = -1) {
-    robot_infos.push_back(std::make_unique<GeomInfo>(GeomInfo{role, arm, finger, nullptr, color}));
+  GeomInfo* info(const std::string& name, Role role, std::array<uint8_t, 3> color, int arm = -1,
+                 int finger = -1) {
+    robot_infos.push_back(
+        std::make_unique<GeomInfo>(GeomInfo{role, arm, finger, nullptr, color, -1, name}));
     return robot_infos.back().get();
   }
 
   void attach_geom(dGeomID geom, dBodyID body, const Eigen::Isometry3d& body_pose_world,
                    const Eigen::Isometry3d& geom_world, GeomInfo* gi, unsigned long category,
                    unsigned long collide) {
+    gi->part = static_cast<int>(robot_geoms.size());
     dGeomSetData(geom, gi);
     dGeomSetCategoryBits(geom, category);
     dGeomSetCollideBits(geom, collide);
@@ -257,7 +270,10 @@ struct World::Impl {
     dBodyID ba = dGeomGetBody(a), bb = dGeomGetBody(b);
     if (ba == nullptr && bb == nullptr) return;
     if (ba != nullptr && ba == bb) return;
-    if (ia->role != Role::kObject && ib->role != Role::kObject) return;
+    if (ia->role != Role::kObject && ib->role != Role::kObject &&
+        !self_pairs[ia->part * robot_geoms.size() + ib->part]) {
+      return;  // robot parts that are neighbours (or both fixed)
+    }
     // A welded object does not collide with the gripper arm that holds it.
     for (int k = 0; k < 2; ++k) {
       const GeomInfo* robot = k == 0 ? ia : ib;
@@ -270,6 +286,8 @@ struct World::Impl {
     dContact contact[kMaxContactsPerPair];
     const int n = dCollide(a, b, kMaxContactsPerPair, &contact[0].geom, sizeof(dContact));
     if (n <= 0) return;
+    if (ia->role != Role::kObject && ib->role != Role::kObject)
+      self_contacts.emplace_back(std::min(ia->part, ib->part), std::max(ia->part, ib->part));
     for (int k = 0; k < 2; ++k) {
       const GeomInfo* finger = k == 0 ? ia : ib;
       const GeomInfo* other = k == 0 ? ib : ia;
@@ -291,6 +309,57 @@ struct World::Impl {
       contact[i].surface.soft_cfm = kContactCfm;
       dJointID joint = dJointCreateContact(world, contacts, &contact[i]);
       dJointAttach(joint, ba, bb);
+    }
+  }
+
+  // Which robot parts collide with each other: every pair except (as MoveIt's
+  // setup assistant disables them) parts on one body or on adjacent bodies
+  // (joined by a joint, directly or through shapeless wrist links) or hinged to the fixed body (the
+  // shoulder brackets on the shoulder bar), parts that touch in the home pose the world is built in
+  // (the forearm and the wrist block), the two fingers of one gripper (their slider stops keep them
+  // apart) and two fixed parts. So an arm stops against the other arm, the body or the head instead
+  // of passing through. Bodies joined by a joint, directly or through bodies that carry no shape
+  // (the wrist links S4 and S5: forearm and gripper are neighbours).
+  bool adjacent(dBodyID from, dBodyID to) const {
+    std::vector<dBodyID> stack{from}, seen{from};
+    while (!stack.empty()) {
+      dBodyID b = stack.back();
+      stack.pop_back();
+      for (int k = 0; k < dBodyGetNumJoints(b); ++k) {
+        dJointID joint = dBodyGetJoint(b, k);
+        for (int end = 0; end < 2; ++end) {
+          dBodyID next = dJointGetBody(joint, end);
+          if (next == nullptr || std::find(seen.begin(), seen.end(), next) != seen.end()) continue;
+          if (next == to) return true;
+          seen.push_back(next);
+          if (dBodyGetFirstGeom(next) == nullptr) stack.push_back(next);
+        }
+      }
+    }
+    return false;
+  }
+
+  void build_self_pairs() {
+    const size_t n = robot_geoms.size();
+    self_pairs.assign(n * n, 0);
+    auto mounted = [&](dBodyID b) {
+      return std::find(world_mounted.begin(), world_mounted.end(), b) != world_mounted.end();
+    };
+    for (size_t i = 0; i < n; ++i) {
+      for (size_t j = i + 1; j < n; ++j) {
+        dGeomID gi = robot_geoms[i], gj = robot_geoms[j];
+        dBodyID bi = dGeomGetBody(gi), bj = dGeomGetBody(gj);
+        if (bi == bj) continue;  // same body, or both fixed
+        if (bi != nullptr && bj != nullptr && adjacent(bi, bj)) continue;
+        if ((bi == nullptr && mounted(bj)) || (bj == nullptr && mounted(bi))) continue;
+        const auto* ii = static_cast<const GeomInfo*>(dGeomGetData(gi));
+        const auto* ij = static_cast<const GeomInfo*>(dGeomGetData(gj));
+        // The fingers of one gripper: their sliders' stops keep them apart.
+        if (ii->role == Role::kFinger && ij->role == Role::kFinger && ii->arm == ij->arm) continue;
+        dContactGeom contact;
+        if (dCollide(gi, gj, 1, &contact, sizeof(dContactGeom)) > 0) continue;
+        self_pairs[i * n + j] = self_pairs[j * n + i] = 1;
+      }
     }
   }
 
@@ -342,11 +411,12 @@ World::World(const RobotDescription& robot, const WorldOptions& options)
     Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
     pose.translation() = box.center;
     w.attach_geom(dCreateBox(w.space, box.size.x(), box.size.y(), box.size.z()), nullptr, pose,
-                  pose, w.info(Role::kFixedBody, base_grey), kCatBody, kCatObject);
+                  pose, w.info(box.name, Role::kFixedBody, base_grey), kCatBody,
+                  kCatObject | kCatRobot);
   }
   for (const CapsuleShape& cap : shapes.body_capsules) {
     w.capsule(nullptr, Eigen::Isometry3d::Identity(), cap.a, cap.b, cap.radius,
-              w.info(Role::kFixedBody, aluminium), kCatBody, kCatObject);
+              w.info(cap.name, Role::kFixedBody, aluminium), kCatBody, kCatObject | kCatRobot);
   }
 
   // Arms, built at q = 0.
@@ -393,13 +463,19 @@ World::World(const RobotDescription& robot, const WorldOptions& options)
       dBodyID body = w.make_body(F[k], mass, &arm.frame_in_body[k - 1]);
       arm.link[k - 1] = body;
       const Eigen::Isometry3d body_world = body_pose(body);
-      GeomInfo* gi = w.info(Role::kRobotLink, aluminium, a);
+      const std::string side_name = side == ArmSide::kLeft ? "left_" : "right_";
+      static const char* const kLinkNames[] = {"shoulder", "upper_arm", "forearm"};
+      GeomInfo* gi =
+          k <= 3 ? w.info(side_name + kLinkNames[k - 1], Role::kRobotLink, aluminium, a) : nullptr;
       if (k == 1)
-        w.capsule(body, body_world, o(0), o(1), shapes.shoulder_radius, gi, kCatRobot, kCatObject);
+        w.capsule(body, body_world, o(0), o(1), shapes.shoulder_radius, gi, kCatRobot,
+                  kRobotCollides);
       if (k == 2)
-        w.capsule(body, body_world, o(1), o(2), shapes.upper_arm_radius, gi, kCatRobot, kCatObject);
+        w.capsule(body, body_world, o(1), o(2), shapes.upper_arm_radius, gi, kCatRobot,
+                  kRobotCollides);
       if (k == 3)
-        w.capsule(body, body_world, o(3), o(4), shapes.forearm_radius, gi, kCatRobot, kCatObject);
+        w.capsule(body, body_world, o(3), o(4), shapes.forearm_radius, gi, kCatRobot,
+                  kRobotCollides);
       if (k == 6) {
         // Wrist block from the wrist centre to the palm plate at the finger roots.
         const Eigen::Vector3d z6 = F[6].linear().col(2);
@@ -409,12 +485,14 @@ World::World(const RobotDescription& robot, const WorldOptions& options)
         block.translation() = o(6) + 0.5 * (root + wrist) * z6;
         const double block_len = std::max(root - wrist, 1e-3);
         w.attach_geom(dCreateBox(w.space, grip.finger_width, grip.finger_width, block_len), body,
-                      body_world, block, w.info(Role::kRobotLink, dark, a), kCatRobot, kCatObject);
+                      body_world, block, w.info(side_name + "wrist", Role::kRobotLink, dark, a),
+                      kCatRobot, kRobotCollides);
         Eigen::Isometry3d palm = F[6];
         palm.translation() = o(6) + (root - 0.005) * z6;
         w.attach_geom(
             dCreateBox(w.space, grip.finger_width, grip.open_gap + 2 * grip.finger_thickness, 0.01),
-            body, body_world, palm, w.info(Role::kRobotLink, dark, a), kCatRobot, kCatObject);
+            body, body_world, palm, w.info(side_name + "palm", Role::kRobotLink, dark, a),
+            kCatRobot, kRobotCollides);
       }
       JointServo& js = w.joints[desc.joint_ids[k - 1]];
       js.kind = JointServo::Kind::kArm;
@@ -422,6 +500,7 @@ World::World(const RobotDescription& robot, const WorldOptions& options)
       js.index = k - 1;
       js.hinge = dJointCreateHinge(w.world, nullptr);
       dJointAttach(js.hinge, body, parent);
+      if (parent == nullptr) w.world_mounted.push_back(body);
       const Eigen::Vector3d axis = F[k - 1].linear().col(2);
       dJointSetHingeAnchor(js.hinge, o(k - 1).x(), o(k - 1).y(), o(k - 1).z());
       dJointSetHingeAxis(js.hinge, axis.x(), axis.y(), axis.z());
@@ -445,7 +524,10 @@ World::World(const RobotDescription& robot, const WorldOptions& options)
       arm.finger[fi] = finger;
       w.attach_geom(
           dCreateBox(w.space, grip.finger_width, grip.finger_thickness, grip.finger_length), finger,
-          pad, pad, w.info(Role::kFinger, dark, a, fi), kCatRobot, kCatObject);
+          pad, pad,
+          w.info((side == ArmSide::kLeft ? "left_finger_" : "right_finger_") + std::to_string(fi),
+                 Role::kFinger, dark, a, fi),
+          kCatRobot, kRobotCollides);
       dJointID slider = dJointCreateSlider(w.world, nullptr);
       dJointAttach(slider, finger, arm.link[5]);
       dJointSetSliderAxis(slider, sign * y6.x(), sign * y6.y(), sign * y6.z());
@@ -483,7 +565,8 @@ World::World(const RobotDescription& robot, const WorldOptions& options)
     Eigen::Isometry3d box_pose = h2;
     box_pose.translation() = h2 * kinect.center;
     w.attach_geom(dCreateBox(w.space, kinect.size.x(), kinect.size.y(), kinect.size.z()), w.head[1],
-                  body_pose(w.head[1]), box_pose, w.info(Role::kCamera, dark), kCatHead, 0);
+                  body_pose(w.head[1]), box_pose, w.info(kinect.name, Role::kCamera, dark),
+                  kCatHead, kCatRobot);
     const Eigen::Isometry3d frames[2] = {Eigen::Isometry3d::Identity(), h1};
     for (int h = 0; h < kHeadJointCount; ++h) {
       JointServo& js = w.joints[robot.head_joint_ids[h]];
@@ -491,6 +574,7 @@ World::World(const RobotDescription& robot, const WorldOptions& options)
       js.index = h;
       js.hinge = dJointCreateHinge(w.world, nullptr);
       dJointAttach(js.hinge, w.head[h], h == 0 ? nullptr : w.head[0]);
+      if (h == 0) w.world_mounted.push_back(w.head[0]);
       const Eigen::Vector3d anchor = frames[h].translation(), axis = frames[h].linear().col(2);
       dJointSetHingeAnchor(js.hinge, anchor.x(), anchor.y(), anchor.z());
       dJointSetHingeAxis(js.hinge, axis.x(), axis.y(), axis.z());
@@ -498,6 +582,8 @@ World::World(const RobotDescription& robot, const WorldOptions& options)
       dJointSetHingeParam(js.hinge, dParamHiStop, js.max_rad);
     }
   }
+  w.build_self_pairs();
+  if (!options.self_collision) std::fill(w.self_pairs.begin(), w.self_pairs.end(), 0);
 }
 
 World::~World() {
@@ -602,6 +688,7 @@ void World::step() {
     dJointSetHingeParam(js.hinge, dParamFMax, js.limp ? kLimpFriction_nm : js.servo.max_torque_nm);
   }
   for (Arm& arm : w.arms) arm.touching = {nullptr, nullptr};
+  w.self_contacts.clear();
   dSpaceCollide(w.space, &w, &Impl::near_callback);
   // Grasp constraint.
   for (int a = 0; a < kArmCount; ++a) {
@@ -672,8 +759,8 @@ ObjectResult World::add_object(const ObjectSpec& spec) {
   auto add_part = [&](dGeomID geom, const Eigen::Isometry3d& in_object) {
     obj->geoms.push_back(geom);
     obj->part_in_object.push_back(in_object);
-    obj->infos.push_back(
-        std::make_unique<GeomInfo>(GeomInfo{Role::kObject, -1, -1, obj, spec.color_rgb}));
+    obj->infos.push_back(std::make_unique<GeomInfo>(
+        GeomInfo{Role::kObject, -1, -1, obj, spec.color_rgb, -1, spec.name}));
     dGeomSetData(geom, obj->infos.back().get());
     dGeomSetCategoryBits(geom, kCatObject);
     dGeomSetCollideBits(geom, kCatRobot | kCatBody | kCatObject);
@@ -831,6 +918,30 @@ Eigen::Isometry3d World::object_pose(const std::string& name) const {
     return object->body != nullptr ? body_pose(object->body) : object->spec.pose;
   }
   return Eigen::Isometry3d::Identity();
+}
+
+std::vector<std::string> World::self_collision_exclusions() const {
+  std::vector<std::string> out;
+  const size_t n = impl_->robot_geoms.size();
+  for (size_t i = 0; i < n; ++i) {
+    for (size_t j = i + 1; j < n; ++j) {
+      dGeomID a = impl_->robot_geoms[i], b = impl_->robot_geoms[j];
+      if (impl_->self_pairs[i * n + j] || dGeomGetBody(a) == dGeomGetBody(b)) continue;
+      out.push_back(static_cast<const GeomInfo*>(dGeomGetData(a))->name + "/" +
+                    static_cast<const GeomInfo*>(dGeomGetData(b))->name);
+    }
+  }
+  return out;
+}
+
+std::vector<std::string> World::self_contacts() const {
+  std::vector<std::string> out;
+  for (const auto& [i, j] : impl_->self_contacts) {
+    const auto* a = static_cast<const GeomInfo*>(dGeomGetData(impl_->robot_geoms[i]));
+    const auto* b = static_cast<const GeomInfo*>(dGeomGetData(impl_->robot_geoms[j]));
+    out.push_back(a->name + "/" + b->name);
+  }
+  return out;
 }
 
 bool World::object_sleeping(const std::string& name) const {

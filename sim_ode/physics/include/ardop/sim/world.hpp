@@ -19,8 +19,10 @@
 // of a gripper touch the same movable object while the gripper is closing, the
 // object is welded to the gripper (an ODE fixed joint) and the fingers hold
 // their gap; it is released when the gripper is commanded open past that gap.
-// Robot links do not collide with each other or with the fixed body parts
-// (the motion planner keeps them apart); they do collide with scene objects.
+// Self-collision: an arm link collides with the other arm, the fixed body
+// parts and the Kinect, and with its own arm's links beyond its neighbours
+// (parts joined by a joint or touching in the home pose are excluded), so an
+// arm driven into the other arm or the body stops there.
 #pragma once
 
 #include <Eigen/Geometry>
@@ -69,6 +71,9 @@ struct WorldOptions {
   // with the static world until the robot or a moving object touches them, or
   // any object is added, moved or removed. false: every object every step.
   bool sleep_resting_objects = true;
+  // The robot's links collide with each other, the fixed body and the head
+  // (neighbours excluded, see world.cpp); false: only with scene objects.
+  bool self_collision = true;
 };
 
 // Result codes of the run-time object commands (never thrown: SIM_COMMAND input).
@@ -122,6 +127,12 @@ class World {
   const ObjectSpec* object_spec(const std::string& name) const;
   // Name of the object welded to this gripper, "" if none.
   std::string grasped_object(ArmSide side) const;
+
+  // Self-collision: robot part pairs ("upper_base/left_forearm", in the order
+  // the parts were built: body, left arm, right arm, head) in contact in the last step, and the
+  // pairs that never collide (neighbours; parts on one body and two fixed parts not listed).
+  std::vector<std::string> self_contacts() const;
+  std::vector<std::string> self_collision_exclusions() const;
 
   // Every shape to draw, robot and objects, in the base frame.
   void render_primitives(std::vector<RenderPrimitive>* out) const;
