@@ -4,6 +4,7 @@
 #   ardop_viewer_server  HTTP + WebSocket server on POSIX sockets
 #   ardop-view           the process (build/bin/ardop-view)
 #   bench_view           build/bench/view.json
+#   view_screenshot      pictures of the page while a command runs (build/tools)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(octomap REQUIRED)
 # three.js comes from Debian's libjs-three; nothing is fetched at run time.
@@ -41,3 +42,11 @@ target_include_directories(bench_view SYSTEM PRIVATE ${OCTOMAP_INCLUDE_DIRS})
 target_link_libraries(bench_view PRIVATE ${OCTOMAP_LIBRARIES})
 target_compile_definitions(bench_view PRIVATE ARDOP_VIEW_BINARY="$<TARGET_FILE:ardop-view>")
 add_dependencies(bench_view ardop-view)
+
+# Pictures of the page while a command runs on the same isolated bus (README).
+add_executable(view_screenshot tools/view_screenshot.cpp)
+target_link_libraries(view_screenshot PRIVATE ardop_viewer_testing)
+target_compile_definitions(view_screenshot PRIVATE ARDOP_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
+  ARDOP_VIEW_BINARY="$<TARGET_FILE:ardop-view>")
+set_target_properties(view_screenshot PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tools)
+add_dependencies(view_screenshot ardop-view)

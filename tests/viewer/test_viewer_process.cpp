@@ -370,6 +370,10 @@ TEST(ViewerProcess, GroundTruthGhostFrustumThumbnailDetectionsStatusAndHealthRea
   truth.num_joints = 2;
   truth.joint_name = {"left_s1", "left_s3"};
   truth.joint_position = {0.8, -0.4};
+  truth.num_objects = 1;
+  truth.object_name = {"ball"};
+  truth.object_position = {{{0.28, 0.36, -0.73}}};
+  truth.object_orientation = {{{1, 0, 0, 0}}};
   const auto ghost = publish_until(lcm, runtime::channels::kSimGroundTruth, truth, client, "poses",
                                    [](const json& m) { return m["set"] == "ghost"; });
   ASSERT_TRUE(ghost);
@@ -381,6 +385,9 @@ TEST(ViewerProcess, GroundTruthGhostFrustumThumbnailDetectionsStatusAndHealthRea
   const Eigen::Vector3d true_forearm = 0.5 * (capsules[2].a + capsules[2].b);
   EXPECT_LT((position_of((*ghost)["p"]["/ghost/left/forearm"]) - true_forearm).norm(), 1e-4);
   EXPECT_GT((position_of((*poses)["p"]["/robot/left/forearm"]) - true_forearm).norm(), 0.02);
+  ASSERT_EQ((*ghost)["objects"].size(), 1u);
+  EXPECT_EQ((*ghost)["objects"][0]["name"], "ball");
+  EXPECT_DOUBLE_EQ((*ghost)["objects"][0]["position"][1].get<double>(), 0.36);
   // A ground truth with a NaN joint is dropped and counted; the ghost stays.
   truth.joint_position = {std::nan(""), 0.0};
   lcm.publish(runtime::channels::kSimGroundTruth, &truth);

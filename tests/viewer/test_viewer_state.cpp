@@ -452,3 +452,44 @@ TEST(ViewerState, HealthTableReportsRatesFromSuccessiveHeartbeats) {
   EXPECT_NEAR(p["channels"][0]["rate_hz"].get<double>(), 50.0, 1e-9);
   EXPECT_NEAR(p["age_s"].get<double>(), 0.5, 1e-9);
 }
+
+TEST(ViewerState, GroundTruthPosesTheGhostAndListsTheTrueObjectsAndBadOnesAreRefused) {
+  ViewerState state(robot(), "ardop-view");
+  sim_ground_truth_t truth{};
+  truth.utime = 9;
+  truth.num_joints = 1;
+  truth.joint_name = {"right_s1"};
+  truth.joint_position = {-0.7};
+  truth.num_objects = 2;
+  truth.object_name = {"ball", "cup"};
+  truth.object_position = {{{0.28, 0.36, -0.73}}, {{0.28, -0.36, -0.76}}};
+  truth.object_orientation = {{{1, 0, 0, 0}}, {{1, 0, 0, 0}}};
+  PageMessage out;
+  std::string error;
+  ASSERT_TRUE(state.on_ground_truth(truth, &out, &error)) << error;
+  const json ghost = json::parse(out.data);
+  EXPECT_EQ(ghost["set"], "ghost");
+  motion::JointVector q = motion::JointVector::Zero();
+  q[1] = -0.7;
+  const motion::ArmKinematics right(robot(), ArmSide::kRight);
+  const auto capsules = motion::arm_capsules(right, motion::robot_body(robot()), q);
+  EXPECT_TRUE(translation(ghost["p"]["/ghost/right/gripper"])
+                  .isApprox(0.5 * (capsules[3].a + capsules[3].b), 1e-4));
+  ASSERT_EQ(ghost["objects"].size(), 2u);
+  EXPECT_EQ(ghost["objects"][1]["name"], "cup");
+  // The measured robot is not moved by the truth.
+  EXPECT_DOUBLE_EQ(state.joint_positions()[robot().find_joint("right_s1")], 0.0);
+
+  sim_ground_truth_t bad = truth;
+  bad.object_position[0][2] = std::numeric_limits<double>::infinity();
+  PageMessage unchanged;
+  EXPECT_FALSE(state.on_ground_truth(bad, &unchanged, &error));
+  bad = truth;
+  bad.num_objects = 3;  // arrays of 2
+  EXPECT_FALSE(state.on_ground_truth(bad, &unchanged, &error));
+  EXPECT_EQ(state.rejected().at("SIM_GROUND_TRUTH"), 2);
+  // A page connecting now still gets the last good ghost.
+  bool has_ghost = false;
+  for (const PageMessage& m : state.snapshot(0)) has_ghost = has_ghost || m.data == out.data;
+  EXPECT_TRUE(has_ghost);
+}

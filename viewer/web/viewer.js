@@ -94,7 +94,7 @@ function capsule(radius, length, mat) {
 }
 
 function frustum(o) {
-  const far = Math.min(o.far, 1.2);  // m; the full depth range would hide the scene
+  const far = Math.min(o.far, 1.0);  // m; the full depth range would hide the scene
   const corners = (d) => [[0, 0], [o.width, 0], [o.width, o.height], [0, o.height]].map(
       ([u, v]) => [(u - o.cx) / o.fx * d, (v - o.cy) / o.fy * d, d]);
   const n = corners(o.near), f = corners(far);
@@ -150,7 +150,7 @@ function buildScene(msg) {
     sceneRoot.add(grid);
   }
   goalBounds = msg.goal_bounds;
-  sceneRoot.add(voxels.mesh, detectionGroup, planLines, goal);
+  sceneRoot.add(voxels.mesh, detectionGroup, planLines, goal, trueObjects.group);
   hooks.sceneReceived = true;
   needsRender = true;
 }
@@ -164,12 +164,39 @@ function applyPoses(msg) {
     setPose(object, pose);
     if (show) object.visible = true;
   }
+  if (show && msg.objects) applyTrueObjects(msg.objects);
   needsRender = true;
   if (msg.set === 'robot') {
     hooks.posesApplied++;
     hooks.lastBusUtime = msg.utime;
     pendingFrameUtime = msg.utime;
   }
+}
+
+// ---- the simulator's true objects (SIM_GROUND_TRUTH): faint labelled points ----------
+const trueObjects = {group: new THREE.Group(), markers: new Map()};
+function applyTrueObjects(items) {
+  const seen = new Set();
+  for (const item of items) {
+    let marker = trueObjects.markers.get(item.name);
+    if (!marker) {
+      marker = new THREE.Group();
+      marker.add(new THREE.Mesh(new THREE.OctahedronBufferGeometry(0.012),
+          new THREE.MeshBasicMaterial({color: 0xffffff, wireframe: true, transparent: true,
+                                       opacity: 0.6})));
+      const tag = label(`true ${item.name}`, '#dddddd');
+      tag.position.z = 0.035;
+      marker.add(tag);
+      trueObjects.markers.set(item.name, marker);
+      trueObjects.group.add(marker);
+    }
+    marker.position.fromArray(item.position);
+    seen.add(item.name);
+  }
+  for (const [name, marker] of trueObjects.markers) {
+    if (!seen.has(name)) { trueObjects.group.remove(marker); trueObjects.markers.delete(name); }
+  }
+  hooks.trueObjects = seen.size;
 }
 
 // ---- occupied voxels: only their visible faces, merged into large quads --------------
@@ -304,12 +331,12 @@ function rebuildVoxelMesh() {
 
 // ---- detections: labelled markers with their 1-sigma ellipsoid ------------------------
 const detectionGroup = new THREE.Group();
-function label(text) {
+function label(text, colour = '#ffe060') {
   const canvas = document.createElement('canvas');
   canvas.width = 256; canvas.height = 48;
   const g = canvas.getContext('2d');
   g.fillStyle = 'rgba(0,0,0,0.6)'; g.fillRect(0, 0, 256, 48);
-  g.fillStyle = '#ffe060'; g.font = '28px sans-serif'; g.fillText(text, 8, 34);
+  g.fillStyle = colour; g.font = '28px sans-serif'; g.fillText(text, 8, 34);
   const sprite = new THREE.Sprite(new THREE.SpriteMaterial({map: new THREE.CanvasTexture(canvas),
     depthTest: false}));
   sprite.scale.set(0.16, 0.03, 1);
@@ -464,7 +491,7 @@ function applyClock(msg) {
   const bus = new Date(msg.bus_utime / 1000);
   const behind = (msg.wall_utime - msg.bus_utime) / 1e6;
   document.getElementById('clock').textContent = `bus time ${bus.toISOString().replace('T', ' ')}` +
-      (Math.abs(behind) > 2 ? ` (log time, ${behind > 0 ? 'behind' : 'ahead of'} the wall clock by ${Math.abs(behind).toFixed(0)} s)` : ' (live)');
+      (Math.abs(behind) > 2 ? ` (a log's or the simulator's time: ${behind > 0 ? 'behind' : 'ahead of'} the wall clock by ${Math.abs(behind).toFixed(0)} s)` : ' (live)');
   hooks.clock = msg;
 }
 

@@ -415,11 +415,28 @@ bool ViewerState::on_ground_truth(const sim_ground_truth_t& msg, PageMessage* ou
     any = true;
   }
   if (!any) return reject("SIM_GROUND_TRUTH", "no joint of the robot description", error);
+  const size_t n_objects = msg.num_objects < 0 ? 0 : size_t(msg.num_objects);
+  if (msg.num_objects < 0 || msg.object_name.size() != n_objects ||
+      msg.object_position.size() != n_objects) {
+    return reject("SIM_GROUND_TRUTH", "inconsistent object arrays", error);
+  }
+  // The true objects (scoring data of the simulator) as labelled points, so
+  // the page shows them next to what vision detected.
+  json objects = json::array();
+  for (size_t i = 0; i < n_objects; ++i) {
+    const std::vector<double>& p = msg.object_position[i];
+    if (p.size() != 3 || !finite(p[0]) || !finite(p[1]) || !finite(p[2])) {
+      return reject("SIM_GROUND_TRUTH", "object " + msg.object_name[i] + " not finite", error);
+    }
+    objects.push_back({{"name", msg.object_name[i]}, {"position", {p[0], p[1], p[2]}}});
+  }
   has_ground_truth_ = true;
   note_bus_time(msg.utime);
   std::vector<NamedPose> poses;
   robot_poses(truth, "/ghost", &poses);
   last_ghost_ = poses_json("ghost", msg.utime, poses);
+  last_ghost_.pop_back();  // '}': the true objects follow
+  last_ghost_ += ",\"objects\":" + objects.dump() + "}";
   *out = {false, last_ghost_};
   return true;
 }
