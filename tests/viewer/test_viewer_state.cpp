@@ -321,7 +321,22 @@ TEST(ViewerCommands, PlanRequestIsNeverExecutedDirectly) {
   EXPECT_EQ(outcome.plan_request->arm, int8_t{plan_request_t::ARM_RIGHT});
   EXPECT_EQ(outcome.plan_request->goal_type, int8_t{plan_request_t::GOAL_POSITION_APPROACH});
   EXPECT_DOUBLE_EQ(outcome.plan_request->position[1], -0.38);
+  EXPECT_DOUBLE_EQ(outcome.plan_request->time_budget_s, 0.0);  // the planner's default
   EXPECT_FALSE(outcome.trajectory);
+  // A longer planning time may be asked for, within the limit.
+  const CommandOutcome longer = state.handle_command(
+      R"({"type":"plan","arm":"right","position":[0.3,-0.38,-0.6],"time_budget_s":4})", 1.0, 1000);
+  ASSERT_TRUE(longer.plan_request) << longer.reply;
+  EXPECT_DOUBLE_EQ(longer.plan_request->time_budget_s, 4.0);
+  for (const char* budget : {"0", "-1", "11", "\"5\"", "1e400"}) {
+    const CommandOutcome refused = state.handle_command(
+        std::string(
+            R"({"type":"plan","arm":"right","position":[0.3,-0.38,-0.6],"time_budget_s":)") +
+            budget + "}",
+        1.0, 1000);
+    EXPECT_FALSE(refused.accepted) << budget;
+    EXPECT_FALSE(refused.plan_request) << budget;
+  }
 }
 
 TEST(ViewerCommands, BadCommandsAreRefusedWithAReason) {

@@ -967,6 +967,16 @@ CommandOutcome ViewerState::handle_command(const std::string& json_text, double 
         return refuse(type, "\"velocity_scale\" must be in (0, 1]");
       msg.velocity_scale = scale;
     }
+    if (j.contains("time_budget_s")) {
+      if (!j["time_budget_s"].is_number())
+        return refuse(type, "\"time_budget_s\" must be a number");
+      const double budget = j["time_budget_s"].get<double>();
+      if (!(budget > 0.0 && budget <= limits_.max_time_budget_s)) {
+        return refuse(type, "\"time_budget_s\" must be in (0, " +
+                                std::to_string(limits_.max_time_budget_s) + "] s");
+      }
+      msg.time_budget_s = budget;
+    }
     our_requests_[msg.request_id] = msg.arm;
     while (our_requests_.size() > 64) our_requests_.erase(our_requests_.begin());
     ++plans_requested_;

@@ -68,6 +68,7 @@ struct ViewerLimits {
   double joint_state_fresh_s = 0.5;           // s, for the start check of "execute"
   double execute_start_tolerance_rad = 0.05;  // plan start vs measured joints
   double workspace_extra_m = 0.1;             // m, plan goals allowed beyond the arms' reach box
+  double max_time_budget_s = 10.0;            // s, longest planning time a page may ask for
 };
 
 struct CommandOutcome {
