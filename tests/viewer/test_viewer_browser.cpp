@@ -98,7 +98,7 @@ TEST(ViewerBrowser, ScreenshotShowsEachArmWhereTheDescriptionProjectsIt) {
   lcm::LCM lcm;
   Browser browser(kUrl, kWidth, kHeight, 9222, temp_dir());
   ASSERT_TRUE(browser.ok()) << browser.error();
-  ASSERT_TRUE(browser.wait_until("ardopView.sceneReceived && ardopView.frames >= 1", 30.0))
+  ASSERT_TRUE(browser.wait_until("ardopView.sceneReceived && ardopView.frames >= 1", 60.0))
       << browser.error();
   browser.wait_until(
       "innerWidth === " + std::to_string(kWidth) + " && innerHeight === " + std::to_string(kHeight),
@@ -149,7 +149,7 @@ TEST(ViewerBrowser, OneClickOnTheEstopPublishesIt) {
   Collector<estop_t> estops(lcm, runtime::channels::kEstop);
   Browser browser("http://127.0.0.1:8765/", 900, 700, 9223, temp_dir());
   ASSERT_TRUE(browser.ok()) << browser.error();
-  ASSERT_TRUE(browser.wait_until("ardopView.connected && ardopView.sceneReceived", 30.0));
+  ASSERT_TRUE(browser.wait_until("ardopView.connected && ardopView.sceneReceived", 60.0));
   const auto rect = browser.evaluate("ardopView.estopRect()");
   ASSERT_TRUE(rect) << browser.error();
   const double x = (*rect)["x"].get<double>() + (*rect)["width"].get<double>() / 2;
@@ -199,7 +199,7 @@ TEST(ViewerBrowser, DraggingTheGoalMarkerRequestsAPlanThatIsDrawnButNotExecuted)
                 eye.y(), eye.z(), target.x(), target.y(), target.z());
   Browser browser(url, kPageWidth, kPageHeight, 9224, temp_dir());
   ASSERT_TRUE(browser.ok()) << browser.error();
-  ASSERT_TRUE(browser.wait_until("ardopView.connected && ardopView.sceneReceived", 30.0));
+  ASSERT_TRUE(browser.wait_until("ardopView.connected && ardopView.sceneReceived", 60.0));
 
   // The voxel map: only the slab's outer faces, merged.
   const octomap_t map = slab_map();

@@ -5,7 +5,10 @@
 //   bus_to_browser_p99_ms  a joint state's utime (published at 50 Hz) to the
 //                          page's next frame drawing it, headless Chromium
 //   page_fps               frames per second of that page with the full scene
-//                          (robot, ghost, 20,000 voxels, detections, plan)
+//                          (robot, ghost, 20,000 voxels, detections, plan); the page
+//                          draws on change, so 50 is the ceiling at 50 Hz joint states
+//   page_fps_continuous    the same page drawing on every animation frame
+//   page_voxel_quads       rectangles the page drew the 20,000 voxels with
 //   cpu_percent            ardop-view's CPU (user + system) at 50 Hz joint states
 #include <octomap/OcTree.h>
 #include <unistd.h>
@@ -142,6 +145,13 @@ joint_state_t joint_state(const RobotDescription& robot, double t) {
   return msg;
 }
 
+// The 1-minute load average: the machine is shared, the page's figures depend on it.
+double load_average() {
+  double load = -1.0;
+  std::ifstream("/proc/loadavg") >> load;
+  return load;
+}
+
 // The page's figures while joint states stream at 50 Hz.
 struct PageFigures {
   double fps = -1.0;               // frames drawn per second
@@ -250,7 +260,7 @@ int main(int argc, char** argv) {
   lcm::LCM lcm;
   testing::Browser browser("http://127.0.0.1:8765/" + (query.empty() ? "" : "?" + query), width,
                            height, 9222, dir);
-  if (!browser.ok() || !browser.wait_until("ardopView.sceneReceived", 30.0)) {
+  if (!browser.ok() || !browser.wait_until("ardopView.sceneReceived", 60.0)) {
     std::fprintf(stderr, "bench_view: page did not load: %s\n", browser.error().c_str());
     return 1;
   }
@@ -307,6 +317,11 @@ int main(int argc, char** argv) {
 
   const PageFigures page = measure_page(browser, lcm, robot, viewer.pid(), 1.0, 10.0);
   const auto render_ms = browser.evaluate("ardopView.renderMs");
+  const auto voxel_quads = browser.evaluate("ardopView.voxelQuads");
+  // The page's ceiling: a frame drawn on every animation frame, changed or not.
+  browser.evaluate("ardopView.renderAlways = true");
+  const PageFigures continuous = measure_page(browser, lcm, robot, viewer.pid(), 1.0, 5.0);
+  browser.evaluate("ardopView.renderAlways = false");
   if (const auto png = browser.screenshot_png()) {
     const std::string shot = out.substr(0, out.rfind('.')) + ".png";
     std::ofstream(shot, std::ios::binary) << *png;
@@ -319,11 +334,13 @@ int main(int argc, char** argv) {
   std::fprintf(file,
                "{\"octomap_update_ms\": %.2f, \"octomap_voxels\": %zu, \"bus_to_browser_p99_ms\": "
                "%.2f, \"bus_to_browser_median_ms\": %.2f, \"frames_measured\": %zu, \"page_fps\": "
-               "%.1f, \"page_render_call_ms\": %.2f, \"page_width_px\": %d, \"page_height_px\": "
-               "%d, \"cpu_percent\": %.2f, \"joint_state_rate_hz\": 50}\n",
+               "%.1f, \"page_fps_continuous\": %.1f, \"page_render_call_ms\": %.2f, "
+               "\"page_voxel_quads\": %.0f, \"page_width_px\": %d, \"page_height_px\": "
+               "%d, \"cpu_percent\": %.2f, \"joint_state_rate_hz\": 50, \"load_average\": %.1f}\n",
                update_ms[update_ms.size() / 2], voxels, percentile(page.latency_ms, 0.99),
-               percentile(page.latency_ms, 0.5), page.latency_ms.size(), page.fps,
-               number(render_ms), width, height, page.cpu_percent);
+               percentile(page.latency_ms, 0.5), page.latency_ms.size(), page.fps, continuous.fps,
+               number(render_ms), number(voxel_quads), width, height, page.cpu_percent,
+               load_average());
   std::fclose(file);
   return 0;
 }

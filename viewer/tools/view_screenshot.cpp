@@ -89,7 +89,7 @@ int main(int argc, char** argv) {
   }
   testing::Browser browser("http://127.0.0.1:8765/" + (query.empty() ? "" : "?" + query), width,
                            height, 9222, out);
-  if (!browser.ok() || !browser.wait_until("ardopView.sceneReceived", 30.0)) {
+  if (!browser.ok() || !browser.wait_until("ardopView.sceneReceived", 60.0)) {
     std::fprintf(stderr, "view_screenshot: the page did not load: %s\n", browser.error().c_str());
     return 1;
   }

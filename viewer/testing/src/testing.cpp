@@ -289,8 +289,9 @@ Browser::Browser(const std::string& url, int width_px, int height_px, int devtoo
           "--user-data-dir=" + work_dir + "/chromium-profile",
           "--window-size=" + std::to_string(width_px) + "," + std::to_string(height_px), url},
       work_dir + "/chromium.log");
-  // The page's DevTools target appears once Chromium has started.
-  const double deadline = monotonic_s() + 30.0;
+  // The page's DevTools target appears once Chromium has started (slow on a
+  // loaded machine: a minute is generous and still catches a broken start).
+  const double deadline = monotonic_s() + 60.0;
   std::string ws_url;
   while (monotonic_s() < deadline && ws_url.empty()) {
     const HttpResponse list = http_get("127.0.0.1", devtools_port, "/json/list", {}, 1.0);
