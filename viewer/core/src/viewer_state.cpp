@@ -415,11 +415,28 @@ bool ViewerState::on_ground_truth(const sim_ground_truth_t& msg, PageMessage* ou
     any = true;
   }
   if (!any) return reject("SIM_GROUND_TRUTH", "no joint of the robot description", error);
+  const size_t n_objects = msg.num_objects < 0 ? 0 : size_t(msg.num_objects);
+  if (msg.num_objects < 0 || msg.object_name.size() != n_objects ||
+      msg.object_position.size() != n_objects) {
+    return reject("SIM_GROUND_TRUTH", "inconsistent object arrays", error);
+  }
+  // The true objects (scoring data of the simulator) as labelled points, so
+  // the page shows them next to what vision detected.
+  json objects = json::array();
+  for (size_t i = 0; i < n_objects; ++i) {
+    const std::vector<double>& p = msg.object_position[i];
+    if (p.size() != 3 || !finite(p[0]) || !finite(p[1]) || !finite(p[2])) {
+      return reject("SIM_GROUND_TRUTH", "object " + msg.object_name[i] + " not finite", error);
+    }
+    objects.push_back({{"name", msg.object_name[i]}, {"position", {p[0], p[1], p[2]}}});
+  }
   has_ground_truth_ = true;
   note_bus_time(msg.utime);
   std::vector<NamedPose> poses;
   robot_poses(truth, "/ghost", &poses);
   last_ghost_ = poses_json("ghost", msg.utime, poses);
+  last_ghost_.pop_back();  // '}': the true objects follow
+  last_ghost_ += ",\"objects\":" + objects.dump() + "}";
   *out = {false, last_ghost_};
   return true;
 }
@@ -949,6 +966,16 @@ CommandOutcome ViewerState::handle_command(const std::string& json_text, double 
       if (!(scale > 0.0 && scale <= 1.0))
         return refuse(type, "\"velocity_scale\" must be in (0, 1]");
       msg.velocity_scale = scale;
+    }
+    if (j.contains("time_budget_s")) {
+      if (!j["time_budget_s"].is_number())
+        return refuse(type, "\"time_budget_s\" must be a number");
+      const double budget = j["time_budget_s"].get<double>();
+      if (!(budget > 0.0 && budget <= limits_.max_time_budget_s)) {
+        return refuse(type, "\"time_budget_s\" must be in (0, " +
+                                std::to_string(limits_.max_time_budget_s) + "] s");
+      }
+      msg.time_budget_s = budget;
     }
     our_requests_[msg.request_id] = msg.arm;
     while (our_requests_.size() > 64) our_requests_.erase(our_requests_.begin());
