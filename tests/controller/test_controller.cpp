@@ -351,6 +351,26 @@ TEST(Controller, JointTargetMovesWithinVelocityAccelerationAndJerkLimits) {
   EXPECT_EQ(rig.controller.state().mode, Mode::kHolding);
 }
 
+// Any goal, not only round ones: the target filter lands on it and the
+// controller goes back to holding (a braking step that overshot by the
+// remaining error used to swing around some goals for ever, in FOLLOWING).
+TEST(Controller, JointTargetsSettleOnArbitraryGoalsAndTheControllerHolds) {
+  for (const auto& [name, goal] :
+       std::vector<std::pair<const char*, double>>{{"head_pan", 0.9123456},
+                                                   {"head_tilt", -0.8370123},
+                                                   {"left_grip", 0.8666667},
+                                                   {"left_grip", 0.0},
+                                                   {"head_pan", -0.3000001}}) {
+    Rig rig;
+    rig.arm();
+    ASSERT_EQ(rig.controller.submit_target(target(rig, {name}, {goal}), rig.now),
+              InputResult::kAccepted);
+    rig.ticks(600);
+    EXPECT_EQ(rig.commanded(name), goal) << name << " " << goal;
+    EXPECT_EQ(rig.controller.state().mode, Mode::kHolding) << name << " " << goal;
+  }
+}
+
 TEST(Controller, NewestJointTargetWinsAndBadOnesAreRejectedWhole) {
   Rig rig;
   rig.arm();

@@ -24,3 +24,7 @@ if(TARGET ardop-sim AND TARGET ardop-controller AND TARGET ardop-motion)
     COMMAND ${CMAKE_SOURCE_DIR}/tools/netns-run ${CMAKE_BINARY_DIR}/tests/loop_test --sim --fast
             --config ${ARDOP_ROBOT_DESCRIPTION})
 endif()
+if(TARGET ardop-tictactoe AND TARGET ardop-sim AND TARGET ardop-vision)
+  ardop_script_test(tictactoe_game LABEL experiments TIMEOUT 1200
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_tictactoe_game.sh)
+endif()

@@ -164,3 +164,75 @@ TEST(TicTacToeBoardRead, RandomBoardStatesAreReadWithNoiseOn) {
               static_cast<double>(read_right) / kStates, kStates);
   EXPECT_EQ(read_right, kStates);
 }
+
+// The sim's grasp constraint takes the 3 cm x 3 mm card X from the human's
+// hand (a held object), near the fingertips as ardop-tictactoe holds it,
+// carries it as the arm moves, and lets it fall flat when the gripper opens.
+TEST(TicTacToeBoardRead, TheGripperTakesTheCardXFromTheHumansHandAndLetsItFall) {
+  const scene::Scene& s = ttt_scene();
+  sim::World world(robot());
+  for (const sim::ObjectSpec& spec : sim::scene_objects(s)) world.add_object(spec);
+  for (size_t id = 0; id < robot().joints.size(); ++id) world.set_target_rad(int(id), 0.0);
+  const ArmDescription& arm = robot().arm(ArmSide::kLeft);
+  const double open =
+      0.065 / robot().gripper.open_gap * robot().joints[arm.gripper_id].limits.max_position;
+  world.set_target_rad(arm.gripper_id, open);
+  // Forearm forward and the wrist bent so the gripper points down over the table.
+  world.set_target_rad(arm.joint_ids[1], -1.2);
+  world.set_target_rad(arm.joint_ids[2], 1.2);
+  run(world, 3.0);
+  const Eigen::Isometry3d hand = world.arm_frame(ArmSide::kLeft, 6);
+  const Eigen::Vector3d z6 = hand.linear().col(2);
+  const Eigen::Vector3d token_at =
+      hand.translation() + (robot().collision.gripper_extension - 0.005) * z6;
+  sim::ObjectSpec x = sim::token_object(s, scene::TokenType::kX, "x", flat_at(token_at, 0));
+  x.pose.linear() = hand.linear();  // flat across the fingers
+  x.held = true;
+  ASSERT_EQ(world.add_object(x), sim::ObjectResult::kOk);
+  run(world, 0.5);
+  EXPECT_LT((world.object_pose("x").translation() - token_at).norm(), 1e-6);  // held still
+  world.set_target_rad(arm.gripper_id, 0.0);
+  run(world, 1.0);
+  EXPECT_EQ(world.grasped_object(ArmSide::kLeft), "x");
+  EXPECT_NEAR(world.finger_gap(ArmSide::kLeft), s.tokens.x_side, 0.003);
+  // The arm moves: the token goes with it.
+  world.set_target_rad(arm.joint_ids[0], 0.3);
+  run(world, 2.0);
+  const Eigen::Isometry3d moved = world.arm_frame(ArmSide::kLeft, 6);
+  EXPECT_LT((world.object_pose("x").translation() - (moved * (hand.inverse() * token_at))).norm(),
+            0.003);
+  // Open: it falls onto the table.
+  world.set_target_rad(arm.gripper_id, open);
+  run(world, 2.0);
+  EXPECT_EQ(world.grasped_object(ArmSide::kLeft), "");
+  EXPECT_LT(world.object_pose("x").translation().z(), s.table->top_z + 0.01);
+}
+
+// The serving arm waiting at its rest hides no cell: a full board is read whole.
+TEST(TicTacToeBoardRead, TheArmAtRestHidesNoCell) {
+  SimulatedView view(9);
+  const scene::Scene& s = ttt_scene();
+  const ArmDescription& arm = robot().arm(ArmSide::kLeft);
+  const motion::JointVector rest = ttt::rest_pose(ArmSide::kLeft);
+  for (int k = 0; k < kArmJointCount; ++k) view.world.set_target_rad(arm.joint_ids[k], rest[k]);
+  std::array<int, 9> expected{};
+  for (int cell = 0; cell < 9; ++cell) {
+    const bool o = cell % 2 == 0;
+    expected[cell] = o ? 2 : 1;
+    const Eigen::Vector3d at = s.board->cell_center(ttt::row_of(cell), ttt::col_of(cell)) +
+                               Eigen::Vector3d(0, 0, 0.5 * s.tokens.thickness + 0.001);
+    view.world.add_object(sim::token_object(s, o ? scene::TokenType::kO : scene::TokenType::kX,
+                                            "t" + std::to_string(cell), flat_at(at, 0.2 * cell)));
+  }
+  run(view.world, 3.0);
+  // The arm really is at rest (the servos got there), beside the body above the table.
+  const motion::ArmKinematics kinematics(robot(), ArmSide::kLeft);
+  EXPECT_LT((view.world.arm_frame(ArmSide::kLeft, 6).translation() -
+             kinematics.forward(rest).translation())
+                .norm(),
+            0.01);
+  EXPECT_GT(view.world.arm_frame(ArmSide::kLeft, 6).translation().z(), s.table->top_z + 0.05);
+  const vision::DetectionResult r = view.look();
+  ASSERT_TRUE(r.board.complete);
+  for (int i = 0; i < 9; ++i) EXPECT_EQ(r.board.cells[i], expected[i]) << "cell " << i;
+}

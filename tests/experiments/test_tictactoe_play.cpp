@@ -176,3 +176,26 @@ TEST(TicTacToePlay, TheHeadIsAimedAtAReachablePointAndClampedOtherwise) {
   EXPECT_GE(below.tilt_rad, head.limits()[1].min_position);
   EXPECT_LE(below.tilt_rad, head.limits()[1].max_position);
 }
+
+TEST(TicTacToePlay, APlacementCountsOnlyInsideItsCellFlatOnTheBoard) {
+  const ardop::scene::Scene scene =
+      ardop::scene::load_scene(ARDOP_SOURCE_DIR "/config/scenes/tictactoe.yaml");
+  const ardop::scene::Board& board = *scene.board;
+  const double t = scene.tokens.thickness;
+  const Eigen::Vector3d rest = board.cell_center(2, 0) + Eigen::Vector3d(0, 0, 0.5 * t);
+  const Eigen::Quaterniond flat(Eigen::AngleAxisd(0.7, Eigen::Vector3d::UnitZ()));
+  EXPECT_EQ(check_placement(board, t, cell_of(2, 0), rest, flat), "");
+  EXPECT_EQ(
+      check_placement(board, t, cell_of(2, 0), rest + Eigen::Vector3d(0.012, -0.012, 0), flat), "");
+  const std::string off =
+      check_placement(board, t, cell_of(2, 0), rest + Eigen::Vector3d(0, 0.025, 0), flat);
+  EXPECT_NE(off.find("2.5 cm from the centre of cell 6"), std::string::npos) << off;
+  // The right place, but another cell was meant.
+  EXPECT_NE(check_placement(board, t, cell_of(2, 1), rest, flat), "");
+  const std::string held =
+      check_placement(board, t, cell_of(2, 0), rest + Eigen::Vector3d(0, 0, 0.02), flat);
+  EXPECT_NE(held.find("not lying on the board"), std::string::npos) << held;
+  const Eigen::Quaterniond tilted(Eigen::AngleAxisd(0.5, Eigen::Vector3d::UnitX()));
+  EXPECT_NE(check_placement(board, t, cell_of(2, 0), rest, tilted).find("tilted"),
+            std::string::npos);
+}

@@ -400,7 +400,9 @@ void Controller::advance_target(int j, double dt_s, double& position, double& ve
   // Fastest speed from which braking at a_max, one tick at a time, ends on the goal.
   const double v_brake =
       step_a * (std::sqrt(0.25 + 2.0 * std::fabs(error) / (step_a * dt_s)) - 0.5);
-  const double v_wanted = std::copysign(std::min(v_max, v_brake), error);
+  // Never past the goal in one tick: near it the braking speed above would
+  // step over it by the error and back, a limit cycle that never settles.
+  const double v_wanted = std::copysign(std::min({v_max, v_brake, std::fabs(error) / dt_s}), error);
   const double dv = std::clamp(v_wanted - target.profile_velocity, -step_a, step_a);
   target.profile_velocity += dv;
   target.profile_position += target.profile_velocity * dt_s;

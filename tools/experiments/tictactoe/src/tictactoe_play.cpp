@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 
 namespace ardop::experiments::tictactoe {
 
@@ -154,6 +155,44 @@ const char* to_string(GameLoop::Phase phase) {
       return "error";
   }
   return "?";
+}
+
+std::string check_placement(const scene::Board& board, double token_thickness_m, int cell,
+                            const Eigen::Vector3d& position_m,
+                            const Eigen::Quaterniond& orientation) {
+  char text[200];
+  const Eigen::Vector3d centre = board.cell_center(row_of(cell), col_of(cell));
+  const double across = (position_m - centre).head<2>().norm();
+  const double height = position_m.z() - (board.top_z + 0.5 * token_thickness_m);
+  const Eigen::Vector3d up = orientation.normalized() * Eigen::Vector3d::UnitZ();
+  const double tilt = std::acos(std::clamp(std::fabs(up.z()), 0.0, 1.0));
+  if (across > kPlaceTolerance_m) {
+    std::snprintf(text, sizeof text, "%.1f cm from the centre of cell %d (tolerance %.1f cm)",
+                  100 * across, cell, 100 * kPlaceTolerance_m);
+    return text;
+  }
+  if (std::fabs(height) > kRestTolerance_m) {
+    std::snprintf(text, sizeof text,
+                  "not lying on the board in cell %d: %.1f mm %s the resting height", cell,
+                  1000 * std::fabs(height), height > 0 ? "above" : "below");
+    return text;
+  }
+  if (tilt > kTiltTolerance_rad) {
+    std::snprintf(text, sizeof text, "tilted %.0f degrees in cell %d", tilt * 180 / M_PI, cell);
+    return text;
+  }
+  return "";
+}
+
+motion::JointVector rest_pose(ArmSide side) {
+  motion::JointVector q;
+  q << 1.3, -2.2, 2.6, 0.0, 0.0, 0.0;
+  if (side == ArmSide::kRight) {
+    q[0] = -q[0];
+    q[3] = -q[3];
+    q[5] = -q[5];
+  }
+  return q;
 }
 
 namespace {

@@ -23,6 +23,7 @@
 
 #include "ardop/experiments/tictactoe.hpp"
 #include "ardop/motion/kinematics.hpp"
+#include "ardop/scene/scene.hpp"
 
 namespace ardop::experiments::tictactoe {
 
@@ -111,6 +112,30 @@ class GameLoop {
   int robot_cell_ = -1;
 };
 const char* to_string(GameLoop::Phase phase);
+
+// Where a token must end up to count as placed in `cell` of `board`: its
+// centre within kPlaceTolerance_m of the cell's centre across the board (a 3
+// cm X, or a 7 cm O, then lies inside its 9 x 13 cm cell, clear of the grid
+// lines, with room for the centimetre a hand or a hobby-servo arm misses by),
+// resting on the sheet (centre within kRestTolerance_m of the height of a token
+// lying on it) and flat (tilted at most kTiltTolerance_rad). Used by the
+// simulation's scorer with the true pose (SIM_GROUND_TRUTH).
+constexpr double kPlaceTolerance_m = 0.02;
+constexpr double kRestTolerance_m = 0.003;
+constexpr double kTiltTolerance_rad = 0.26;  // 15 degrees
+// "" when the token (centre position, orientation in the base frame) lies in
+// the cell; else what is wrong, with the numbers.
+std::string check_placement(const scene::Board& board, double token_thickness_m, int cell,
+                            const Eigen::Vector3d& position_m,
+                            const Eigen::Quaterniond& orientation);
+
+// The serving arm's rest between moves, rad: upper arm forward and up,
+// forearm folded down, turned outwards, so the hand waits above the table's
+// height beside the body and no part of the arm hides the board from the head
+// aimed at it (tests/experiments/test_tictactoe_board_read.cpp checks it with
+// the simulator's camera). The right arm's is the mirror image (q0, q3, q5
+// negated, as config/ardop.yaml mirrors the arms).
+motion::JointVector rest_pose(ArmSide side);
 
 // Pan and tilt that point the optical axis at `target` (base frame, m), each
 // clamped to its joint limits; error_rad is the angle left between the axis
