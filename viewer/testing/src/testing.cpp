@@ -9,6 +9,7 @@
 #include <png.h>
 #include <poll.h>
 #include <signal.h>
+#include <sys/prctl.h>
 #include <sys/socket.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -210,8 +211,14 @@ void WsClient::close_abruptly() {
 
 Child::Child(const std::vector<std::string>& argv, const std::string& stderr_path)
     : stderr_path_(stderr_path) {
+  const pid_t parent = getpid();
   pid_ = fork();
   if (pid_ == 0) {
+    // Dies with the test or benchmark, even when that crashes before its
+    // destructors run (an orphaned ardop-view or Chromium would hold port
+    // 8765 and the CPU for the next run).
+    prctl(PR_SET_PDEATHSIG, SIGTERM);
+    if (getppid() != parent) _exit(127);
     const int err = ::open(stderr_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
     if (err >= 0) {
       dup2(err, STDERR_FILENO);
@@ -374,6 +381,27 @@ bool Browser::click(double x, double y) {
     }
   }
   return true;
+}
+
+bool Browser::drag(double x0, double y0, double x1, double y1, int steps) {
+  const auto mouse = [&](const char* type, double x, double y, const char* button, int buttons) {
+    return call("Input.dispatchMouseEvent", {{"type", type},
+                                             {"x", x},
+                                             {"y", y},
+                                             {"button", button},
+                                             {"buttons", buttons},
+                                             {"clickCount", 1}})
+        .has_value();
+  };
+  // Hover first: three.js controls pick their handle on mouse move.
+  if (!mouse("mouseMoved", x0, y0, "none", 0) || !mouse("mousePressed", x0, y0, "left", 1)) {
+    return false;
+  }
+  for (int i = 1; i <= steps; ++i) {
+    const double f = double(i) / steps;
+    if (!mouse("mouseMoved", x0 + f * (x1 - x0), y0 + f * (y1 - y0), "left", 1)) return false;
+  }
+  return mouse("mouseReleased", x1, y1, "left", 0);
 }
 
 std::array<int, 3> Image::rgb(int x, int y) const {

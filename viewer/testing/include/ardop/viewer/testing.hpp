@@ -61,7 +61,8 @@ class WsClient {
   int close_code_ = 0;
 };
 
-// A child process; stderr goes to a file so tests can read its log.
+// A child process; stderr goes to a file so tests can read its log. It gets
+// SIGTERM when its parent dies, however that dies (PR_SET_PDEATHSIG).
 class Child {
  public:
   Child(const std::vector<std::string>& argv, const std::string& stderr_path);
@@ -97,6 +98,8 @@ class Browser {
   bool wait_until(const std::string& condition, double timeout_s);
   std::optional<std::string> screenshot_png();
   bool click(double x, double y);
+  // Left button down at (x0, y0), moved in steps to (x1, y1), released there.
+  bool drag(double x0, double y0, double x1, double y1, int steps = 10);
   pid_t pid() const { return child_ ? child_->pid() : -1; }
 
  private:
