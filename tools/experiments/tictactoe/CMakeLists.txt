@@ -14,6 +14,6 @@ target_link_libraries(ardop_tictactoe_play PUBLIC ardop_tictactoe ardop_kinemati
 # places X tokens through ardop-motion and ardop-controller; --sim starts the
 # simulated stack, whose human acts through SIM_COMMAND).
 add_executable(ardop-tictactoe src/ardop_tictactoe_main.cpp)
-target_link_libraries(ardop-tictactoe PRIVATE ardop_tictactoe_play ardop_experiment ardop_ik ardop_kinematics
+target_link_libraries(ardop-tictactoe PRIVATE ardop_tictactoe_play ardop_experiment ardop_kinematics
   ardop_scene ardop_runtime)
 target_compile_definitions(ardop-tictactoe PRIVATE ARDOP_SOURCE_DIR="${CMAKE_SOURCE_DIR}")

@@ -35,7 +35,6 @@
 #include "ardop/experiments/sim_stack.hpp"
 #include "ardop/experiments/tictactoe.hpp"
 #include "ardop/experiments/tictactoe_play.hpp"
-#include "ardop/motion/analytic_ik.hpp"
 #include "ardop/motion/kinematics.hpp"
 #include "ardop/runtime/log.hpp"
 #include "ardop/runtime/node.hpp"
@@ -174,10 +173,8 @@ class Robot {
     const Eigen::Vector3d release = hold(token_at, place_down);
     const Eigen::Vector3d above_cell = release - kApproachDistance_m * place_down;
 
-    const Eigen::Vector3d high_supply = highest_reachable(above_supply, down);
-    const Eigen::Vector3d high_cell = highest_reachable(above_cell, place_down);
-    return gripper(kGripGapOpen_m, why) && reach(high_supply, down, "high over x_supply", why) &&
-           line_to(above_supply, "down over x_supply", why) &&
+    return gripper(kGripGapOpen_m, why) &&
+           reach_from_above(above_supply, down, "over x_supply", why) &&
            line_to(grasp, "down to the X token", why) && gripper(0.0, why) &&
            session_.pause(0.3, why) && line_to(above_supply, "lifting the X token", why) &&
            reach(above_cell, place_down, "over cell " + std::to_string(cell), why,
@@ -185,26 +182,7 @@ class Robot {
            line_to(release, "down to cell " + std::to_string(cell), why) &&
            gripper(kGripGapOpen_m, why) && session_.pause(0.3, why) &&
            line_to(above_cell, "up from the board", why) &&
-           line_to(high_cell, "high over the board", why) && rest(true, why);
-  }
-
-  // The point up to kTransitLifts_m above `point` that the arm reaches with
-  // its gripper along `approach` (the closed-form IK within the joint limits);
-  // the point itself if none.
-  Eigen::Vector3d highest_reachable(const Eigen::Vector3d& point,
-                                    const Eigen::Vector3d& approach) const {
-    const motion::ArmKinematics kinematics(robot_, side_);
-    const motion::AnalyticIk ik(kinematics);
-    motion::IkSolutions solutions;
-    for (double lift : kTransitLifts_m) {
-      const Eigen::Vector3d high = point + Eigen::Vector3d(0, 0, lift);
-      if (ik.solve_approach_all(high, approach, rest_pose(side_), solutions) ==
-              motion::IkResult::kOk &&
-          solutions.count > 0) {
-        return high;
-      }
-    }
-    return point;
+           rise(above_cell, "high over the board", why) && rest(true, why);
   }
 
   // To the arm's rest between moves (rest_pose). avoid: around vision's map
@@ -247,16 +225,31 @@ class Robot {
   }
 
   bool move(plan_request_t request, const std::string& what, std::string* why) {
-    request.arm = side_ == ArmSide::kLeft ? plan_request_t::ARM_LEFT : plan_request_t::ARM_RIGHT;
-    request.velocity_scale = kVelocityScale;
-    request.time_budget_s = kPlanBudget_s;
-    const auto answer = session_.plan(request, kPlanTimeout_s, why);
-    if (!answer) {
-      *why = what + ": no plan: " + *why;
-      return false;
+    return move_first({request}, what, why, nullptr);
+  }
+
+  // Plans the candidates in order and executes the first that ardop-motion
+  // plans; *chosen is its index. The planner's reason for the last if none does.
+  bool move_first(std::vector<plan_request_t> candidates, const std::string& what, std::string* why,
+                  size_t* chosen) {
+    std::optional<plan_response_t> answer;
+    for (size_t i = 0; i < candidates.size(); ++i) {
+      plan_request_t& request = candidates[i];
+      request.arm = side_ == ArmSide::kLeft ? plan_request_t::ARM_LEFT : plan_request_t::ARM_RIGHT;
+      request.velocity_scale = kVelocityScale;
+      request.time_budget_s = kPlanBudget_s;
+      answer = session_.plan(request, kPlanTimeout_s, why);
+      if (!answer) {
+        *why = what + ": no plan: " + *why;
+        return false;
+      }
+      if (answer->error_code == plan_response_t::OK) {
+        if (chosen) *chosen = i;
+        break;
+      }
     }
-    if (answer->error_code != plan_response_t::OK) {
-      *why = what + ": ardop-motion: " + answer->error_message;
+    if (!answer || answer->error_code != plan_response_t::OK) {
+      *why = what + ": ardop-motion: " + (answer ? answer->error_message : "nothing to plan");
       return false;
     }
     const Execution run = session_.execute(answer->trajectory, answer->duration_s + 20.0);
@@ -271,9 +264,8 @@ class Robot {
   // planned around the obstacles of vision's map (the table, the human's hand
   // with the token, the tokens on the board). `allowed`: a box the gripper may
   // touch (where the token it holds was seen: those voxels are the token itself).
-  bool reach(const Eigen::Vector3d& position, const Eigen::Vector3d& approach,
-             const std::string& what, std::string* why,
-             const std::optional<Eigen::Vector3d>& allowed = std::nullopt) {
+  plan_request_t reach_request(const Eigen::Vector3d& position, const Eigen::Vector3d& approach,
+                               const std::optional<Eigen::Vector3d>& allowed) const {
     plan_request_t request{};
     request.goal_type = plan_request_t::GOAL_POSITION_APPROACH;
     for (int k = 0; k < 3; ++k) {
@@ -283,7 +275,41 @@ class Robot {
     request.orientation[0] = 1;
     request.avoid_obstacles = plan_around_map_;
     if (allowed) allow_gripper_at(*allowed, "the X token in the gripper", &request);
-    return move(request, what, why);
+    return request;
+  }
+  bool reach(const Eigen::Vector3d& position, const Eigen::Vector3d& approach,
+             const std::string& what, std::string* why,
+             const std::optional<Eigen::Vector3d>& allowed = std::nullopt) {
+    return move(reach_request(position, approach, allowed), what, why);
+  }
+
+  // Over `point` as high as the planner finds a way (kTransitLifts_m), then
+  // straight down to it.
+  bool reach_from_above(const Eigen::Vector3d& point, const Eigen::Vector3d& approach,
+                        const std::string& what, std::string* why) {
+    std::vector<plan_request_t> candidates;
+    for (double lift : kTransitLifts_m)
+      candidates.push_back(reach_request(point + Eigen::Vector3d(0, 0, lift), approach, {}));
+    candidates.push_back(reach_request(point, approach, {}));
+    size_t chosen = 0;
+    if (!move_first(candidates, what, why, &chosen)) return false;
+    return chosen == candidates.size() - 1 || line_to(point, what + " (down)", why);
+  }
+
+  // Straight up from `from` (where the hand is), as high as the planner finds
+  // a line (kTransitLifts_m); staying there if none.
+  bool rise(const Eigen::Vector3d& from, const std::string& what, std::string* why) {
+    std::vector<plan_request_t> candidates;
+    for (double lift : kTransitLifts_m) {
+      const auto request = line_request(from + Eigen::Vector3d(0, 0, lift), what, why);
+      if (!request) return false;
+      candidates.push_back(*request);
+    }
+    std::string not_planned;
+    if (move_first(candidates, what, &not_planned, nullptr)) return true;
+    ARDOP_LOG_INFO("%s: no higher line planned (%s); going on from here", what.c_str(),
+                   not_planned.c_str());
+    return true;
   }
 
   // The gripper may touch the map's voxels within kAllowedHalfSize_m of `centre`.
@@ -304,10 +330,15 @@ class Robot {
   // A straight line of the end-effector to `position`, keeping its orientation
   // (the one the controller's joint estimate gives).
   bool line_to(const Eigen::Vector3d& position, const std::string& what, std::string* why) {
+    const auto request = line_request(position, what, why);
+    return request && move(*request, what, why);
+  }
+  std::optional<plan_request_t> line_request(const Eigen::Vector3d& position,
+                                             const std::string& what, std::string* why) const {
     const std::vector<double> q = session_.joint_positions(arm_joint_names());
     if (q.size() != kArmJointCount) {
       *why = what + ": no joint state of the arm";
-      return false;
+      return std::nullopt;
     }
     motion::JointVector joints;
     for (int k = 0; k < kArmJointCount; ++k) joints[k] = q[k];
@@ -320,7 +351,7 @@ class Robot {
     request.orientation[1] = orientation.x();
     request.orientation[2] = orientation.y();
     request.orientation[3] = orientation.z();
-    return move(request, what, why);
+    return request;
   }
 
   Session& session_;
