@@ -23,10 +23,12 @@ fail() {
 }
 
 set +e
-"$tool" --games 0 >"$tmp/out" 2>"$tmp/err"; code=$?
+"$tool" --lcm-url memq:// --games 0 >"$tmp/out" 2>"$tmp/err"; code=$?
 [ $code -eq 1 ] && grep -q -- "--games must be 1..1000" "$tmp/err" || fail "--games 0: exit $code"
-"$tool" --opponent script:9 >"$tmp/out" 2>"$tmp/err"; code=$?
+"$tool" --lcm-url memq:// --opponent script:9 >"$tmp/out" 2>"$tmp/err"; code=$?
 [ $code -eq 1 ] && grep -q "is not a cell 0..8" "$tmp/err" || fail "--opponent script:9: exit $code"
+"$tool" --sim --opponent human >"$tmp/out" 2>"$tmp/err"; code=$?
+[ $code -eq 1 ] && grep -q -- "--opponent human is a real one" "$tmp/err" || fail "--sim --opponent human: exit $code"
 set -e
 
 # 1. A won game.

@@ -68,7 +68,11 @@ constexpr double kGripGapOpen_m = 0.065;  // m: open around the 3 cm X (4.2 cm d
 constexpr double kVelocityScale = 0.8;    // of the joint velocity limits
 constexpr double kGripperTolerance_rad = 0.02;
 constexpr double kSettle_s = 0.3;  // s for a token to drop and settle before the board is read
-constexpr double kHumanMoveTimeout_s = 15.0;  // s to see the human's move on the board
+constexpr double kHumanMoveTimeout_s = 15.0;  // s to see the simulated human's move on the board
+constexpr double kRealHumanTurn_s = 300.0;    // s a real human (--opponent human) may think
+// A real human puts the X between the open fingers at x_supply: the gripper
+// waits this long there before it closes.
+constexpr double kHandOverWait_s = 5.0;
 constexpr double kPlanTimeout_s = 30.0;
 constexpr int kTrustedReads = 3;       // frames in a row that must agree (StableBoardReader)
 constexpr double kPlanBudget_s = 3.0;  // s of planning per request (the default 1 s is short
@@ -114,12 +118,15 @@ class Robot {
  public:
   // plan_around_map: the arm's moves between the supply, the board and the
   // rest are planned around vision's OctoMap (see --plan-around-map).
-  Robot(Session& session, const scene::Scene& scene, BoardWatch& watch, bool plan_around_map)
+  // hand_over_wait_s: at x_supply, before closing (a real human puts the token in).
+  Robot(Session& session, const scene::Scene& scene, BoardWatch& watch, bool plan_around_map,
+        double hand_over_wait_s)
       : session_(session),
         robot_(session.node().robot()),
         scene_(scene),
         watch_(watch),
-        plan_around_map_(plan_around_map) {}
+        plan_around_map_(plan_around_map),
+        hand_over_wait_s_(hand_over_wait_s) {}
 
   // The board as vision reads it now: a trusted read of frames after `after_utime`.
   std::optional<Board> read_board(int64_t after_utime, double timeout_s, std::string* why) {
@@ -175,8 +182,10 @@ class Robot {
 
     return gripper(kGripGapOpen_m, why) &&
            reach_from_above(above_supply, down, "over x_supply", why) &&
-           line_to(grasp, "down to the X token", why) && gripper(0.0, why) &&
-           session_.pause(0.3, why) && line_to(above_supply, "lifting the X token", why) &&
+           line_to(grasp, "down to the X token", why) &&
+           (hand_over_wait_s_ <= 0 || session_.pause(hand_over_wait_s_, why)) &&
+           gripper(0.0, why) && session_.pause(0.3, why) &&
+           line_to(above_supply, "lifting the X token", why) &&
            reach(above_cell, place_down, "over cell " + std::to_string(cell), why,
                  supply.position) &&
            line_to(release, "down to cell " + std::to_string(cell), why) &&
@@ -359,6 +368,7 @@ class Robot {
   const scene::Scene& scene_;
   BoardWatch& watch_;
   bool plan_around_map_;
+  double hand_over_wait_s_;
   ArmSide side_ = ArmSide::kLeft;
 };
 
@@ -464,35 +474,42 @@ std::string score_tokens(const sim_ground_truth_t& truth, const scene::Scene& sc
 }
 
 // One game. Returns its record; the error (if any) says what went wrong.
-GameResult play(Session& session, Robot& robot, SimulatedHuman& human, Opponent& opponent,
+// opponent: the simulated human's choices (played through `human`), or null
+// for a real human, whose moves are only seen.
+GameResult play(Session& session, Robot& robot, SimulatedHuman& human, Opponent* opponent,
                 const scene::Scene& scene, Mark first) {
   GameResult result{GameLoop(first), ""};
   GameLoop& game = result.loop;
   std::vector<std::pair<std::string, int>> on_board;  // token name, cell: for the scorer
   std::string why;
   // The board must be empty before the game starts.
-  const auto empty = robot.read_board(session.now_utime(), 10.0, &why);
+  // (a real human clears it by hand).
+  const auto empty =
+      robot.read_board(session.now_utime(), opponent ? 10.0 : kRealHumanTurn_s, &why);
   if (!empty) {
     game.fail("before the game: " + why);
   } else if (!(*empty == Board())) {
     game.fail("the board is not empty before the game: " + empty->to_string());
   }
-  opponent.new_game();
+  if (opponent) opponent->new_game();
   while (game.phase() != GameLoop::Phase::kOver && game.phase() != GameLoop::Phase::kError) {
     if (game.phase() == GameLoop::Phase::kHumanToMove) {
-      const int cell = opponent.choose(game.board(), Mark::kO);
-      if (cell < 0) {
-        game.fail("the opponent cannot move: " + opponent.reason());
+      const int cell = opponent ? opponent->choose(game.board(), Mark::kO) : -1;
+      if (opponent && cell < 0) {
+        game.fail("the opponent cannot move: " + opponent->reason());
         break;
       }
-      on_board.emplace_back(human.place_o(cell), cell);
+      if (opponent) on_board.emplace_back(human.place_o(cell), cell);
       const int64_t placed = session.now_utime() + static_cast<int64_t>(kSettle_s * 1e6);
-      const int64_t give_up = session.now_utime() + static_cast<int64_t>(kHumanMoveTimeout_s * 1e6);
+      const double timeout_s = opponent ? kHumanMoveTimeout_s : kRealHumanTurn_s;
+      const int64_t give_up = session.now_utime() + static_cast<int64_t>(timeout_s * 1e6);
       while (game.phase() == GameLoop::Phase::kHumanToMove) {
         const double left_s = static_cast<double>(give_up - session.now_utime()) * 1e-6;
         const auto seen = left_s > 0 ? robot.read_board(placed, left_s, &why) : std::nullopt;
         if (!seen) {
-          game.fail("the human's O in cell " + std::to_string(cell) + " was not seen: " + why);
+          game.fail(
+              (opponent ? "the human's O in cell " + std::to_string(cell) : std::string("no O")) +
+              " was seen: " + why);
           break;
         }
         game.observe(*seen);
@@ -501,7 +518,7 @@ GameResult play(Session& session, Robot& robot, SimulatedHuman& human, Opponent&
     }
     // The robot's move.
     const int cell = game.robot_cell();
-    const std::string token = human.present_x();
+    const std::string token = opponent ? human.present_x() : "";
     game.start_robot_move();
     if (!session.pause(0.2, &why) || !robot.place_x(cell, &why)) {
       game.fail("placing X in cell " + std::to_string(cell) + ": " + why);
@@ -510,8 +527,13 @@ GameResult play(Session& session, Robot& robot, SimulatedHuman& human, Opponent&
     }
     // The scorer: where did the X really end up, and is every other token
     // still in its cell (SIM_GROUND_TRUTH, scoring only)?
-    on_board.emplace_back(token, cell);
-    if (session.fresh_ground_truth(5.0, &why)) {
+    // A real human's tokens are not scored (no ground truth on the robot).
+    if (opponent) {
+      on_board.emplace_back(token, cell);
+      if (!session.fresh_ground_truth(5.0, &why)) {
+        game.fail("the scorer has no SIM_GROUND_TRUTH: " + why);
+        break;
+      }
       const std::string problem = score_tokens(*session.ground_truth(), scene, on_board);
       if (!problem.empty()) {
         game.fail(problem);
@@ -562,7 +584,8 @@ int main(int argc, char** argv) {
   cli.add_option("--games", &o.games, "games to play (1..1000)");
   cli.add_option("--opponent", &o.opponent,
                  "the simulated human: random, perfect or script:CELL,CELL,... (cells "
-                 "row * 3 + col, row 0 nearest the robot, col 0 on its right)");
+                 "row * 3 + col, row 0 nearest the robot, col 0 on its right); human: a "
+                 "real one (on the robot: its moves are seen, it hands X over at x_supply)");
   cli.add_option("--first", &o.first, "who opens each game: human, robot or alternate");
   cli.add_option("--scene", &o.scene_path, "the scene (board, tokens, x_supply)");
   cli.add_option("--seed", &o.seed, "seed of the random opponent, the human's hand and the noise");
@@ -581,9 +604,12 @@ int main(int argc, char** argv) {
     if (o.games < 1 || o.games > 1000) throw runtime::StartupError("--games must be 1..1000");
     if (o.first != "human" && o.first != "robot" && o.first != "alternate")
       throw runtime::StartupError("--first must be human, robot or alternate");
-    std::unique_ptr<Opponent> opponent;
+    if (sim && o.opponent == "human")
+      throw runtime::StartupError("--opponent human is a real one: not with --sim");
+    std::unique_ptr<Opponent> opponent;  // null: a real human (--opponent human)
     try {
-      opponent = make_opponent(o.opponent, static_cast<uint64_t>(o.seed));
+      if (o.opponent != "human")
+        opponent = make_opponent(o.opponent, static_cast<uint64_t>(o.seed));
     } catch (const std::invalid_argument& e) {
       throw runtime::StartupError(std::string("--opponent: ") + e.what());
     }
@@ -629,7 +655,7 @@ int main(int argc, char** argv) {
       ARDOP_LOG_ERROR("the stack is not ready: %s", why.c_str());
       return 1;
     }
-    Robot robot(session, scene, watch, o.plan_around_map);
+    Robot robot(session, scene, watch, o.plan_around_map, opponent ? 0.0 : kHandOverWait_s);
     if (!robot.look_at_board(&why) || !robot.rest(false, &why)) {
       if (node.stopping()) return 0;
       ARDOP_LOG_ERROR("%s", why.c_str());
@@ -643,7 +669,7 @@ int main(int argc, char** argv) {
       const Mark first = o.first == "robot"       ? Mark::kX
                          : o.first == "alternate" ? (g % 2 ? Mark::kO : Mark::kX)
                                                   : Mark::kO;
-      const GameResult result = play(session, robot, human, *opponent, scene, first);
+      const GameResult result = play(session, robot, human, opponent.get(), scene, first);
       if (node.stopping()) break;
       const GameLoop& game = result.loop;
       const char* verdict = "error";
@@ -656,7 +682,8 @@ int main(int argc, char** argv) {
       } else {
         ++lost, verdict = "robot (X) lost";
       }
-      std::printf("game %d/%d (%s, %s first): %s -> %s\n", g, o.games, opponent->name().c_str(),
+      std::printf("game %d/%d (%s, %s first): %s -> %s\n", g, o.games,
+                  opponent ? opponent->name().c_str() : "human",
                   first == Mark::kO ? "human" : "robot", describe(game, first).c_str(), verdict);
       if (!result.error.empty()) std::printf("  error: %s\n", result.error.c_str());
       const std::string grid = game.board().to_grid();
