@@ -32,3 +32,9 @@ if(TARGET ardop-pick-place AND TARGET ardop-vision)
   ardop_script_test(test_pick_place_sim LABEL experiments TIMEOUT 900
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_pick_place_sim.sh)
 endif()
+
+# ardop-tictactoe: one scripted game in lock-step simulation.
+if(TARGET ardop-tictactoe AND TARGET ardop-sim AND TARGET ardop-vision)
+  ardop_script_test(tictactoe_game LABEL experiments TIMEOUT 1200
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_tictactoe_game.sh)
+endif()
