@@ -95,7 +95,9 @@ json fault_names(int32_t faults) {
       {controller_status_t::FAULT_LIMIT, "limit"},
       {controller_status_t::FAULT_OVERRUN, "overrun"},
       {controller_status_t::FAULT_BAD_TRAJECTORY, "bad trajectory"},
-      {controller_status_t::FAULT_LOW_VOLTAGE, "low voltage"}};
+      {controller_status_t::FAULT_LOW_VOLTAGE, "low voltage"},
+      {controller_status_t::FAULT_BOARD_NACK, "board NACK"},
+      {controller_status_t::FAULT_FIRMWARE_MISMATCH, "firmware mismatch"}};
   json names = json::array();
   for (const auto& [bit, name] : kNames) {
     if (faults & bit) names.push_back(name);
@@ -413,11 +415,28 @@ bool ViewerState::on_ground_truth(const sim_ground_truth_t& msg, PageMessage* ou
     any = true;
   }
   if (!any) return reject("SIM_GROUND_TRUTH", "no joint of the robot description", error);
+  const size_t n_objects = msg.num_objects < 0 ? 0 : size_t(msg.num_objects);
+  if (msg.num_objects < 0 || msg.object_name.size() != n_objects ||
+      msg.object_position.size() != n_objects) {
+    return reject("SIM_GROUND_TRUTH", "inconsistent object arrays", error);
+  }
+  // The true objects (scoring data of the simulator) as labelled points, so
+  // the page shows them next to what vision detected.
+  json objects = json::array();
+  for (size_t i = 0; i < n_objects; ++i) {
+    const std::vector<double>& p = msg.object_position[i];
+    if (p.size() != 3 || !finite(p[0]) || !finite(p[1]) || !finite(p[2])) {
+      return reject("SIM_GROUND_TRUTH", "object " + msg.object_name[i] + " not finite", error);
+    }
+    objects.push_back({{"name", msg.object_name[i]}, {"position", {p[0], p[1], p[2]}}});
+  }
   has_ground_truth_ = true;
   note_bus_time(msg.utime);
   std::vector<NamedPose> poses;
   robot_poses(truth, "/ghost", &poses);
   last_ghost_ = poses_json("ghost", msg.utime, poses);
+  last_ghost_.pop_back();  // '}': the true objects follow
+  last_ghost_ += ",\"objects\":" + objects.dump() + "}";
   *out = {false, last_ghost_};
   return true;
 }
@@ -762,7 +781,8 @@ bool ViewerState::on_trajectory(const joint_trajectory_t& msg, PageMessage* out,
 
 bool ViewerState::on_controller_status(const controller_status_t& msg, double now_s,
                                        PageMessage* out, std::string* error) {
-  if (!finite(msg.trajectory_progress) || !finite(msg.period_mean_s) || !finite(msg.period_max_s)) {
+  if (!finite(msg.trajectory_progress) || !finite(msg.period_mean_s) || !finite(msg.period_max_s) ||
+      !finite(msg.period_jitter_p99_us) || !finite(msg.period_jitter_max_us)) {
     return reject("ARDOP_CONTROLLER_STATUS", "timing or progress not finite", error);
   }
   status_ = msg;
@@ -773,6 +793,7 @@ bool ViewerState::on_controller_status(const controller_status_t& msg, double no
                           {"mode", msg.mode},
                           {"mode_name", mode_name(msg.mode)},
                           {"armed", msg.armed},
+                          {"estop_engaged", msg.estop_engaged},
                           {"faults", fault_names(msg.faults)},
                           {"fault_text", msg.fault_text},
                           {"trajectory_id", msg.trajectory_id},
@@ -781,6 +802,8 @@ bool ViewerState::on_controller_status(const controller_status_t& msg, double no
                           {"period_mean_s", msg.period_mean_s},
                           {"period_max_s", msg.period_max_s},
                           {"jitter_ms", (msg.period_max_s - msg.period_target_s) * 1e3},
+                          {"jitter_p99_us", msg.period_jitter_p99_us},
+                          {"jitter_max_us", msg.period_jitter_max_us},
                           {"run_time_max_s", msg.run_time_max_s},
                           {"ticks", msg.ticks},
                           {"overruns", msg.overruns},
@@ -943,6 +966,16 @@ CommandOutcome ViewerState::handle_command(const std::string& json_text, double 
       if (!(scale > 0.0 && scale <= 1.0))
         return refuse(type, "\"velocity_scale\" must be in (0, 1]");
       msg.velocity_scale = scale;
+    }
+    if (j.contains("time_budget_s")) {
+      if (!j["time_budget_s"].is_number())
+        return refuse(type, "\"time_budget_s\" must be a number");
+      const double budget = j["time_budget_s"].get<double>();
+      if (!(budget > 0.0 && budget <= limits_.max_time_budget_s)) {
+        return refuse(type, "\"time_budget_s\" must be in (0, " +
+                                std::to_string(limits_.max_time_budget_s) + "] s");
+      }
+      msg.time_budget_s = budget;
     }
     our_requests_[msg.request_id] = msg.arm;
     while (our_requests_.size() > 64) our_requests_.erase(our_requests_.begin());

@@ -289,8 +289,9 @@ Browser::Browser(const std::string& url, int width_px, int height_px, int devtoo
           "--user-data-dir=" + work_dir + "/chromium-profile",
           "--window-size=" + std::to_string(width_px) + "," + std::to_string(height_px), url},
       work_dir + "/chromium.log");
-  // The page's DevTools target appears once Chromium has started.
-  const double deadline = monotonic_s() + 30.0;
+  // The page's DevTools target appears once Chromium has started (slow on a
+  // loaded machine: a minute is generous and still catches a broken start).
+  const double deadline = monotonic_s() + 60.0;
   std::string ws_url;
   while (monotonic_s() < deadline && ws_url.empty()) {
     const HttpResponse list = http_get("127.0.0.1", devtools_port, "/json/list", {}, 1.0);
@@ -381,6 +382,27 @@ bool Browser::click(double x, double y) {
     }
   }
   return true;
+}
+
+bool Browser::drag(double x0, double y0, double x1, double y1, int steps) {
+  const auto mouse = [&](const char* type, double x, double y, const char* button, int buttons) {
+    return call("Input.dispatchMouseEvent", {{"type", type},
+                                             {"x", x},
+                                             {"y", y},
+                                             {"button", button},
+                                             {"buttons", buttons},
+                                             {"clickCount", 1}})
+        .has_value();
+  };
+  // Hover first: three.js controls pick their handle on mouse move.
+  if (!mouse("mouseMoved", x0, y0, "none", 0) || !mouse("mousePressed", x0, y0, "left", 1)) {
+    return false;
+  }
+  for (int i = 1; i <= steps; ++i) {
+    const double f = double(i) / steps;
+    if (!mouse("mouseMoved", x0 + f * (x1 - x0), y0 + f * (y1 - y0), "left", 1)) return false;
+  }
+  return mouse("mouseReleased", x1, y1, "left", 0);
 }
 
 std::array<int, 3> Image::rgb(int x, int y) const {

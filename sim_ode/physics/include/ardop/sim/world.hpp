@@ -19,8 +19,10 @@
 // of a gripper touch the same movable object while the gripper is closing, the
 // object is welded to the gripper (an ODE fixed joint) and the fingers hold
 // their gap; it is released when the gripper is commanded open past that gap.
-// Robot links do not collide with each other or with the fixed body parts
-// (the motion planner keeps them apart); they do collide with scene objects.
+// Self-collision: an arm link collides with the other arm, the fixed body
+// parts and the Kinect, and with its own arm's links beyond its neighbours
+// (parts joined by a joint or touching in the home pose are excluded), so an
+// arm driven into the other arm or the body stops there.
 #pragma once
 
 #include <Eigen/Geometry>
@@ -59,6 +61,12 @@ struct RenderPrimitive {
   Eigen::Isometry3d pose;  // base frame; cylinders and capsules run along local z
   Eigen::Vector3d size;    // sphere {r}; box {x,y,z}; cylinder/capsule {r, length}
   std::array<uint8_t, 3> color_rgb;
+  // Boxes only: a chessboard printed on both z faces (camera calibration
+  // targets, tools/calibrate): checker_cols x checker_rows squares of
+  // checker_square_m (m), centred on the face, squares with even column + row
+  // (counted from -x, -y) dark; the rest of the face keeps color_rgb. 0 = plain.
+  int checker_cols = 0, checker_rows = 0;
+  double checker_square_m = 0;
   bool camera_body = false;  // the Kinect itself: left out of the Kinect's own view
 };
 
@@ -69,6 +77,9 @@ struct WorldOptions {
   // with the static world until the robot or a moving object touches them, or
   // any object is added, moved or removed. false: every object every step.
   bool sleep_resting_objects = true;
+  // The robot's links collide with each other, the fixed body and the head
+  // (neighbours excluded, see world.cpp); false: only with scene objects.
+  bool self_collision = true;
 };
 
 // Result codes of the run-time object commands (never thrown: SIM_COMMAND input).
@@ -122,6 +133,12 @@ class World {
   const ObjectSpec* object_spec(const std::string& name) const;
   // Name of the object welded to this gripper, "" if none.
   std::string grasped_object(ArmSide side) const;
+
+  // Self-collision: robot part pairs ("upper_base/left_forearm", in the order
+  // the parts were built: body, left arm, right arm, head) in contact in the last step, and the
+  // pairs that never collide (neighbours; parts on one body and two fixed parts not listed).
+  std::vector<std::string> self_contacts() const;
+  std::vector<std::string> self_collision_exclusions() const;
 
   // Every shape to draw, robot and objects, in the base frame.
   void render_primitives(std::vector<RenderPrimitive>* out) const;

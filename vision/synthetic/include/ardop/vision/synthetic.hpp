@@ -63,8 +63,8 @@ inline constexpr Rgb kBall{220, 60, 40};    // config/scenes/pick_and_place.yaml
 inline constexpr Rgb kCup{40, 90, 200};     // config/scenes/pick_and_place.yaml
 inline constexpr Rgb kBoard{235, 235, 235};
 inline constexpr Rgb kTokenO{220, 10, 10};
-inline constexpr Rgb kTokenX{20, 200, 40};
-inline constexpr Rgb kStrip{25, 25, 112};  // config/scenes/localization.yaml
+inline constexpr Rgb kTokenX{30, 60, 200};  // config/scenes/tictactoe.yaml
+inline constexpr Rgb kStrip{25, 25, 112};   // config/scenes/localization.yaml
 inline constexpr Rgb kYellow{240, 220, 20};
 }  // namespace colours
 
@@ -74,7 +74,8 @@ constexpr double kTableTopZ = -0.81;  // m, base frame (config/scenes/pick_and_p
 Scene table_scene(double far_x = 2.4, double half_width = 1.2);
 
 // Cell states of a Tic-Tac-Toe board: 0 empty, 1 X, 2 O; index row * 3 + col
-// with row 0 farthest from the robot and col 0 on the robot's left.
+// with row 0 nearest the robot and col 0 on the robot's right (-y), the
+// convention of services/scene's Board.
 using BoardCells = std::array<int, 9>;
 // Board centre on the table, yaw about z (0: long side along base y); tokens on top.
 void add_board(Scene* scene, const Eigen::Vector2d& centre_xy, double yaw_rad,
