@@ -2,9 +2,12 @@
 // the same isolated bus (tools/netns-run), e.g. the pick-and-place experiment
 // on the simulated stack; it made the README's screenshot:
 //
-//   build/tools/view_screenshot --out /tmp/shots --every 3 --duration 120
-//       --query "cam=-0.9,-1.2,0.3&look=0.3,0,-0.7" --
-//       build/bin/ardop-pick-place --sim --trials 1
+//   build/tools/view_screenshot --out /tmp/shots --every 4 --duration 150
+//       --query "cam=1.5,-1.3,0.35&look=0.22,0,-0.68&fov=45"
+//       --at 20 "send({type:'plan', arm:'left', position:[0.30,0.28,-0.62],
+//                      approach:[0,0,-1], time_budget_s:8})"
+//       --at 35 "showPlanAt(0.75), true"
+//       -- build/bin/ardop-pick-place --sim --fast --trials 1
 //
 // It starts ardop-view (port 8765) and headless Chromium, then the command,
 // and writes <out>/shot-NNN.png every --every seconds until the command exits
