@@ -53,8 +53,9 @@ using namespace ardop::experiments::tictactoe;
 // when the token is let go just over it.
 constexpr double kTokenInsideTips_m = 0.005;
 // The token is let go with its underside this high over the board: the tips
-// then clear the sheet; a 2 g card falls flat from there.
-constexpr double kReleaseHeight_m = 0.008;
+// then clear the sheet and the 3 mm tokens next to it; a 2 g card falls flat
+// from there.
+constexpr double kReleaseHeight_m = 0.012;
 // Pre-grasp and lift: this far back along the approach, clear of the token
 // the human holds and of the tokens on the board.
 constexpr double kApproachDistance_m = 0.06;
@@ -65,6 +66,9 @@ constexpr double kApproachDistance_m = 0.06;
 // swing from 6 cm up knocked an O off the near row).
 constexpr double kTransitLifts_m[] = {0.12, 0.09, 0.06, 0.03};
 constexpr double kGripGapOpen_m = 0.065;  // m: open around the 3 cm X (4.2 cm diagonal)
+// m: opened just past the X to let it go: a finger opened wide over the board
+// pushed the O of the neighbouring cell 1 cm (seen by the scorer).
+constexpr double kGripGapRelease_m = 0.045;
 constexpr double kVelocityScale = 0.8;    // of the joint velocity limits
 constexpr double kGripperTolerance_rad = 0.02;
 constexpr double kSettle_s = 0.3;  // s for a token to drop and settle before the board is read
@@ -189,7 +193,7 @@ class Robot {
            reach(above_cell, place_down, "over cell " + std::to_string(cell), why,
                  supply.position) &&
            line_to(release, "down to cell " + std::to_string(cell), why) &&
-           gripper(kGripGapOpen_m, why) && session_.pause(0.3, why) &&
+           gripper(kGripGapRelease_m, why) && session_.pause(0.3, why) &&
            line_to(above_cell, "up from the board", why) &&
            rise(above_cell, "high over the board", why) && rest(true, why);
   }
