@@ -6,6 +6,8 @@ if(TARGET ardop-arm-design)
 endif()
 ardop_gtest(test_tictactoe LABEL experiments SOURCES test_tictactoe.cpp LIBS ardop_tictactoe)
 ardop_gtest(test_pick_place LABEL experiments SOURCES test_pick_place.cpp LIBS ardop_pick_place ardop_scene)
+ardop_gtest(test_pick_place_trial LABEL experiments SOURCES test_pick_place_trial.cpp
+  LIBS ardop_pick_place ardop_scene)
 ardop_gtest(test_tictactoe_board_read LABEL experiments SOURCES test_tictactoe_board_read.cpp
   LIBS ardop_tictactoe_play ardop_sim_physics ardop_sim_render ardop_vision ardop_scene)
 ardop_gtest(test_tictactoe_play LABEL experiments SOURCES test_tictactoe_play.cpp
@@ -24,6 +26,14 @@ if(TARGET ardop-sim AND TARGET ardop-controller AND TARGET ardop-motion)
     COMMAND ${CMAKE_SOURCE_DIR}/tools/netns-run ${CMAKE_BINARY_DIR}/tests/loop_test --sim --fast
             --config ${ARDOP_ROBOT_DESCRIPTION})
 endif()
+
+# ardop-pick-place in lock-step simulation: a random placement and one out of reach.
+if(TARGET ardop-pick-place AND TARGET ardop-vision)
+  ardop_script_test(test_pick_place_sim LABEL experiments TIMEOUT 900
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_pick_place_sim.sh)
+endif()
+
+# ardop-tictactoe: one scripted game in lock-step simulation.
 if(TARGET ardop-tictactoe AND TARGET ardop-sim AND TARGET ardop-vision)
   ardop_script_test(tictactoe_game LABEL experiments TIMEOUT 1200
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_tictactoe_game.sh)

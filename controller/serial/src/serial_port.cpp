@@ -62,13 +62,6 @@ class TermiosPort : public SerialPort {
     }
     return true;
   }
-  long read_some(uint8_t* out, size_t capacity) override {
-    const ssize_t n = ::read(fd_, out, capacity);
-    if (n > 0) return n;
-    if (n < 0 && (errno == EAGAIN || errno == EINTR)) return 0;
-    // 0 (hang-up) or an error such as EIO: the other side is gone.
-    return -1;
-  }
   int fd() const override { return fd_; }
   const std::string& path() const override { return path_; }
   const char* kind() const override { return "termios"; }
@@ -86,26 +79,22 @@ class LibSerialPort : public SerialPort {
     sp_free_port(port_);
   }
   bool write_all(const uint8_t* data, size_t size) override {
-    const sp_return n = sp_blocking_write(port_, data, size, kWriteWait_ms);
-    return n == static_cast<int>(size);
-  }
-  long read_some(uint8_t* out, size_t capacity) override {
-    const sp_return n = sp_nonblocking_read(port_, out, capacity);
-    if (n < 0) return -1;
-    if (n == 0) {
-      // libserialport reports no error for a vanished device: ask the descriptor.
-      int fd = -1;
-      if (sp_get_port_handle(port_, &fd) == SP_OK && fd >= 0) {
-        pollfd p{fd, POLLIN, 0};
-        if (poll(&p, 1, 0) > 0) {
-          if (p.revents & (POLLHUP | POLLERR | POLLNVAL)) return -1;
-          // Readable: either bytes arrived just now, or end of file.
-          const sp_return again = sp_nonblocking_read(port_, out, capacity);
-          return again > 0 ? again : -1;
-        }
+    // Non-blocking writes and a bounded wait for room: libserialport's port
+    // is a blocking descriptor, and a blocking write() waits inside the
+    // kernel for the other side's room (measured 166 ms on the loaded
+    // machine) whatever sp_blocking_write's timeout says.
+    size_t done = 0;
+    while (done < size) {
+      const sp_return n = sp_nonblocking_write(port_, data + done, size - done);
+      if (n < 0) return false;
+      done += static_cast<size_t>(n);
+      if (done == size) break;
+      pollfd p{fd(), POLLOUT, 0};
+      if (p.fd < 0 || poll(&p, 1, kWriteWait_ms) <= 0 || (p.revents & (POLLERR | POLLHUP))) {
+        return false;
       }
     }
-    return n;
+    return true;
   }
   int fd() const override {
     int fd = -1;
