@@ -197,8 +197,8 @@ void Simulator::step_once() {
 void Simulator::publish_due() {
   const double t = world_.time_s();
   if (!options_.no_camera && t + 1e-9 >= next_camera_s_) {
-    next_camera_s_ += 1.0 / (options_.camera_rate_hz > 0 ? options_.camera_rate_hz
-                                                         : node_.robot().camera.rate);
+    next_camera_s_ +=
+        1.0 / (options_.camera_rate_hz > 0 ? options_.camera_rate_hz : node_.robot().camera.rate);
     publish_camera();
   }
   if (t + 1e-9 >= next_truth_s_) {
