@@ -27,6 +27,8 @@ packages=(
   nlohmann-json3-dev libjs-three chromium
   # isolated test bus
   iproute2 util-linux procps
+  # profiling (instruction counts are reliable on a busy machine: docs/performance.md)
+  valgrind
 )
 
 missing=()
