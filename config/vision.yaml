@@ -97,7 +97,7 @@ detection:
   # counts for the board only when it lies on the sheet).
   board:  {width: 0.297, length: 0.42, cell_width: 0.09, cell_length: 0.13,
            hsv_min: [0, 0, 200], hsv_max: [179, 40, 255]}                       # white A3 sheet, section 3.3
-  token_o: {radius: 0.035, hsv_min: [0, 150, 60], hsv_max: [6, 255, 255]}       # red discs, section 3.3
+  token_o: {radius: 0.035, hsv_min: [0, 150, 60], hsv_max: [1, 255, 255]}       # red discs (H 0; the ball is H 2-4), section 3.3
   token_x: {side: 0.03,   hsv_min: [113, 150, 60], hsv_max: [117, 255, 255]}    # blue squares (H 115: between the cup and the strip), section 3.3
   strip:  {hsv_min: [118, 150, 25], hsv_max: [123, 255, 255]}                   # navy card strip, section 3.1
   # Further colour classes by name, reported as class "blob:<name>".

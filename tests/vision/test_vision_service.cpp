@@ -2,10 +2,13 @@
 // a synthetic frame is mapped and its objects published once the joint state
 // after it arrives; bad frames are rejected, counted and never crash it.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
+#include <cmath>
 #include <cstring>
 #include <sstream>
 
+#include "../vision_dnn/tiny_yolo.hpp"
 #include "ardop/vision/synthetic.hpp"
 #include "ardop/vision/vision_service.hpp"
 
@@ -176,4 +179,56 @@ TEST(VisionService, WritesABtFileOctomapCanRead) {
   octomap::OcTree tree(path);
   EXPECT_GT(tree.size(), 1000u);
   EXPECT_EQ(out.num_detections, 0);  // no colour image: mapped, no detections
+}
+
+// With detection.yolo set, ardop-vision runs the learned detector on every
+// colour frame and its boxes come out 3D-localised beside the colour classes.
+// The tiny test network fires on red grid cells: the ball's cell.
+TEST(VisionService, RunsTheConfiguredLearnedDetectorAndLocalisesItsBoxes) {
+  const std::string dir = ::testing::TempDir() + "/vision_service_yolo_" + std::to_string(getpid());
+  ASSERT_EQ(std::system(("mkdir -p " + dir).c_str()), 0);
+  VisionConfig c = config();
+  c.detection.yolo = ardop::vision::testing::write_tiny_yolo(dir);
+  VisionService service(robot(), c, dir);
+  const double tilt = -0.78;
+  ASSERT_EQ(service.on_joint_state(joint_state(1'000'000, tilt)), "");
+  Frames f = frames(1'010'000, tilt);
+  ASSERT_EQ(service.on_depth(f.depth), "");
+  ASSERT_EQ(service.on_rgb(f.rgb), "");
+  ASSERT_EQ(service.on_joint_state(joint_state(1'020'000, tilt)), "");
+  detections_t out;
+  ASSERT_TRUE(service.process(1'021'000, &out));
+  int ball = -1, learned = -1;
+  for (int i = 0; i < out.num_detections; ++i) {
+    if (out.class_name[i] == "ball") ball = i;
+    if (out.class_name[i] == "yolo:red thing") learned = i;
+  }
+  ASSERT_GE(ball, 0);
+  ASSERT_GE(learned, 0) << "no learned detection";
+  // The learned box is the grid cell holding the ball's image centre...
+  const int cx = out.bbox[ball][0] + out.bbox[ball][2] / 2,
+            cy = out.bbox[ball][1] + out.bbox[ball][3] / 2;
+  EXPECT_GE(cx, out.bbox[learned][0]);
+  EXPECT_LT(cx, out.bbox[learned][0] + out.bbox[learned][2]);
+  EXPECT_GE(cy, out.bbox[learned][1]);
+  EXPECT_LT(cy, out.bbox[learned][1] + out.bbox[learned][3]);
+  // ...and its position is the visible surface in that cell's middle: on the
+  // table or the ball, within the cell's footprint of the ball.
+  EXPECT_NEAR(out.position[learned][2], synthetic::kTableTopZ + 0.02, 0.04);
+  EXPECT_LT(std::hypot(out.position[learned][0] - out.position[ball][0],
+                       out.position[learned][1] - out.position[ball][1]),
+            0.15);
+  EXPECT_GT(out.covariance[learned][0], 0.0);
+}
+
+TEST(VisionService, ALearnedModelThatDoesNotLoadIsAConfigErrorNamingTheFile) {
+  VisionConfig c = config();
+  c.detection.yolo.model = "missing.weights";
+  c.detection.yolo.model_config = "missing.cfg";
+  try {
+    VisionService service(robot(), c, "/nonexistent");
+    FAIL() << "a missing model was accepted";
+  } catch (const std::exception& e) {
+    EXPECT_NE(std::string(e.what()).find("missing"), std::string::npos) << e.what();
+  }
 }

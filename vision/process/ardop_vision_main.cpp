@@ -6,6 +6,7 @@
 // VisionService; this file wires it to the bus, the clock and the timers.
 #include <atomic>
 #include <csignal>
+#include <filesystem>
 
 #include "ardop/runtime/node.hpp"
 #include "ardop/vision/vision_service.hpp"
@@ -34,7 +35,12 @@ int main(int argc, char** argv) {
       vision_config_path = vision::default_vision_config_path(cli.config_path());
     }
     const vision::VisionConfig config = vision::load_vision_config(vision_config_path);
-    vision::VisionService service(node.robot(), config);
+    const std::string config_dir = std::filesystem::path(vision_config_path).parent_path().string();
+    vision::VisionService service(node.robot(), config, config_dir.empty() ? "." : config_dir);
+    if (vision::learned_detector_configured(config.detection.yolo)) {
+      ARDOP_LOG_INFO("learned detector: %s, confidence %.2f", config.detection.yolo.model.c_str(),
+                     config.detection.yolo.confidence);
+    }
     ARDOP_LOG_INFO("vision settings from %s; map %.3f m, range %.2f m", vision_config_path.c_str(),
                    config.map.resolution_m, config.map.max_range_m);
     std::signal(SIGUSR1, on_usr1);

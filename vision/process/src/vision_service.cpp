@@ -7,6 +7,8 @@
 #include <opencv2/imgproc.hpp>
 #include <sstream>
 
+#include "ardop/vision/box_localisation.hpp"
+
 namespace ardop::vision {
 namespace {
 int bytes_per_pixel(int8_t format) {
@@ -26,7 +28,8 @@ int bytes_per_pixel(int8_t format) {
 }
 }  // namespace
 
-VisionService::VisionService(const RobotDescription& robot, const VisionConfig& config)
+VisionService::VisionService(const RobotDescription& robot, const VisionConfig& config,
+                             const std::string& config_dir)
     : robot_(robot),
       config_(config),
       intrinsics_(Intrinsics::from(robot.camera)),
@@ -42,6 +45,9 @@ VisionService::VisionService(const RobotDescription& robot, const VisionConfig& 
   }
   pan_id_ = robot.head_joint_ids[0];
   tilt_id_ = robot.head_joint_ids[1];
+  if (learned_detector_configured(config.detection.yolo)) {
+    learned_ = std::make_unique<LearnedDetector>(config.detection.yolo, config_dir);
+  }
 }
 
 std::string VisionService::reject(const std::string& reason) {
@@ -192,6 +198,15 @@ bool VisionService::process(int64_t now_utime, detections_t* out) {
     }
     if (rgb.cols == view.width && rgb.rows == view.height) {
       detector_.detect(rgb, view, cam, &detections_);
+      if (learned_) {
+        // The learned boxes take the colour detections' 3D localisation.
+        size_t unlocalised = 0;
+        for (Detection& d : localise_boxes(learned_->detect(rgb), view, intrinsics_, cam,
+                                           config_.detection, config_.depth_noise, &unlocalised)) {
+          detections_.detections.push_back(std::move(d));
+        }
+        if (unlocalised > 0) rejections_["learned detector: box without depth"] += unlocalised;
+      }
     } else {
       reject("rgb: does not decode to the camera's size");
     }

@@ -26,6 +26,7 @@
 #include "ardop/vision/detectors.hpp"
 #include "ardop/vision/fast_mapper.hpp"
 #include "ardop/vision/joint_history.hpp"
+#include "ardop/vision/learned_detector.hpp"
 #include "ardop/vision/self_filter.hpp"
 #include "ardop/vision/vision_config.hpp"
 
@@ -33,7 +34,11 @@ namespace ardop::vision {
 
 class VisionService {
  public:
-  VisionService(const RobotDescription& robot, const VisionConfig& config);
+  // config_dir: the directory of vision.yaml, where relative paths of the
+  // optional learned detector's model files start. Throws VisionConfigError
+  // when a configured model does not load.
+  VisionService(const RobotDescription& robot, const VisionConfig& config,
+                const std::string& config_dir = ".");
 
   // Each returns an empty string if accepted, else why it was rejected (also counted).
   std::string on_joint_state(const joint_state_t& msg);
@@ -70,6 +75,7 @@ class VisionService {
   SelfFilter filter_;
   FastMapper mapper_;
   Detector detector_;
+  std::unique_ptr<LearnedDetector> learned_;  // null unless detection.yolo.model is set
   JointHistory joints_;
   std::array<int, 6> left_ids_, right_ids_;
   int pan_id_, tilt_id_;
