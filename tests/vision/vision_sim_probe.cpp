@@ -29,23 +29,6 @@ using namespace ardop;
 using namespace ardop::runtime;
 using namespace ardop::experiments;
 
-namespace {
-
-std::optional<Eigen::Isometry3d> pose_of(const sim_ground_truth_t& gt, const std::string& name) {
-  for (int i = 0; i < gt.num_objects; ++i) {
-    if (gt.object_name[i] != name) continue;
-    Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
-    const auto& q = gt.object_orientation[i];
-    pose.linear() = Eigen::Quaterniond(q[0], q[1], q[2], q[3]).normalized().toRotationMatrix();
-    pose.translation() = Eigen::Vector3d(gt.object_position[i][0], gt.object_position[i][1],
-                                         gt.object_position[i][2]);
-    return pose;
-  }
-  return std::nullopt;
-}
-
-}  // namespace
-
 int main(int argc, char** argv) {
   ExperimentArgs args = prepare_experiment(argc, argv);
   CommandLine cli("vision_sim_probe",
@@ -150,7 +133,7 @@ int main(int argc, char** argv) {
         report(cls, worst, tol);
       };
       if (scene.ball) {
-        if (const auto pose = pose_of(*truth, scene.ball->name)) {
+        if (const auto pose = object_pose(*truth, scene.ball->name)) {
           score_point("ball", pose->translation(), ball_mm);
         } else {
           std::printf("ball: no ground truth FAIL\n");
@@ -158,7 +141,7 @@ int main(int argc, char** argv) {
         }
       }
       if (scene.cup) {
-        if (const auto pose = pose_of(*truth, scene.cup->name)) {
+        if (const auto pose = object_pose(*truth, scene.cup->name)) {
           // Ground truth: the cup body's centre; vision reports the rim's centre.
           score_point("cup", *pose * Eigen::Vector3d(0, 0, 0.5 * scene.cup->height), cup_mm);
         } else {
@@ -167,7 +150,7 @@ int main(int argc, char** argv) {
         }
       }
       if (scene.strip) {
-        const auto pose = pose_of(*truth, scene.strip->name);
+        const auto pose = object_pose(*truth, scene.strip->name);
         if (!pose) {
           std::printf("strip: no ground truth FAIL\n");
           return false;

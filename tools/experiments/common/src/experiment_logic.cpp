@@ -244,4 +244,18 @@ TrackingReport compare_tracking(const PlannedMotion& plan,
   return report;
 }
 
+std::optional<Eigen::Isometry3d> object_pose(const sim_ground_truth_t& truth,
+                                             const std::string& name) {
+  for (int i = 0; i < truth.num_objects; ++i) {
+    if (truth.object_name[i] != name) continue;
+    Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+    const auto& q = truth.object_orientation[i];
+    pose.linear() = Eigen::Quaterniond(q[0], q[1], q[2], q[3]).normalized().toRotationMatrix();
+    pose.translation() = Eigen::Vector3d(truth.object_position[i][0], truth.object_position[i][1],
+                                         truth.object_position[i][2]);
+    return pose;
+  }
+  return std::nullopt;
+}
+
 }  // namespace ardop::experiments

@@ -352,13 +352,9 @@ bool Session::fresh_ground_truth(double timeout_s, std::string* why) {
 
 std::optional<Eigen::Vector3d> Session::true_position(const std::string& object) const {
   if (!truth_) return std::nullopt;
-  for (int i = 0; i < truth_->num_objects; ++i) {
-    if (truth_->object_name[i] == object) {
-      const auto& p = truth_->object_position[i];
-      return Eigen::Vector3d(p[0], p[1], p[2]);
-    }
-  }
-  return std::nullopt;
+  const std::optional<Eigen::Isometry3d> pose = object_pose(*truth_, object);
+  if (!pose) return std::nullopt;
+  return pose->translation();
 }
 
 std::vector<double> Session::true_joints(const std::vector<std::string>& names) const {

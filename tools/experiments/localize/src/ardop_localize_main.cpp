@@ -41,19 +41,6 @@ constexpr double kFrameTimeout_s = 10.0;  // s of runtime clock for a trial's fr
 constexpr double kTruthWait_s = 2.0;      // s to hear SIM_GROUND_TRUTH on a running stack
 constexpr double kPoseMatch_m = 1e-4;     // m: the ground truth shows the strip where it was sent
 
-std::optional<Eigen::Isometry3d> true_pose(const sim_ground_truth_t& gt, const std::string& name) {
-  for (int i = 0; i < gt.num_objects; ++i) {
-    if (gt.object_name[i] != name) continue;
-    Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
-    const auto& q = gt.object_orientation[i];
-    pose.linear() = Eigen::Quaterniond(q[0], q[1], q[2], q[3]).normalized().toRotationMatrix();
-    pose.translation() = Eigen::Vector3d(gt.object_position[i][0], gt.object_position[i][1],
-                                         gt.object_position[i][2]);
-    return pose;
-  }
-  return std::nullopt;
-}
-
 // A line on stdin, without blocking the bus loop.
 bool stdin_line_ready() {
   pollfd pfd{STDIN_FILENO, POLLIN, 0};
@@ -193,12 +180,12 @@ int main(int argc, char** argv) {
         const bool moved = session.wait_until(
             [&] {
               const auto& gt = session.ground_truth();
-              const auto p = gt ? true_pose(*gt, strip.name) : std::nullopt;
+              const auto p = gt ? object_pose(*gt, strip.name) : std::nullopt;
               return p && (p->translation() - box.translation()).norm() < kPoseMatch_m;
             },
             kFrameTimeout_s, &why);
         if (!moved) return stopped_or_failed("moving the strip (SIM_COMMAND)");
-        truth_corners = strip_corners_at(strip, *true_pose(*session.ground_truth(), strip.name));
+        truth_corners = strip_corners_at(strip, *object_pose(*session.ground_truth(), strip.name));
       } else {
         std::fprintf(stderr,
                      "trial %d: put the strip about (%.2f, %.2f) m, turned %.0f degrees, then "

@@ -8,6 +8,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>
 #include <cstdint>
 #include <map>
 #include <optional>
@@ -16,6 +17,7 @@
 
 #include "ardop/controller_status_t.hpp"
 #include "ardop/joint_trajectory_t.hpp"
+#include "ardop/sim_ground_truth_t.hpp"
 
 namespace ardop::experiments {
 
@@ -168,5 +170,10 @@ struct TrackingReport {
 // frame and the servo's proportional band, see tests/experiments).
 TrackingReport compare_tracking(const PlannedMotion& plan,
                                 const std::vector<TrackingSample>& samples, double lag_s);
+
+// The pose (base frame) of the named object in a SIM_GROUND_TRUTH message, for
+// scoring only; nullopt when the message does not have it.
+std::optional<Eigen::Isometry3d> object_pose(const sim_ground_truth_t& truth,
+                                             const std::string& name);
 
 }  // namespace ardop::experiments
