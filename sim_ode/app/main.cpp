@@ -45,7 +45,13 @@ int main(int argc, char** argv) {
                  "s of simulated time, then exit 0 (0: run until stopped)");
   cli.add_option("--step", &o.step_s, "s, fixed physics step");
   cli.add_option("--epoch-utime", &o.epoch_utime,
-                 "us: utime of simulated time 0 (0: the wall clock at start)");
+                 "us, lock-step only: utime of simulated time 0 (0: the wall clock at start); "
+                 "in real time every stamp is the wall clock of the instant it shows");
+  cli.add_option(
+      "--max-lag", &o.max_lag_s,
+      "s, real time: physics further behind the wall clock than this stops catching "
+      "up and slips its schedule (counted, logged); 0: half the description's "
+      "serial.link_watchdog, so a catch-up never starves the simulated board's watchdog");
   cli.add_option("--ground-truth-rate", &o.ground_truth_rate_hz, "Hz of SIM_GROUND_TRUTH");
   return ardop::runtime::run_process(cli, argc, argv, [&](ardop::runtime::Node& node) {
     if (cli.sim_time()) {
@@ -57,6 +63,17 @@ int main(int argc, char** argv) {
       throw ardop::runtime::StartupError("--step: (0, 0.01] s");
     if (!(o.ground_truth_rate_hz > 0))
       throw ardop::runtime::StartupError("--ground-truth-rate: > 0");
+    if (!o.fast && o.epoch_utime != 0) {
+      throw ardop::runtime::StartupError(
+          "--epoch-utime: lock-step (--fast) only; in real time every message is stamped with "
+          "the wall clock");
+    }
+    // A catch-up runs the steps of the backlog back to back and the board sees
+    // the frames that came meanwhile all at its first step, then none for the
+    // rest: kept below the link watchdog, the catch-up cannot trip it.
+    if (o.max_lag_s == 0) o.max_lag_s = 0.5 * node.robot().serial.link_watchdog;
+    if (!(o.max_lag_s >= o.step_s && o.max_lag_s <= 10))
+      throw ardop::runtime::StartupError("--max-lag: 0 or [--step, 10] s");
     if (!(o.sync_timeout_s > 0)) throw ardop::runtime::StartupError("--sync-timeout: > 0");
     if (o.jpeg_quality < 1 || o.jpeg_quality > 100)
       throw ardop::runtime::StartupError("--jpeg-quality: 1..100");

@@ -1,8 +1,11 @@
 // ardop-sim's loop: physics step, board time and pty bytes, sensor and ground
-// truth publication, SIM_COMMAND and the lock-step handshake.
+// truth publication, SIM_COMMAND, the real-time schedule (absolute deadlines,
+// the camera and snapshots on their own threads) and the lock-step handshake.
 #include "simulator.hpp"
 
 #include <poll.h>
+#include <signal.h>
+#include <time.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -31,7 +34,13 @@ using Clock = runtime::Node::Clock;
 constexpr double kMaxLockstepAdvance_s = 0.01;
 // Real time: at most this many steps are caught up per loop turn, so LCM and
 // signals are served even when the machine is too slow for real time.
-constexpr int kMaxCatchUpSteps = 50;
+constexpr int64_t kMaxCatchUpSteps = 50;
+// Real time: SIM_CLOCK every this many steps (10 ms at 1 kHz).
+constexpr int64_t kRealtimeClockEverySteps = 10;
+// Real time: the heartbeat status (rtf, camera rate, drops) is refreshed this often, s.
+constexpr double kStatusPeriod_s = 1.0;
+// Real time: at most one WARN line about dropped frames or slips per this many s.
+constexpr double kWarnEvery_s = 5.0;
 // Lock-step: how long to wait for pty bytes a participant wrote before its SIM_SYNC, ms.
 constexpr int kLateBytesWait_ms = 2;
 
@@ -66,6 +75,13 @@ ShapeKind shape_of(int8_t shape, bool* ok) {
   return ShapeKind::kBox;
 }
 
+// CPU time of the calling thread, ns (what a frame costs, whatever the machine's load).
+int64_t thread_cpu_ns() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<int64_t>(ts.tv_sec) * 1000000000 + ts.tv_nsec;
+}
+
 Eigen::Isometry3d pose_of(const sim_command_t& c, bool* ok) {
   const Eigen::Quaterniond q(c.orientation[0], c.orientation[1], c.orientation[2],
                              c.orientation[3]);
@@ -84,6 +100,7 @@ Simulator::Simulator(runtime::Node& node, const SimulatorOptions& options)
     : node_(node),
       options_(options),
       world_(node.robot(), WorldOptions{options.step_s}),
+      pacer_(std::llround(options.step_s * 1e9), std::llround(options.max_lag_s * 1e9)),
       renderer_(node.robot().camera, static_cast<uint64_t>(options.seed)) {
   renderer_.noise().enabled = !options.exact_depth;
   if (options.firmware_elf.empty()) {
@@ -169,7 +186,8 @@ Simulator::Simulator(runtime::Node& node, const SimulatorOptions& options)
 }
 
 int64_t Simulator::utime() const {
-  return epoch_utime_ + world_.steps() * std::llround(options_.step_s * 1e6);
+  if (options_.fast) return epoch_utime_ + world_.steps() * std::llround(options_.step_s * 1e6);
+  return pacer_.stamp_utime(world_.steps(), runtime::monotonic_ns(), runtime::wall_utime());
 }
 
 bool Simulator::serve_pty() {
@@ -199,28 +217,48 @@ void Simulator::publish_due() {
   if (!options_.no_camera && t + 1e-9 >= next_camera_s_) {
     next_camera_s_ +=
         1.0 / (options_.camera_rate_hz > 0 ? options_.camera_rate_hz : node_.robot().camera.rate);
-    publish_camera();
+    camera_frame_due();
   }
   if (t + 1e-9 >= next_truth_s_) {
     next_truth_s_ += 1.0 / options_.ground_truth_rate_hz;
     publish_ground_truth();
   }
-  if (!options_.snapshot_dir.empty() &&
-      (snapshot_requested_ || (options_.snapshot_every_s > 0 && t + 1e-9 >= next_snapshot_s_))) {
+  if (!options_.snapshot_dir.empty()) {
     if (options_.snapshot_every_s > 0 && t + 1e-9 >= next_snapshot_s_) {
       next_snapshot_s_ += options_.snapshot_every_s;
+      snapshot_requested_ = true;
     }
-    snapshot_requested_ = false;
-    write_snapshot();
+    // A request while the previous snapshot is still being written waits for it.
+    if (snapshot_requested_ && snapshot_due()) snapshot_requested_ = false;
   }
 }
 
-void Simulator::publish_camera() {
-  world_.render_primitives(&primitives_);
-  renderer_.render(primitives_, world_.base_from_camera_optical(), &frame_);
-  const int64_t now = utime();
-  depth_msg_.utime = rgb_msg_.utime = info_msg_.utime = now;
-  depth_msg_.sequence = rgb_msg_.sequence = frame_sequence_++;
+void Simulator::camera_frame_due() {
+  ++frames_offered_;
+  world_.render_primitives(&camera_job_.primitives);
+  camera_job_.base_from_optical = world_.base_from_camera_optical();
+  camera_job_.utime = utime();
+  camera_job_.sim_time_s = world_.time_s();
+  if (!camera_worker_) {  // lock-step: here and now, in order
+    render_and_publish(camera_job_);
+    return;
+  }
+  camera_job_.due_mono_ns = pacer_.deadline_ns(world_.steps());
+  // One frame in flight: a frame due while the previous one still renders is dropped.
+  if (!camera_worker_->try_submit(&camera_job_)) {
+    ++frames_dropped_;
+    ++drops_since_warn_;
+  }
+}
+
+void Simulator::render_and_publish(CameraJob& job) {
+  const int64_t t0 = runtime::monotonic_ns(), cpu0 = thread_cpu_ns();
+  renderer_.render(job.primitives, job.base_from_optical, &frame_);
+  const int64_t t1 = runtime::monotonic_ns();
+  render_cpu_ns_ += thread_cpu_ns() - cpu0;
+  depth_msg_.utime = rgb_msg_.utime = info_msg_.utime = job.utime;
+  // Sequence numbers count published frames: a gap is a frame lost on the bus.
+  depth_msg_.sequence = rgb_msg_.sequence = frames_published_.load();
   if (options_.compress) {
     // Depth: 16-bit PNG, lossless (the decoded image is the rendered one to the
     // bit). Colour: JPEG of the RGB image (OpenCV encodes BGR), still
@@ -233,8 +271,9 @@ void Simulator::publish_camera() {
                     cv::imencode(".jpg", bgr_, rgb_msg_.data,
                                  {cv::IMWRITE_JPEG_QUALITY, options_.jpeg_quality});
     if (!ok) {
-      ARDOP_LOG_WARN("frame %lld: PNG/JPEG encoding failed; frame not published",
-                     static_cast<long long>(depth_msg_.sequence));
+      ++encode_failures_;
+      ARDOP_LOG_WARN("frame at t=%.3f s: PNG/JPEG encoding failed; frame not published",
+                     job.sim_time_s);
       return;
     }
     depth_msg_.compression = image_t::COMPRESSION_PNG;
@@ -247,10 +286,21 @@ void Simulator::publish_camera() {
   }
   depth_msg_.size = static_cast<int32_t>(depth_msg_.data.size());
   rgb_msg_.size = static_cast<int32_t>(rgb_msg_.data.size());
-  published_bytes_ += depth_msg_.data.size() + rgb_msg_.data.size();
-  node_.publish(ch::kKinectDepth, depth_msg_);
-  node_.publish(ch::kKinectRgb, rgb_msg_);
-  node_.publish(ch::kKinectInfo, info_msg_);
+  const int64_t t2 = runtime::monotonic_ns();
+  // lcm::LCM::publish, not Node::publish: the Node's counters belong to the
+  // physics thread; LCM's udpm transmit is serialised by LCM itself.
+  lcm::LCM& lcm = node_.lcm();
+  lcm.publish(ch::kKinectDepth, &depth_msg_);
+  lcm.publish(ch::kKinectRgb, &rgb_msg_);
+  lcm.publish(ch::kKinectInfo, &info_msg_);
+  const int64_t t3 = runtime::monotonic_ns();
+  published_bytes_ += static_cast<int64_t>(depth_msg_.data.size() + rgb_msg_.data.size());
+  render_ns_ += t1 - t0;
+  encode_ns_ += t2 - t1;
+  publish_ns_ += t3 - t2;
+  if (job.due_mono_ns > 0 && t3 - job.due_mono_ns > latency_ns_max_.load())
+    latency_ns_max_ = t3 - job.due_mono_ns;
+  ++frames_published_;
 }
 
 void Simulator::publish_ground_truth() {
@@ -284,17 +334,29 @@ void Simulator::publish_clock(bool lockstep) {
   node_.publish(ch::kSimClock, msg);
 }
 
-void Simulator::write_snapshot() {
-  world_.render_primitives(&primitives_);
+bool Simulator::snapshot_due() {
+  if (snapshot_worker_ && snapshot_worker_->busy()) return false;
+  SnapshotJob job;
+  world_.render_primitives(&job.primitives);
+  job.base_from_optical = world_.base_from_camera_optical();
+  char prefix[64];
+  std::snprintf(prefix, sizeof(prefix), "/%04d_t%09.3f_", snapshot_index_++, world_.time_s());
+  job.base = options_.snapshot_dir + prefix;
+  if (!snapshot_worker_) {
+    write_snapshot(job);
+    return true;
+  }
+  return snapshot_worker_->try_submit(&job);  // the only submitter: idle, so accepted
+}
+
+void Simulator::write_snapshot(const SnapshotJob& job) const {
   Frame kinect, overview;
   Renderer exact(node_.robot().camera);
   exact.noise().enabled = false;
-  exact.render(primitives_, world_.base_from_camera_optical(), &kinect);
-  Renderer::render_view(primitives_, look_at({1.4, 1.0, 0.1}, {0.15, 0.0, -0.65}), 960, 720, 900.0,
-                        false, &overview);
-  char prefix[64];
-  std::snprintf(prefix, sizeof(prefix), "/%04d_t%09.3f_", snapshot_index_++, world_.time_s());
-  const std::string base = options_.snapshot_dir + prefix;
+  exact.render(job.primitives, job.base_from_optical, &kinect);
+  Renderer::render_view(job.primitives, look_at({1.4, 1.0, 0.1}, {0.15, 0.0, -0.65}), 960, 720,
+                        900.0, false, &overview);
+  const std::string& base = job.base;
   auto write_rgb = [](const std::string& path, const Frame& f) {
     cv::Mat rgb(f.height, f.width, CV_8UC3, const_cast<uint8_t*>(f.rgb.data())), bgr;
     cv::cvtColor(rgb, bgr, cv::COLOR_RGB2BGR);
@@ -363,22 +425,85 @@ void Simulator::on_command(const sim_command_t& c) {
   }
 }
 
+void Simulator::wait_for_deadline(int64_t deadline_ns) {
+  const int64_t wait_ns = deadline_ns - runtime::monotonic_ns();
+  if (wait_ns <= 0) return;
+  // ns resolution (poll() has ms): a 1 ms step cannot be paced in whole ms.
+  // The bus or a signal (the wake descriptor) ends the wait early.
+  pollfd fds[2] = {{node_.lcm().getFileno(), POLLIN, 0}, {node_.wake_fd(), POLLIN, 0}};
+  const timespec timeout{static_cast<time_t>(wait_ns / 1000000000),
+                         static_cast<long>(wait_ns % 1000000000)};
+  ::ppoll(fds, 2, &timeout, nullptr);
+}
+
+void Simulator::update_status() {
+  const int64_t now_ns = runtime::monotonic_ns();
+  const int64_t published = frames_published_.load();
+  if (status_mono_ns_ > 0 && now_ns > status_mono_ns_) {
+    camera_hz_ =
+        (published - status_published_) * 1e9 / static_cast<double>(now_ns - status_mono_ns_);
+  }
+  status_published_ = published;
+  status_mono_ns_ = now_ns;
+  const bool warn_due = now_ns - last_drop_warn_ns_ >= static_cast<int64_t>(kWarnEvery_s * 1e9);
+  if (warn_due && (drops_since_warn_ > 0 || pacer_.slips() > status_slips_)) {
+    if (drops_since_warn_ > 0) {
+      ARDOP_LOG_WARN(
+          "camera: %lld Kinect frames dropped since the last report (the previous frame was "
+          "still rendering when they were due), %lld of %lld in total",
+          static_cast<long long>(drops_since_warn_), static_cast<long long>(frames_dropped_),
+          static_cast<long long>(frames_offered_));
+    }
+    if (pacer_.slips() > status_slips_) {
+      ARDOP_LOG_WARN(
+          "real time: the physics fell more than %.0f ms behind the wall clock %lld times "
+          "(%.3f s in total so far): simulated time now runs that much later than planned",
+          options_.max_lag_s * 1e3, static_cast<long long>(pacer_.slips() - status_slips_),
+          pacer_.slipped_ns() * 1e-9);
+    }
+    drops_since_warn_ = 0;
+    status_slips_ = pacer_.slips();
+    last_drop_warn_ns_ = now_ns;
+  }
+  char text[256];
+  std::snprintf(text, sizeof text,
+                "real time: rtf %.3f, %lld slips; camera %.1f Hz, %lld of %lld frames dropped",
+                measured_rtf_, static_cast<long long>(pacer_.slips()), camera_hz_,
+                static_cast<long long>(frames_dropped_), static_cast<long long>(frames_offered_));
+  node_.set_state(heartbeat_t::STATE_RUNNING, text);
+}
+
 int Simulator::run_realtime() {
-  const Clock::time_point start = Clock::now();
+  // The camera and snapshots get their threads; they end (finishing their job) before we return.
+  if (!options_.no_camera) {
+    camera_worker_ = std::make_unique<SingleSlotWorker<CameraJob>>(
+        [this](CameraJob& job) { render_and_publish(job); });
+  }
+  if (!options_.snapshot_dir.empty()) {
+    snapshot_worker_ = std::make_unique<SingleSlotWorker<SnapshotJob>>(
+        [this](SnapshotJob& job) { write_snapshot(job); });
+  }
+  node_.every(kStatusPeriod_s, [this] { update_status(); });
+  const int64_t start_ns = runtime::monotonic_ns();
+  pacer_.start(start_ns, world_.steps());
   publish_due();
   while (!node_.stopping()) {
-    const double wall_s = std::chrono::duration<double>(Clock::now() - start).count();
-    int steps = 0;
-    while (world_.time_s() + options_.step_s <= wall_s + 1e-9 && steps < kMaxCatchUpSteps) {
-      step_once();
-      ++steps;
+    const int64_t due =
+        std::min(pacer_.steps_due(runtime::monotonic_ns(), world_.steps()), kMaxCatchUpSteps);
+    for (int64_t i = 0; i < due; ++i) step_once();
+    if (world_.steps() - last_clock_step_ >= kRealtimeClockEverySteps) {
+      last_clock_step_ = world_.steps();
+      publish_clock(false);
     }
+    const double wall_s = (runtime::monotonic_ns() - start_ns) * 1e-9;
     if (world_.time_s() > 0.5) measured_rtf_ = world_.time_s() / std::max(wall_s, 1e-9);
-    if (steps > 0 && world_.steps() % 10 < static_cast<int64_t>(steps)) publish_clock(false);
     if (options_.duration_s > 0 && world_.time_s() >= options_.duration_s) break;
-    const double ahead_s = world_.time_s() + options_.step_s - wall_s;
-    node_.spin_once(std::clamp(ahead_s, 0.0, 0.002));
+    if (due < kMaxCatchUpSteps) wait_for_deadline(pacer_.deadline_ns(world_.steps() + 1));
+    node_.spin_once(0.0);
   }
+  // Finish the frame and snapshot in flight (a short run's last frame is published).
+  camera_worker_.reset();
+  snapshot_worker_.reset();
   return 0;
 }
 
@@ -457,14 +582,32 @@ int Simulator::run_lockstep() {
 int Simulator::run() {
   node_.set_state(heartbeat_t::STATE_RUNNING, options_.fast ? "lock-step" : "real time");
   const int code = options_.fast ? run_lockstep() : run_realtime();
+  const int64_t frames = frames_published_.load();
+  const double per_frame_ms = frames > 0 ? 1e-6 / frames : 0.0;
   ARDOP_LOG_INFO(
-      "stopped at simulated time %.3f s (%lld steps, real-time factor %.2f, %lld camera frames "
-      "of %.0f kB on average%s, %lld bad commands, %lld pty bytes dropped)",
+      "stopped at simulated time %.3f s (%lld steps, real-time factor %.3f, %lld camera frames "
+      "of %.0f kB on average%s, %lld dropped of %lld due, %lld encoding failures, %lld bad "
+      "commands, %lld pty bytes dropped)",
       world_.time_s(), static_cast<long long>(world_.steps()), measured_rtf_,
-      static_cast<long long>(frame_sequence_),
-      frame_sequence_ > 0 ? published_bytes_ / 1e3 / frame_sequence_ : 0.0,
-      options_.compress ? " compressed" : "", static_cast<long long>(bad_commands_),
-      static_cast<long long>(pty_.dropped_bytes()));
+      static_cast<long long>(frames), frames > 0 ? published_bytes_.load() / 1e3 / frames : 0.0,
+      options_.compress ? " compressed" : "", static_cast<long long>(frames_dropped_),
+      static_cast<long long>(frames_offered_), static_cast<long long>(encode_failures_.load()),
+      static_cast<long long>(bad_commands_), static_cast<long long>(pty_.dropped_bytes()));
+  if (frames > 0) {
+    ARDOP_LOG_INFO(
+        "camera per frame: render %.1f ms (%.1f ms of CPU), encode/copy %.1f ms, "
+        "publish %.1f ms%s",
+        render_ns_.load() * per_frame_ms, render_cpu_ns_.load() * per_frame_ms,
+        encode_ns_.load() * per_frame_ms, publish_ns_.load() * per_frame_ms,
+        options_.fast ? " (on the physics thread, lock-step)" : "");
+  }
+  if (!options_.fast) {
+    ARDOP_LOG_INFO(
+        "real time: %lld schedule slips (%.3f s), a step %.1f ms late at worst, a frame published "
+        "%.1f ms after its instant at worst",
+        static_cast<long long>(pacer_.slips()), pacer_.slipped_ns() * 1e-9,
+        pacer_.max_lateness_ns() * 1e-6, latency_ns_max_.load() * 1e-6);
+  }
   return code;
 }
 

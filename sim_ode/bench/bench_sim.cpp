@@ -3,7 +3,10 @@
 //                   (lock-step without participants), simulated s per wall s (goal >= 20);
 //                   the resting objects sleep as in ardop-sim
 //  physics_rtf_no_sleep  the same with every object integrated every step
-//  render_hz        Kinect depth + colour at 640 x 480 on one core, frames/s (goal >= 60)
+//  render_hz        Kinect depth + colour at 640 x 480 on one core, frames/s (goal >= 60),
+//                   the head tilted down at the pick-and-place table; render_hz_exact the
+//                   same without the noise model; render_hz_level with the head level (the
+//                   start pose of ardop-sim)
 //  camera_drops     KINECT_DEPTH + KINECT_RGB frames ardop-sim published in real time
 //                   at 30 Hz for --camera-seconds (60) and a subscriber on the same
 //                   (isolated, real UDP multicast) bus did not receive, by sequence
@@ -345,23 +348,37 @@ int main(int argc, char** argv) {
   ardop::sim::World world(robot);
   const double physics_rtf = physics(world);
 
-  ardop::sim::Renderer renderer(robot.camera, 1);
   std::vector<ardop::sim::RenderPrimitive> primitives;
-  ardop::sim::Frame frame;
+  // Frames per second of the Kinect at the head's current pose (noise on or off).
+  auto render_rate = [&](bool noise) {
+    ardop::sim::Renderer renderer(robot.camera, 1);
+    renderer.noise().enabled = noise;
+    ardop::sim::Frame frame;
+    const auto t0 = Clock::now();
+    for (int i = 0; i < render_frames; ++i) {
+      world.render_primitives(&primitives);
+      renderer.render(primitives, world.base_from_camera_optical(), &frame);
+    }
+    return render_frames / std::chrono::duration<double>(Clock::now() - t0).count();
+  };
+  // The start pose of ardop-sim: head level, arms hanging.
+  for (size_t id = 0; id < robot.joints.size(); ++id) world.set_target_rad(int(id), 0.0);
+  for (int i = 0; i < 1500; ++i) world.step();
+  const double render_hz_level = render_rate(true);
   world.set_target_rad(robot.find_joint("head_tilt"), -0.6);  // look down at the table
   for (int i = 0; i < 500; ++i) world.step();
-  auto t0 = Clock::now();
-  for (int i = 0; i < render_frames; ++i) {
-    world.render_primitives(&primitives);
-    renderer.render(primitives, world.base_from_camera_optical(), &frame);
-  }
-  const double render_wall = std::chrono::duration<double>(Clock::now() - t0).count();
-  const double render_hz = render_frames / render_wall;
+  const double render_hz = render_rate(true);
+  const double render_hz_exact = render_rate(false);
+  std::printf("render: %.1f Hz looking down at the table (%.1f exact), %.1f Hz head level\n",
+              render_hz, render_hz_exact, render_hz_level);
+  std::fflush(stdout);
 
   std::string json = "{\"physics_rtf\": " + std::to_string(physics_rtf) +
                      ", \"physics_rtf_no_sleep\": " + std::to_string(physics_rtf_no_sleep) +
                      ", \"physics_objects\": " + std::to_string(world.object_names().size()) +
                      ", \"render_hz\": " + std::to_string(render_hz) +
+                     ", \"render_hz_exact\": " + std::to_string(render_hz_exact) +
+                     ", \"render_hz_level\": " + std::to_string(render_hz_level) +
                      ", \"render_primitives\": " + std::to_string(primitives.size());
   if (processes) {
     char tmp_template[] = "/tmp/ardop-bench-sim.XXXXXX";

@@ -18,3 +18,4 @@ set_target_properties(test_sim_process PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMA
 add_dependencies(test_sim_process ardop-sim)
 ardop_script_test(test_sim_process LABEL sim TIMEOUT 300
   COMMAND ${CMAKE_SOURCE_DIR}/tools/netns-run ${CMAKE_BINARY_DIR}/tests/test_sim_process)
+ardop_gtest(test_sim_realtime_pacer LABEL sim SOURCES test_realtime_pacer.cpp LIBS ardop_sim_timing)

@@ -94,6 +94,72 @@ TEST(Renderer, SphereDepthAndSilhouetteMatchTheAnalyticValues) {
   EXPECT_EQ(mismatched, 0);
 }
 
+// Primitives that reach behind the camera (the robot's own body and arms seen
+// from the head) are scanned over their part in front of the near plane only:
+// the depth where they are seen stays exact.
+TEST(Renderer, PrimitivesReachingBehindTheCameraKeepTheirAnalyticDepth) {
+  Renderer renderer(camera());
+  renderer.noise().enabled = false;
+  // A floor slab 0.5 m below the camera (optical y down), from 5 m behind to 5 m ahead.
+  RenderPrimitive floor;
+  floor.shape = ShapeKind::kBox;
+  floor.size = Eigen::Vector3d(10, 0.02, 10);
+  floor.pose = Eigen::Isometry3d(Eigen::Translation3d(0, 0.51, 0));
+  floor.color_rgb = {120, 120, 120};
+  // A vertical pole beside the camera, its axis 5 cm in front of it: partly behind.
+  // (The camera is 13 cm from its axis, outside it.)
+  RenderPrimitive pole;
+  pole.shape = ShapeKind::kCylinder;
+  pole.size = Eigen::Vector3d(0.1, 4.0, 0);  // r, length
+  pole.pose = Eigen::Isometry3d(Eigen::Translation3d(0.12, 0, 0.05));
+  pole.pose.linear() = Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitX()).toRotationMatrix();
+  pole.color_rgb = {200, 50, 50};
+  Frame frame;
+  renderer.render({floor, pole}, Eigen::Isometry3d::Identity(), &frame);
+  int floor_pixels = 0, pole_pixels = 0;
+  for (int v = 0; v < 480; ++v) {
+    for (int u = 0; u < 640; ++u) {
+      const Eigen::Vector3d d = ray(camera(), u, v);
+      const size_t i = static_cast<size_t>(v) * 640 + u;
+      // Pole: (t d.x - 0.12)^2 + (t - 0.05)^2 = 0.1^2, nearest t > 2 cm, |t d.y| <= 2.
+      // It is nearer than depth_min, so it shows in colour only (red).
+      double pole_t = -1;
+      const double a = d.x() * d.x() + 1.0, b = -(0.12 * d.x() + 0.05);
+      const double c = 0.12 * 0.12 + 0.05 * 0.05 - 0.01, disc = b * b - a * c;
+      if (disc >= 0) {
+        for (double t : {(-b - std::sqrt(disc)) / a, (-b + std::sqrt(disc)) / a}) {
+          if (t > 0.02 && std::fabs(t * d.y()) <= 2.0) {
+            pole_t = t;
+            break;
+          }
+        }
+      }
+      const bool red = frame.rgb[3 * i] > 2 * frame.rgb[3 * i + 1];
+      // Skip the rim, where the analytic and rendered silhouettes may differ by rounding.
+      if (pole_t > 0 && std::fabs(disc) > 1e-4) {
+        ASSERT_TRUE(red) << u << "," << v;
+        ++pole_pixels;
+        continue;
+      }
+      if (pole_t < 0 && disc < -1e-4) {
+        ASSERT_FALSE(red) << u << "," << v;
+      }
+      // Floor top at y = 0.5 (t = 0.5 / d.y) within the slab.
+      double expected_mm = 0;
+      if (pole_t < 0 && d.y() > 0) {
+        const double t = 0.5 / d.y();
+        if (t <= 5.0 && std::fabs(t * d.x()) <= 5.0) expected_mm = t * 1000.0;
+      }
+      if (expected_mm > camera().depth_max * 1000 || expected_mm < camera().depth_min * 1000)
+        continue;  // no return; the near and far limits are tested elsewhere
+      ASSERT_NEAR(frame.depth_mm[i], expected_mm, 0.5 + 1e-6) << u << "," << v;
+      ++floor_pixels;
+    }
+  }
+  EXPECT_GT(floor_pixels, 50000);
+  EXPECT_GT(pole_pixels, 1000);
+}
+
 TEST(Renderer, NoisySpreadGrowsWithRangeSquaredAndLiesOnTheDisparityLattice) {
   Renderer renderer(camera(), 42);
   const ardop::sim::KinectV1Noise& noise = renderer.noise();

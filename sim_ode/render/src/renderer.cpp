@@ -52,6 +52,16 @@ bool intersect(const RenderPrimitive& p, const Eigen::Vector3d& o, const Eigen::
       }
     }
   };
+  if (p.shape == ShapeKind::kCylinder || p.shape == ShapeKind::kCapsule) {
+    // Every part (side, caps, end spheres) lies inside the infinite cylinder of
+    // radius r around the axis: a ray that misses it misses them all. One
+    // quadratic instead of three for most pixels of a capsule's screen
+    // rectangle (the neck, seen along its axis from the head, spans the image).
+    const double r = p.size.x();
+    const double a = d.x() * d.x() + d.y() * d.y();
+    const double b = o.x() * d.x() + o.y() * d.y(), c = o.x() * o.x() + o.y() * o.y() - r * r;
+    if (a < 1e-18 ? c > 0 : b * b - a * c < 0) return false;
+  }
   switch (p.shape) {
     case ShapeKind::kSphere:
       sphere_at(Eigen::Vector3d::Zero(), p.size.x());
@@ -253,8 +263,9 @@ void scan(const ScanArea& a, int width, const RenderPrimitive& p, std::vector<fl
       double shade = 0.35 + 0.65 * cos_in;
       if (p.checker_square_m > 0 && p.shape == ShapeKind::kBox && std::fabs(normal.z()) > 0.5)
         shade *= checker_albedo(a, p, d, t);
+      // Rounded to nearest by +0.5 and truncation (non-negative; lround costs a libm call).
       for (int k = 0; k < 3; ++k) {
-        (*rgb)[3 * i + k] = static_cast<uint8_t>(std::lround(p.color_rgb[k] * shade));
+        (*rgb)[3 * i + k] = static_cast<uint8_t>(p.color_rgb[k] * shade + 0.5);
       }
     }
   }
@@ -278,31 +289,47 @@ void cast(const std::vector<RenderPrimitive>& primitives,
     const double R = bounding_radius(p);
     if (c.z() + R < kNear_m) continue;  // behind the camera
     int u0 = 0, u1 = in.width - 1, v0 = 0, v1 = in.height - 1;
-    // Screen rectangle of the primitive's local bounding box (exact for boxes):
-    // the whole image if any corner is behind the near plane.
+    // Screen rectangle of the primitive's local bounding box (exact for boxes),
+    // clipped at the near plane: the corners in front of it and the points
+    // where the box's edges cross it. (A box reaching behind the camera, like
+    // the robot's own body seen from the head, would otherwise cost the whole
+    // image.)
     const Eigen::Vector3d half = local_half_extents(p);
+    Eigen::Vector3d corners[8];
+    for (int k = 0; k < 8; ++k) {
+      corners[k] = T * Eigen::Vector3d(k & 1 ? half.x() : -half.x(), k & 2 ? half.y() : -half.y(),
+                                       k & 4 ? half.z() : -half.z());
+    }
     double xmin = 1e300, xmax = -1e300, ymin = 1e300, ymax = -1e300;
-    bool all_in_front = true;
-    for (int k = 0; k < 8 && all_in_front; ++k) {
-      const Eigen::Vector3d corner =
-          T * Eigen::Vector3d(k & 1 ? half.x() : -half.x(), k & 2 ? half.y() : -half.y(),
-                              k & 4 ? half.z() : -half.z());
-      if (corner.z() <= kNear_m) {
-        all_in_front = false;
-        break;
+    auto extend = [&](const Eigen::Vector3d& q) {
+      xmin = std::min(xmin, q.x() / q.z());
+      xmax = std::max(xmax, q.x() / q.z());
+      ymin = std::min(ymin, q.y() / q.z());
+      ymax = std::max(ymax, q.y() / q.z());
+    };
+    for (int k = 0; k < 8; ++k) {
+      if (corners[k].z() >= kNear_m) extend(corners[k]);
+      for (int bit = 1; bit < 8; bit <<= 1) {  // the edges k -> k | bit
+        if (k & bit) continue;
+        const Eigen::Vector3d& a = corners[k];
+        const Eigen::Vector3d& b = corners[k | bit];
+        if ((a.z() < kNear_m) == (b.z() < kNear_m)) continue;
+        const double s_cross = (kNear_m - a.z()) / (b.z() - a.z());
+        Eigen::Vector3d q = a + s_cross * (b - a);
+        q.z() = kNear_m;
+        extend(q);
       }
-      xmin = std::min(xmin, corner.x() / corner.z());
-      xmax = std::max(xmax, corner.x() / corner.z());
-      ymin = std::min(ymin, corner.y() / corner.z());
-      ymax = std::max(ymax, corner.y() / corner.z());
     }
-    if (all_in_front) {
-      u0 = std::max(u0, static_cast<int>(std::floor(in.cx + in.fx * xmin)));
-      u1 = std::min(u1, static_cast<int>(std::ceil(in.cx + in.fx * xmax)));
-      v0 = std::max(v0, static_cast<int>(std::floor(in.cy + in.fy * ymin)));
-      v1 = std::min(v1, static_cast<int>(std::ceil(in.cy + in.fy * ymax)));
-      if (u0 > u1 || v0 > v1) continue;
-    }
+    if (xmin > xmax) continue;  // wholly behind the near plane
+    // Clamped in the projection's own units first: a point on the near plane
+    // can project far outside the image (no int overflow).
+    auto to_u = [&](double x) { return std::clamp(in.cx + in.fx * x, -1.0, in.width + 1.0); };
+    auto to_v = [&](double y) { return std::clamp(in.cy + in.fy * y, -1.0, in.height + 1.0); };
+    u0 = std::max(u0, static_cast<int>(std::floor(to_u(xmin))));
+    u1 = std::min(u1, static_cast<int>(std::ceil(to_u(xmax))));
+    v0 = std::max(v0, static_cast<int>(std::floor(to_v(ymin))));
+    v1 = std::min(v1, static_cast<int>(std::ceil(to_v(ymax))));
+    if (u0 > u1 || v0 > v1) continue;
     const Eigen::Matrix3d Rt = T.linear().transpose();
     const Eigen::Vector3d o = -(Rt * c);  // camera centre in the primitive's frame
     const Eigen::Vector3d du = Rt.col(0) / in.fx, dv = Rt.col(1) / in.fy;
@@ -345,29 +372,38 @@ double KinectV1Noise::sigma_m(double z_m, double theta_rad) const {
 }
 
 double KinectV1Noise::quantise_m(double z_m, double fx_px) const {
+  if (!(z_m > 1e-3)) return z_m;         // no disparity to speak of (and no overflow below)
   const double fb = fx_px * baseline_m;  // px·m
   const double disparity = fb / z_m;
-  const double stepped =
-      std::max(disparity_step_px, std::round(disparity / disparity_step_px) * disparity_step_px);
+  // Rounded to the nearest step by +0.5 and truncation (disparity > 0; std::round is a libm call).
+  const double steps =
+      static_cast<double>(static_cast<int64_t>(disparity / disparity_step_px + 0.5));
+  const double stepped = std::max(disparity_step_px, steps * disparity_step_px);
   return fb / stepped;
 }
 
 Renderer::Renderer(const CameraDescription& camera, uint64_t seed) : camera_(camera), rng_(seed) {}
 
 double Renderer::gaussian() {
-  // Box-Muller, two deviates per pair of uniforms (std::normal_distribution is
-  // too slow for 300,000 pixels at 30 Hz); the uniforms come from rng_.
+  // Marsaglia's polar method, two deviates per accepted pair of uniforms
+  // (std::normal_distribution, and Box-Muller's sine and cosine, are too slow
+  // for 300,000 pixels at 30 Hz); both uniforms come from one draw of rng_.
   if (has_spare_) {
     has_spare_ = false;
     return spare_;
   }
-  constexpr double kScale = 1.0 / 18446744073709551616.0;  // 2^-64
-  const double u1 = (static_cast<double>(rng_()) + 1.0) * kScale;
-  const double u2 = static_cast<double>(rng_()) * kScale;
-  const double r = std::sqrt(-2.0 * std::log(u1));
-  spare_ = r * std::sin(2.0 * M_PI * u2);
+  constexpr double kScale = 2.0 / 4294967296.0;  // 2^-31: [0, 2^32) -> [0, 2)
+  double x, y, r2;
+  do {
+    const uint64_t bits = rng_();
+    x = static_cast<double>(bits >> 32) * kScale - 1.0;
+    y = static_cast<double>(bits & 0xffffffffu) * kScale - 1.0;
+    r2 = x * x + y * y;
+  } while (r2 >= 1.0 || r2 == 0.0);
+  const double f = std::sqrt(-2.0 * std::log(r2) / r2);
+  spare_ = y * f;
   has_spare_ = true;
-  return r * std::cos(2.0 * M_PI * u2);
+  return x * f;
 }
 
 void Renderer::render(const std::vector<RenderPrimitive>& primitives,
@@ -388,7 +424,7 @@ void Renderer::render(const std::vector<RenderPrimitive>& primitives,
       z = noise_.quantise_m(z + noise_.sigma_m(z, theta) * gaussian(), camera_.fx);
     }
     if (z < camera_.depth_min || z > camera_.depth_max) continue;
-    frame->depth_mm[i] = static_cast<uint16_t>(std::lround(z * 1000.0));
+    frame->depth_mm[i] = static_cast<uint16_t>(z * 1000.0 + 0.5);  // z > 0: rounded to nearest
   }
 }
 
