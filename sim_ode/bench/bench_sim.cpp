@@ -5,20 +5,28 @@
 //  physics_rtf_no_sleep  the same with every object integrated every step
 //  render_hz        Kinect depth + colour at 640 x 480 on one core, frames/s (goal >= 60),
 //                   the head tilted down at the pick-and-place table; render_hz_exact the
-//                   same without the noise model; render_hz_level with the head level (the
-//                   start pose of ardop-sim)
+//                   same without the noise model; render_hz_level with the head level;
+//                   render_hz_limp every servo limp, the head dropped onto the body (ardop-sim
+//                   without a controller, as in the real-time figures)
 //  camera_drops     KINECT_DEPTH + KINECT_RGB frames ardop-sim published in real time
 //                   at 30 Hz for --camera-seconds (60) and a subscriber on the same
 //                   (isolated, real UDP multicast) bus did not receive, by sequence
 //                   number (goal 0); camera_drops_compressed the same with --compress;
 //                   camera_hz / camera_mb_per_s what arrived, raw and compressed
+//  realtime_rtf     ardop-sim in real time (the default), camera on, pick-and-place scene,
+//                   for --realtime-seconds (30): simulated s per wall s from its
+//                   SIM_GROUND_TRUTH (goal 1.0); realtime_camera_hz the Kinect frames that
+//                   arrived per s (goal 30, i.e. >= 29.9); realtime_frames_dropped and
+//                   realtime_slips what ardop-sim itself reports in its heartbeat (frames due
+//                   while the previous one still rendered; schedule slips)
 //  lockstep_rtf     ardop-sim --fast with ardop-controller --sim-time on its pty:
 //                   simulated s per wall s while the controller moves left_s1 by
 //                   1 rad (goal >= 5); lockstep_move_error_rad where it stopped
 // The process figures run on a private network namespace (tools/netns-run);
 // --no-processes leaves them out.
 // Usage: bench_sim --out FILE [--physics-seconds S] [--render-frames N]
-//                  [--camera-seconds S] [--no-processes] [--verbose]
+//                  [--camera-seconds S] [--realtime-seconds S] [--only-realtime]
+//                  [--no-processes] [--verbose]
 #include <fcntl.h>
 #include <signal.h>
 #include <sys/wait.h>
@@ -40,6 +48,7 @@
 
 #include "ardop/arm_request_t.hpp"
 #include "ardop/controller_status_t.hpp"
+#include "ardop/heartbeat_t.hpp"
 #include "ardop/image_t.hpp"
 #include "ardop/joint_target_t.hpp"
 #include "ardop/scene/scene.hpp"
@@ -161,6 +170,63 @@ CameraResult camera_run(const std::string& tmp, double seconds, bool compress) {
   std::printf("camera%s: %lld of %lld frames received in %.0f s, %.1f Hz, %.1f MB/s\n",
               compress ? " (compressed)" : "", static_cast<long long>(result.received),
               static_cast<long long>(result.published), elapsed, result.hz, result.mb_per_s);
+  std::fflush(stdout);
+  return result;
+}
+
+struct RealtimeResult {
+  double rtf = 0, camera_hz = 0;
+  int64_t frames_dropped = -1, frames_due = -1, slips = -1;  // from ardop-sim's heartbeat
+};
+
+// The number after `key` in text (-1 if absent).
+int64_t number_after(const std::string& text, const std::string& key) {
+  const size_t at = text.find(key);
+  return at == std::string::npos ? -1 : std::atoll(text.c_str() + at + key.size());
+}
+
+// ardop-sim in real time as ardop-launch sim starts it (camera on, raw frames,
+// pick-and-place scene): its simulated time against the wall clock, the
+// Kinect frames that arrive, and what it says in its heartbeat status
+// ("real time: rtf R, S slips; camera H Hz, D of N frames dropped").
+RealtimeResult realtime_run(const std::string& tmp, double seconds) {
+  RealtimeResult result;
+  lcm::LCM lcm(kBusUrl);
+  double sim_s = -1;
+  int64_t frames = 0;
+  std::string status;
+  Handler<ardop::sim_ground_truth_t> truth{
+      [&](const ardop::sim_ground_truth_t& m) { sim_s = m.sim_time_s; }};
+  Handler<ardop::image_t> depth{[&](const ardop::image_t&) { ++frames; }};
+  Handler<ardop::heartbeat_t> health{[&](const ardop::heartbeat_t& m) {
+    if (m.process == "ardop-sim") status = m.status_text;
+  }};
+  lcm.subscribe("SIM_GROUND_TRUTH", &Handler<ardop::sim_ground_truth_t>::on, &truth);
+  lcm.subscribe("KINECT_DEPTH", &Handler<ardop::image_t>::on, &depth);
+  lcm.subscribe("ARDOP_HEALTH", &Handler<ardop::heartbeat_t>::on, &health);
+  const pid_t sim = spawn({ARDOP_BUILD_DIR "/bin/ardop-sim", "--scene",
+                           ARDOP_SOURCE_DIR "/config/scenes/pick_and_place.yaml"},
+                          tmp + "/realtime.log");
+  const double warm_end = wall_s() + 3.0;  // start-up is not counted
+  while (wall_s() < warm_end || sim_s < 0) lcm.handleTimeout(50);
+  const double sim0 = sim_s, wall0 = wall_s();
+  frames = 0;
+  while (wall_s() < wall0 + seconds) lcm.handleTimeout(50);
+  result.rtf = (sim_s - sim0) / (wall_s() - wall0);
+  result.camera_hz = frames / (wall_s() - wall0);
+  const double status_end = wall_s() + 1.5;  // the heartbeat after the window
+  status.clear();
+  while (wall_s() < status_end && status.empty()) lcm.handleTimeout(50);
+  stop(sim);
+  result.slips = number_after(status, "rtf ") >= 0 ? number_after(status, ", ") : -1;
+  const size_t camera = status.find("camera ");
+  if (camera != std::string::npos) {
+    const std::string tail = status.substr(camera);
+    result.frames_dropped = number_after(tail, "Hz, ");
+    result.frames_due = number_after(tail, " of ");
+  }
+  std::printf("real time: rtf %.4f, camera %.2f Hz over %.0f s; ardop-sim says: %s\n", result.rtf,
+              result.camera_hz, seconds, status.c_str());
   std::fflush(stdout);
   return result;
 }
@@ -296,6 +362,9 @@ int main(int argc, char** argv) {
   double physics_seconds = 10.0;
   int render_frames = 120;
   double camera_seconds = 60;
+  double realtime_seconds = 30;
+  bool only_realtime =
+      false;  // the real-time figures alone (no physics, render, camera, lock-step)
   bool processes = true;
   bool verbose = false;  // lock-step progress every 2 s
   for (int i = 1; i < argc; ++i) {
@@ -308,6 +377,10 @@ int main(int argc, char** argv) {
       render_frames = std::atoi(argv[++i]);
     else if (arg == "--camera-seconds" && i + 1 < argc)
       camera_seconds = std::atof(argv[++i]);
+    else if (arg == "--realtime-seconds" && i + 1 < argc)
+      realtime_seconds = std::atof(argv[++i]);
+    else if (arg == "--only-realtime")
+      only_realtime = true;
     else if (arg == "--no-processes")
       processes = false;
     else if (arg == "--verbose")
@@ -315,12 +388,29 @@ int main(int argc, char** argv) {
     else {
       std::fprintf(stderr,
                    "usage: bench_sim --out FILE [--physics-seconds S] [--render-frames N] "
-                   "[--camera-seconds S] [--no-processes] [--verbose]\n");
+                   "[--camera-seconds S] [--realtime-seconds S] [--only-realtime] "
+                   "[--no-processes] [--verbose]\n");
       return 2;
     }
   }
-  if (processes) enter_netns(argc, argv);
+  if (processes || only_realtime) enter_netns(argc, argv);
   const ardop::RobotDescription robot = ardop::load_robot_description(ARDOP_ROBOT_DESCRIPTION);
+  auto realtime_json = [&](const std::string& tmp) {
+    const RealtimeResult rt = realtime_run(tmp, realtime_seconds);
+    return ", \"realtime_rtf\": " + std::to_string(rt.rtf) +
+           ", \"realtime_camera_hz\": " + std::to_string(rt.camera_hz) +
+           ", \"realtime_frames_dropped\": " + std::to_string(rt.frames_dropped) +
+           ", \"realtime_frames_due\": " + std::to_string(rt.frames_due) +
+           ", \"realtime_slips\": " + std::to_string(rt.slips) +
+           ", \"realtime_seconds\": " + std::to_string(realtime_seconds);
+  };
+  if (only_realtime) {
+    char tmp_template[] = "/tmp/ardop-bench-sim.XXXXXX";
+    const std::string json = "{" + realtime_json(mkdtemp(tmp_template)).substr(2) + "}\n";
+    std::fputs(json.c_str(), stdout);
+    if (!out_path.empty()) std::ofstream(out_path) << json;
+    return 0;
+  }
 
   // The arms swing while the objects rest: the solver sees moving chains.
   const int s1 = robot.find_joint("left_s1"), s0 = robot.find_joint("right_s0");
@@ -361,7 +451,12 @@ int main(int argc, char** argv) {
     }
     return render_frames / std::chrono::duration<double>(Clock::now() - t0).count();
   };
-  // The start pose of ardop-sim: head level, arms hanging.
+  // ardop-sim with no controller (the real-time figures below): every servo
+  // limp, the head has dropped and looks down at the body and the table.
+  for (size_t id = 0; id < robot.joints.size(); ++id) world.set_limp(int(id));
+  for (int i = 0; i < 2000; ++i) world.step();
+  const double render_hz_limp = render_rate(true);
+  // Head level, arms hanging.
   for (size_t id = 0; id < robot.joints.size(); ++id) world.set_target_rad(int(id), 0.0);
   for (int i = 0; i < 1500; ++i) world.step();
   const double render_hz_level = render_rate(true);
@@ -369,8 +464,10 @@ int main(int argc, char** argv) {
   for (int i = 0; i < 500; ++i) world.step();
   const double render_hz = render_rate(true);
   const double render_hz_exact = render_rate(false);
-  std::printf("render: %.1f Hz looking down at the table (%.1f exact), %.1f Hz head level\n",
-              render_hz, render_hz_exact, render_hz_level);
+  std::printf(
+      "render: %.1f Hz looking down at the table (%.1f exact), %.1f Hz head level, %.1f Hz head "
+      "dropped (servos limp)\n",
+      render_hz, render_hz_exact, render_hz_level, render_hz_limp);
   std::fflush(stdout);
 
   std::string json = "{\"physics_rtf\": " + std::to_string(physics_rtf) +
@@ -379,12 +476,14 @@ int main(int argc, char** argv) {
                      ", \"render_hz\": " + std::to_string(render_hz) +
                      ", \"render_hz_exact\": " + std::to_string(render_hz_exact) +
                      ", \"render_hz_level\": " + std::to_string(render_hz_level) +
+                     ", \"render_hz_limp\": " + std::to_string(render_hz_limp) +
                      ", \"render_primitives\": " + std::to_string(primitives.size());
   if (processes) {
     char tmp_template[] = "/tmp/ardop-bench-sim.XXXXXX";
     const std::string tmp = mkdtemp(tmp_template);
     const CameraResult raw = camera_run(tmp, camera_seconds, false);
     const CameraResult packed = camera_run(tmp, camera_seconds, true);
+    const std::string realtime = realtime_json(tmp);
     const LockstepResult lockstep = lockstep_run(robot, tmp, verbose);
     json += ", \"camera_drops\": " + std::to_string(raw.published - raw.received) +
             ", \"camera_frames\": " + std::to_string(raw.published) +
@@ -394,7 +493,7 @@ int main(int argc, char** argv) {
             ", \"camera_frames_compressed\": " + std::to_string(packed.published) +
             ", \"camera_hz_compressed\": " + std::to_string(packed.hz) +
             ", \"camera_mb_per_s_compressed\": " + std::to_string(packed.mb_per_s) +
-            ", \"camera_seconds\": " + std::to_string(camera_seconds) +
+            ", \"camera_seconds\": " + std::to_string(camera_seconds) + realtime +
             ", \"lockstep_rtf\": " + std::to_string(lockstep.rtf) +
             ", \"lockstep_move_error_rad\": " + std::to_string(lockstep.move_error_rad);
   }

@@ -160,6 +160,30 @@ TEST(Renderer, PrimitivesReachingBehindTheCameraKeepTheirAnalyticDepth) {
   EXPECT_GT(pole_pixels, 1000);
 }
 
+// The camera inside a solid (the limp head's camera inside the neck) sees none
+// of it: no inner surface, the wall behind it everywhere.
+TEST(Renderer, CameraInsideASolidSeesThroughIt) {
+  Renderer renderer(camera());
+  renderer.noise().enabled = false;
+  RenderPrimitive neck;  // along the optical axis, from 10 cm behind to 40 cm ahead
+  neck.shape = ShapeKind::kCapsule;
+  neck.size = Eigen::Vector3d(0.05, 0.5, 0);
+  neck.pose = Eigen::Isometry3d(Eigen::Translation3d(0.01, 0, 0.15));
+  neck.color_rgb = {250, 250, 250};
+  RenderPrimitive box = neck;  // a box around the camera
+  box.shape = ShapeKind::kBox;
+  box.size = Eigen::Vector3d(0.2, 0.2, 0.2);
+  box.pose = Eigen::Isometry3d(Eigen::Translation3d(0, 0.02, 0));
+  Frame frame;
+  renderer.render({neck, box, wall(1.5)}, Eigen::Isometry3d::Identity(), &frame);
+  for (int v = 0; v < 480; ++v) {
+    for (int u = 0; u < 640; ++u) {
+      ASSERT_NEAR(frame.depth_mm[v * 640 + u], 1500, 0.5) << u << "," << v;
+      ASSERT_EQ(frame.rgb[3 * (v * 640 + u)], frame.rgb[3 * (v * 640 + u) + 2]);  // grey wall
+    }
+  }
+}
+
 TEST(Renderer, NoisySpreadGrowsWithRangeSquaredAndLiesOnTheDisparityLattice) {
   Renderer renderer(camera(), 42);
   const ardop::sim::KinectV1Noise& noise = renderer.noise();

@@ -163,6 +163,27 @@ double bounding_radius(const RenderPrimitive& p) {
   return 0.0;
 }
 
+// True if the local point q is inside the primitive (solid).
+bool contains(const RenderPrimitive& p, const Eigen::Vector3d& q) {
+  switch (p.shape) {
+    case ShapeKind::kSphere:
+      return q.squaredNorm() < p.size.x() * p.size.x();
+    case ShapeKind::kBox:
+      return (q.cwiseAbs().array() < 0.5 * p.size.array()).all();
+    case ShapeKind::kCylinder:
+      return q.x() * q.x() + q.y() * q.y() < p.size.x() * p.size.x() &&
+             std::fabs(q.z()) < 0.5 * p.size.y();
+    case ShapeKind::kCapsule: {
+      const double half = 0.5 * p.size.y();
+      const Eigen::Vector3d on_axis(0, 0, std::clamp(q.z(), -half, half));
+      return (q - on_axis).squaredNorm() < p.size.x() * p.size.x();
+    }
+    case ShapeKind::kCup:
+      break;
+  }
+  return false;
+}
+
 struct ScanArea {
   int u0, u1, v0, v1;
   Eigen::Vector3d o, d0, du, dv;  // camera centre and ray terms in the primitive's frame
@@ -332,6 +353,8 @@ void cast(const std::vector<RenderPrimitive>& primitives,
     if (u0 > u1 || v0 > v1) continue;
     const Eigen::Matrix3d Rt = T.linear().transpose();
     const Eigen::Vector3d o = -(Rt * c);  // camera centre in the primitive's frame
+    // A camera inside a solid sees none of its (outward) surfaces: skipped.
+    if (contains(p, o)) continue;
     const Eigen::Vector3d du = Rt.col(0) / in.fx, dv = Rt.col(1) / in.fy;
     const Eigen::Vector3d d0 = Rt * Eigen::Vector3d(-in.cx / in.fx, -in.cy / in.fy, 1.0);
     const ScanArea area{u0, u1, v0, v1, o, d0, du, dv};

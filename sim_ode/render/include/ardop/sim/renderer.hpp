@@ -3,8 +3,10 @@
 // camera, and the Kinect v1 depth noise as one named, seeded model that is
 // switched off for exact tests. Pure: images in caller-owned buffers, no I/O.
 //
-// Speed: each primitive is tested only inside its bounding sphere's projected
-// screen rectangle, so a frame costs about the pixels the objects cover.
+// Speed: each primitive is tested only inside the screen rectangle of its
+// bounding box's part in front of the near plane, so a frame costs about the
+// pixels the objects cover. Surfaces face outwards: a primitive that contains
+// the camera (the limp head's camera inside the neck) is not drawn.
 //
 // Noise model (KinectV1Noise), after
 //  - C. V. Nguyen, S. Izadi, D. Lovell, "Modeling Kinect Sensor Noise for
