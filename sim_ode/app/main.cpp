@@ -78,6 +78,7 @@ int main(int argc, char** argv) {
     if (o.jpeg_quality < 1 || o.jpeg_quality > 100)
       throw ardop::runtime::StartupError("--jpeg-quality: 1..100");
     if (o.png_level < 0 || o.png_level > 9) throw ardop::runtime::StartupError("--png-level: 0..9");
+    o.lcm_url = cli.lcm_url();
     ardop::sim::Simulator simulator(node, o);
     return simulator.run();
   });

@@ -5,10 +5,13 @@
 
 #include <poll.h>
 #include <signal.h>
+#include <sys/resource.h>
+#include <sys/syscall.h>
 #include <time.h>
 #include <unistd.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <cmath>
 #include <cstdio>
 #include <opencv2/imgcodecs.hpp>
@@ -73,6 +76,17 @@ ShapeKind shape_of(int8_t shape, bool* ok) {
   }
   *ok = false;
   return ShapeKind::kBox;
+}
+
+// Real time: the camera and snapshot threads yield to the physics thread (and
+// to the controller) on a busy machine. Raising one's niceness needs no privilege.
+constexpr int kWorkerNiceIncrement = 5;
+
+void lower_thread_priority() {
+  const id_t tid = static_cast<id_t>(::syscall(SYS_gettid));
+  errno = 0;
+  const int nice_now = ::getpriority(PRIO_PROCESS, tid);
+  if (errno == 0) ::setpriority(PRIO_PROCESS, tid, nice_now + kWorkerNiceIncrement);
 }
 
 // CPU time of the calling thread, ns (what a frame costs, whatever the machine's load).
@@ -287,9 +301,8 @@ void Simulator::render_and_publish(CameraJob& job) {
   depth_msg_.size = static_cast<int32_t>(depth_msg_.data.size());
   rgb_msg_.size = static_cast<int32_t>(rgb_msg_.data.size());
   const int64_t t2 = runtime::monotonic_ns();
-  // lcm::LCM::publish, not Node::publish: the Node's counters belong to the
-  // physics thread; LCM's udpm transmit is serialised by LCM itself.
-  lcm::LCM& lcm = node_.lcm();
+  // Not Node::publish: the Node's counters belong to the physics thread.
+  lcm::LCM& lcm = image_lcm_ ? *image_lcm_ : node_.lcm();
   lcm.publish(ch::kKinectDepth, &depth_msg_);
   lcm.publish(ch::kKinectRgb, &rgb_msg_);
   lcm.publish(ch::kKinectInfo, &info_msg_);
@@ -470,18 +483,34 @@ void Simulator::update_status() {
                 "real time: rtf %.3f, %lld slips; camera %.1f Hz, %lld of %lld frames dropped",
                 measured_rtf_, static_cast<long long>(pacer_.slips()), camera_hz_,
                 static_cast<long long>(frames_dropped_), static_cast<long long>(frames_offered_));
-  node_.set_state(heartbeat_t::STATE_RUNNING, text);
+  node_.set_state(heartbeat_t::STATE_RUNNING, text, /*log_change=*/false);
 }
 
 int Simulator::run_realtime() {
-  // The camera and snapshots get their threads; they end (finishing their job) before we return.
+  // The camera and snapshots get their threads; they end (finishing their job)
+  // before we return. Both run at a lower priority than the physics thread: on
+  // a loaded machine a frame is dropped (counted) rather than a physics step
+  // made late. The frames go out through an LCM instance of their own, so the
+  // physics thread's small messages never wait behind a 1.5 MB frame's
+  // fragments for the instance's transmit lock (held by a preempted camera
+  // thread, that wait was a stall of the board). memq:// is one bus per
+  // instance: there the node's instance is shared.
   if (!options_.no_camera) {
+    if (options_.lcm_url.rfind("memq", 0) != 0) {
+      camera_lcm_ = std::make_unique<lcm::LCM>(options_.lcm_url);
+      if (!camera_lcm_->good()) {
+        ARDOP_LOG_WARN("camera: no LCM instance of its own on '%s'; publishing on the node's",
+                       options_.lcm_url.c_str());
+        camera_lcm_.reset();
+      }
+    }
+    image_lcm_ = camera_lcm_.get();
     camera_worker_ = std::make_unique<SingleSlotWorker<CameraJob>>(
-        [this](CameraJob& job) { render_and_publish(job); });
+        [this](CameraJob& job) { render_and_publish(job); }, lower_thread_priority);
   }
   if (!options_.snapshot_dir.empty()) {
     snapshot_worker_ = std::make_unique<SingleSlotWorker<SnapshotJob>>(
-        [this](SnapshotJob& job) { write_snapshot(job); });
+        [this](SnapshotJob& job) { write_snapshot(job); }, lower_thread_priority);
   }
   node_.every(kStatusPeriod_s, [this] { update_status(); });
   const int64_t start_ns = runtime::monotonic_ns();
@@ -504,6 +533,8 @@ int Simulator::run_realtime() {
   // Finish the frame and snapshot in flight (a short run's last frame is published).
   camera_worker_.reset();
   snapshot_worker_.reset();
+  image_lcm_ = nullptr;
+  camera_lcm_.reset();
   return 0;
 }
 

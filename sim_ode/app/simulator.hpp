@@ -54,6 +54,7 @@ struct SimulatorOptions {
   double step_s = 0.001;         // physics step
   double epoch_utime = 0;        // lock-step: utime of simulated time 0, 0 = wall clock at start
   double ground_truth_rate_hz = 50;
+  std::string lcm_url;   // the bus (--lcm-url); the camera thread publishes on its own instance
   double max_lag_s = 0;  // real time: a backlog beyond this slips the schedule (counted);
                          // 0 = half the description's serial.link_watchdog
 };
@@ -126,6 +127,8 @@ class Simulator {
   // Camera: the physics thread fills camera_job_; the members below it are the
   // camera thread's while a job runs (real time), the physics thread's in lock-step.
   CameraJob camera_job_;
+  std::unique_ptr<lcm::LCM> camera_lcm_;  // real time: the camera thread's own LCM (see .cpp)
+  lcm::LCM* image_lcm_ = nullptr;         // where the frames go: camera_lcm_ or the node's
   std::unique_ptr<SingleSlotWorker<CameraJob>> camera_worker_;      // real time only
   std::unique_ptr<SingleSlotWorker<SnapshotJob>> snapshot_worker_;  // real time only
   Renderer renderer_;

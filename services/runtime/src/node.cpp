@@ -257,8 +257,8 @@ void Node::every(double period_s, std::function<void()> fn) {
       Timer{period_ns, clock.has_time() ? clock.timer_now_ns() : kUnset, std::move(fn)});
 }
 
-void Node::set_state(int8_t state, const std::string& status_text) {
-  if (state != state_ || status_text != status_text_) {
+void Node::set_state(int8_t state, const std::string& status_text, bool log_change) {
+  if (state != state_ || (log_change && status_text != status_text_)) {
     ARDOP_LOG_INFO("state %d: %s", state, status_text.c_str());
   }
   state_ = state;

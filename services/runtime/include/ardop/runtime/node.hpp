@@ -166,8 +166,10 @@ class Node {
   bool sync_lockstep(int64_t other_deadline_ns = INT64_MAX);
   int64_t sim_syncs_sent() const { return sim_syncs_sent_; }
 
-  // What the heartbeat reports (heartbeat_t::STATE_*), with one line of status.
-  void set_state(int8_t state, const std::string& status_text);
+  // What the heartbeat reports (heartbeat_t::STATE_*), with one line of status;
+  // a change is logged unless log_change is false (a status of live figures,
+  // refreshed every second, would fill the log).
+  void set_state(int8_t state, const std::string& status_text, bool log_change = true);
 
   // Runs the loop until stop() or SIGINT/SIGTERM; returns the exit code (0).
   int spin();

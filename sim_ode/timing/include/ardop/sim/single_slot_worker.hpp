@@ -22,8 +22,13 @@ namespace ardop::sim {
 template <class Job>
 class SingleSlotWorker {
  public:
-  explicit SingleSlotWorker(std::function<void(Job&)> work) : work_(std::move(work)) {
-    thread_ = std::thread([this] { run(); });
+  // on_start (optional) runs first on the new thread (e.g. to lower its priority).
+  explicit SingleSlotWorker(std::function<void(Job&)> work, std::function<void()> on_start = {})
+      : work_(std::move(work)) {
+    thread_ = std::thread([this, on_start] {
+      if (on_start) on_start();
+      run();
+    });
   }
   // Finishes the job that runs (if any), then joins.
   ~SingleSlotWorker() {
