@@ -253,8 +253,9 @@ TEST_F(RealtimeStack, VisionMapsEveryFrameAtItsWallClockTimeAlsoAfterTheSimulato
 
   ASSERT_TRUE(arm_and_hold(30.0)) << "controller: " << controller.log();
   look_at_table();
-  ASSERT_TRUE(spin_until(30.0, [&] { return seen_.ball_detections > 0; }))
-      << "the ball on the table is never seen; vision: " << vision.log();
+  // (Which objects are found is vision's business, tested elsewhere: the limp
+  // arm may knock the ball off the table before the controller arms.)
+  ASSERT_TRUE(spin_until(30.0, [&] { return seen_.detections > 0; })) << vision.log();
   // Frames rendered before the controller's first joint state are older than
   // all of them, rightly: the count starts here. (A heartbeat every second.)
   seen_.vision_status.clear();
