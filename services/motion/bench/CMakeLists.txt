@@ -2,7 +2,7 @@
 # build/bench/motion.json). KDL is a benchmark-only dependency.
 find_package(orocos_kdl QUIET)
 if(orocos_kdl_FOUND)
-  ardop_bench(motion SOURCES bench_motion.cpp bench_planning.cpp
+  ardop_bench(motion SOURCES bench_motion.cpp bench_planning.cpp bench_moves.cpp
     LIBS ardop_planning ${orocos_kdl_LIBRARIES})
   target_include_directories(bench_motion SYSTEM PRIVATE ${orocos_kdl_INCLUDE_DIRS})
 else()

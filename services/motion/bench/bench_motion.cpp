@@ -6,6 +6,9 @@
 //  - Planning: the table-top box scene (config/scenes/tabletop_box.yaml) as an
 //    OctoMap, 100 random feasible goals behind the box, RRT-Connect + smoothing
 //    + time parametrisation.
+//  - Moves: the pick-and-place experiment's arm moves around its scene
+//    (bench_moves.cpp): robot time of the timed trajectories, planning time.
+//    `--moves-only` runs this part alone.
 // Timing is per call with std::chrono::steady_clock; medians and p95 reported.
 #include <algorithm>
 #include <chrono>
@@ -193,14 +196,19 @@ void ik_figures(const ardop::RobotDescription& robot, std::map<std::string, doub
 
 int main(int argc, char** argv) {
   std::string out_path = "motion.json";
-  for (int i = 1; i + 1 < argc; ++i) {
-    if (std::string(argv[i]) == "--out") out_path = argv[i + 1];
+  bool moves_only = false;
+  for (int i = 1; i < argc; ++i) {
+    if (std::string(argv[i]) == "--out" && i + 1 < argc) out_path = argv[i + 1];
+    if (std::string(argv[i]) == "--moves-only") moves_only = true;
   }
   try {
     const ardop::RobotDescription robot = ardop::load_robot_description(ARDOP_ROBOT_DESCRIPTION);
     std::map<std::string, double> figures;
-    ik_figures(robot, figures);
-    bench::planning_figures(robot, ARDOP_SOURCE_DIR, figures);
+    if (!moves_only) {
+      ik_figures(robot, figures);
+      bench::planning_figures(robot, ARDOP_SOURCE_DIR, figures);
+    }
+    bench::move_figures(robot, ARDOP_SOURCE_DIR, figures);
     std::ostringstream json;
     json << "{";
     bool first = true;

@@ -193,7 +193,7 @@ void planning_figures(const ardop::RobotDescription& robot, const std::string& s
     out["collision_free_fraction_random"] = valid / 20000.0;
   }
 
-  std::vector<double> times_ms, cpu_ms, joint_ratio, ee_ratio;
+  std::vector<double> times_ms, cpu_ms, joint_ratio, ee_ratio, durations_s, vs_stopping;
   int success = 0, direct = 0, verified = 0, spline = 0;
   for (const auto& g : goals) {
     PlanOptions options;
@@ -211,6 +211,12 @@ void planning_figures(const ardop::RobotDescription& robot, const std::string& s
     }
     ++success;
     direct += result.direct;
+    durations_s.push_back(result.trajectory.duration_s());
+    Trajectory stopping;
+    if (retime_path(result.path, arm_motion_limits(arm), RetimeMode::kStopAtWaypoints, stopping) ==
+        TrajectoryResult::kOk) {
+      vs_stopping.push_back(result.trajectory.duration_s() / stopping.duration_s());
+    }
     spline += result.spline;
     if (result.straight_line_rad > 0)
       joint_ratio.push_back(result.path_length_rad / result.straight_line_rad);
@@ -244,6 +250,9 @@ void planning_figures(const ardop::RobotDescription& robot, const std::string& s
   out["plan_cpu_median_ms"] = median(cpu_ms);
   out["plan_cpu_p95_ms"] = median(cpu_ms, 0.95);
   out["plan_joint_path_ratio_median"] = median(joint_ratio);
+  out["plan_duration_median_s"] = median(durations_s);
+  out["plan_duration_p95_s"] = median(durations_s, 0.95);
+  out["plan_duration_vs_stop_and_go_median"] = median(vs_stopping);
   out["plan_ee_path_ratio_median"] = median(ee_ratio);
 }
 

@@ -1,6 +1,6 @@
 // Synchronized trapezoidal and S-curve moves, path re-timing (stop-and-go, or a
-// C2 cubic spline at rest with zero acceleration at both ends, uniformly time
-// scaled) and the controller's cubic Hermite interpolation.
+// C2 cubic spline at rest with zero acceleration at both ends, timed per
+// piece) and the controller's cubic Hermite interpolation.
 #include "ardop/motion/trajectory.hpp"
 
 #include <algorithm>
@@ -12,6 +12,17 @@ namespace {
 
 constexpr double kSameTimeS = 1e-9;
 constexpr double kSameWaypointRad = 1e-9;
+constexpr double kMinIntervalS = 1e-4;  // s, shortest knot interval of a spline
+// Per-piece time scaling of a spline: rounds of refit and rescale, and how
+// far one round may shorten a piece that has room (lengthening is not damped).
+// Each round multiplies a piece's time by (ratio / target)^gain: the gain < 1
+// damps the coupling of neighbouring pieces through the spline (gain 1
+// oscillates: measured with bench_motion, gain 0.3 settles in ~60 rounds);
+// the target a little under 1 leaves room for that coupling.
+constexpr int kTimingRounds = 60;
+constexpr double kTimingGain = 0.3;
+constexpr double kTimingTarget = 0.98;
+constexpr double kMaxSpeedUpPerRound = 0.7;
 
 bool limits_valid(const MotionLimits& limits) {
   return limits.max_velocity.allFinite() && limits.max_acceleration.allFinite() &&
@@ -36,19 +47,23 @@ void hermite(const TrajectoryPoint& p0, const TrajectoryPoint& p1, double tau, J
   if (qdd) *qdd = 2.0 * c2 + 6.0 * tau * c3;
 }
 
-// Largest |velocity| / limit and |acceleration| / limit of a Hermite segment (exact).
-void segment_peaks(const TrajectoryPoint& p0, const TrajectoryPoint& p1, const MotionLimits& limits,
-                   double& velocity_ratio, double& acceleration_ratio, double& jerk_ratio) {
+// How much slower a Hermite piece would have to run to keep every limit: the
+// largest of |velocity| / limit, sqrt(|acceleration| / limit) and
+// cbrt(|jerk| / limit) over its joints (exact: acceleration is linear on the
+// piece, velocity quadratic, jerk constant). Stretching the piece's time by
+// that factor (velocities / f, accelerations / f^2, jerks / f^3) makes it
+// just fit.
+double piece_ratio(const TrajectoryPoint& p0, const TrajectoryPoint& p1,
+                   const MotionLimits& limits) {
   const double h = p1.time_s - p0.time_s;
   const JointVector dq = p1.position - p0.position;
   const JointVector c2 = (3.0 * dq / h - 2.0 * p0.velocity - p1.velocity) / h;
   const JointVector c3 = (-2.0 * dq / h + p0.velocity + p1.velocity) / (h * h);
+  double velocity_ratio = 0.0, acceleration_ratio = 0.0, jerk_ratio = 0.0;
   for (int i = 0; i < kArmJointCount; ++i) {
-    // Acceleration is linear in tau: extremes at the ends.
     const double a0 = 2.0 * c2[i], a1 = 2.0 * c2[i] + 6.0 * h * c3[i];
     acceleration_ratio = std::max(
         acceleration_ratio, std::max(std::fabs(a0), std::fabs(a1)) / limits.max_acceleration[i]);
-    // Velocity is quadratic: ends and the vertex.
     double v = std::max(std::fabs(p0.velocity[i]), std::fabs(p1.velocity[i]));
     if (c3[i] != 0.0) {
       const double tau = -c2[i] / (3.0 * c3[i]);
@@ -57,11 +72,11 @@ void segment_peaks(const TrajectoryPoint& p0, const TrajectoryPoint& p1, const M
       }
     }
     velocity_ratio = std::max(velocity_ratio, v / limits.max_velocity[i]);
-    // Jerk is constant on a cubic segment.
     if (limits.max_jerk[i] > 0.0) {
       jerk_ratio = std::max(jerk_ratio, std::fabs(6.0 * c3[i]) / limits.max_jerk[i]);
     }
   }
+  return std::max({velocity_ratio, std::sqrt(acceleration_ratio), std::cbrt(jerk_ratio)});
 }
 
 // True if a Hermite segment stays within the position limits (exact: the
@@ -103,20 +118,23 @@ bool segment_within_positions(const TrajectoryPoint& p0, const TrajectoryPoint& 
   return true;
 }
 
-// Knots, in time, of the spline through path: each waypoint segment takes
-// the rest-to-rest time of its slowest joint (before uniform scaling); the
-// first and the last segment are halved by the extra knots.
-std::vector<double> spline_intervals(const std::vector<JointVector>& path,
-                                     const MotionLimits& limits) {
+// First guess of the knot intervals of the spline through path: an inner
+// segment takes the time its slowest joint needs at full speed; the first and
+// the last (each split in two by an extra knot) the rest-to-rest time of their
+// slowest joint, since the spline starts and ends at rest.
+std::vector<double> initial_intervals(const std::vector<JointVector>& path,
+                                      const MotionLimits& limits) {
   std::vector<double> h;
   for (size_t k = 0; k + 1 < path.size(); ++k) {
+    const bool end_segment = k == 0 || k + 2 == path.size();
     double t = 0.0;
     for (int i = 0; i < kArmJointCount; ++i) {
-      t = std::max(t, rest_to_rest_time(std::fabs(path[k + 1][i] - path[k][i]),
-                                        limits.max_velocity[i], limits.max_acceleration[i]));
+      const double d = std::fabs(path[k + 1][i] - path[k][i]);
+      t = std::max(t, end_segment
+                          ? rest_to_rest_time(d, limits.max_velocity[i], limits.max_acceleration[i])
+                          : d / limits.max_velocity[i]);
     }
-    t = std::max(t, 1e-6);
-    const bool end_segment = k == 0 || k + 2 == path.size();
+    t = std::max(t, kMinIntervalS);
     h.push_back(end_segment ? 0.5 * t : t);
     if (end_segment) h.push_back(0.5 * t);
   }
@@ -194,6 +212,39 @@ void zero_end_spline(const std::vector<JointVector>& path, const std::vector<dou
     }
     out.points[k] = TrajectoryPoint{t, y[k], k == 0 ? JointVector::Zero() : v};
     if (k + 1 < n_knots) t += h[k];
+  }
+}
+
+// The spline through path (>= 3 waypoints) timed piece by piece: from the
+// first guess, each round refits the spline and stretches every piece that
+// breaks a limit by its piece_ratio (shortening, damped, those with room), so
+// time goes where the path needs it (a tight turn, the ends) instead of one
+// uniform scale set by the worst piece. The spline is global, so a piece's
+// change moves its neighbours a little; rounds settle that. A last uniform
+// scale by the largest remaining ratio makes every limit hold exactly.
+void timed_spline(const std::vector<JointVector>& path, const MotionLimits& limits,
+                  Trajectory& out) {
+  std::vector<double> h = initial_intervals(path, limits);
+  std::vector<double> ratio(h.size(), 1.0);
+  for (int round = 0;; ++round) {
+    zero_end_spline(path, h, out);
+    double largest_change = 0.0;
+    for (size_t k = 0; k < h.size(); ++k) {
+      ratio[k] = piece_ratio(out.points[k], out.points[k + 1], limits);
+    }
+    if (round == kTimingRounds) break;
+    for (size_t k = 0; k < h.size(); ++k) {
+      double factor = std::pow(ratio[k] / kTimingTarget, kTimingGain);
+      if (factor < 1.0) factor = std::max(std::sqrt(factor), kMaxSpeedUpPerRound);
+      h[k] = std::max(kMinIntervalS, h[k] * factor);
+      largest_change = std::max(largest_change, std::fabs(factor - 1.0));
+    }
+    if (largest_change < 1e-3) break;
+  }
+  const double scale = std::max(*std::max_element(ratio.begin(), ratio.end()), 1e-9) * (1.0 + 1e-9);
+  for (TrajectoryPoint& p : out.points) {
+    p.time_s *= scale;
+    p.velocity /= scale;
   }
 }
 
@@ -495,27 +546,13 @@ TrajectoryResult retime_path(const std::vector<JointVector>& waypoints, const Mo
     return TrajectoryResult::kOk;
   }
 
-  const std::vector<double> h = spline_intervals(path, limits);
-  zero_end_spline(path, h, out);
+  timed_spline(path, limits, out);
   constexpr double kPositionSlackRad = 1e-9;
   for (size_t k = 0; k + 1 < out.points.size(); ++k) {
     if (!segment_within_positions(out.points[k], out.points[k + 1], limits, kPositionSlackRad)) {
       out.points.clear();
       return TrajectoryResult::kJointLimits;
     }
-  }
-  // Uniform time scaling by s: velocities / s, accelerations / s^2, jerks / s^3.
-  double velocity_ratio = 0.0, acceleration_ratio = 0.0, jerk_ratio = 0.0;
-  for (size_t k = 0; k + 1 < out.points.size(); ++k) {
-    segment_peaks(out.points[k], out.points[k + 1], limits, velocity_ratio, acceleration_ratio,
-                  jerk_ratio);
-  }
-  const double scale =
-      std::max({velocity_ratio, std::sqrt(acceleration_ratio), std::cbrt(jerk_ratio), 1e-9}) *
-      (1.0 + 1e-9);
-  for (TrajectoryPoint& p : out.points) {
-    p.time_s *= scale;
-    p.velocity /= scale;
   }
   return TrajectoryResult::kOk;
 }

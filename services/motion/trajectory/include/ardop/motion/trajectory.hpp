@@ -9,8 +9,10 @@
 //    stopping at every waypoint (stays exactly on the path; each piece a
 //    SynchronizedMove) or as a C2 cubic spline through the waypoints with zero
 //    velocity AND zero acceleration at both ends (two extra knots in the first
-//    and last segment make room for the end conditions), uniformly slowed
-//    until no joint exceeds its velocity, acceleration or jerk limit.
+//    and last segment make room for the end conditions), timed piece by
+//    piece: each piece of the spline gets the time its own velocity,
+//    acceleration and jerk need (iterated, as the spline couples its
+//    pieces), then one last uniform scale makes every limit hold exactly.
 // Output: points (time, positions, velocities) that the controller
 // interpolates with cubic Hermite segments; sample() is that interpolation.
 // Every emitted trajectory is piecewise cubic with its pieces' ends among the
