@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 #include <octomap/OcTree.h>
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <limits>
@@ -129,6 +130,82 @@ TEST_F(TabletopPlanning, PathsAroundTheCubeAreClearWhenCheckedDensely) {
   }
   EXPECT_EQ(planned, 8);
   EXPECT_GT(blocked_lines, 0);
+}
+
+TEST_F(TabletopPlanning, PathsAroundTheCubeAreSplinesFasterThanStoppingAtTheirWaypoints) {
+  // Searched paths (the cube blocks the straight line) are timed as splines
+  // made clear of the cube, never stop-and-go, within every limit when
+  // sampled densely, and faster than stopping at every waypoint of the same
+  // checked path (the planner's old fallback), computed here.
+  const JointVector q0 = start();
+  const CollisionChecker& checker = planner_.prepare(side_, state_, true);
+  const MotionLimits limits = arm_motion_limits(checker.arm());
+  std::mt19937_64 rng(17);
+  int searched = 0;
+  for (int attempt = 0; attempt < 2000 && searched < 6; ++attempt) {
+    Eigen::Vector3d p;
+    for (int i = 0; i < 3; ++i) {
+      p[i] = std::uniform_real_distribution<double>(scene_->task.goal_min[i],
+                                                    scene_->task.goal_max[i])(rng);
+    }
+    const std::vector<JointVector> goals = feasible(p, 0.0);
+    if (goals.empty()) continue;
+    PlanOutput out;
+    ASSERT_EQ(planner_.plan(side_, state_, q0, goals, PlanOptions{}, out), PlanResult::kOk)
+        << out.message;
+    if (out.direct) continue;
+    ++searched;
+    EXPECT_TRUE(out.spline);
+    EXPECT_GE(out.timing_rounds, 1);
+    // A spline's points: its waypoints and the two extra knots.
+    EXPECT_EQ(out.trajectory.points.size(), out.timed_waypoints + 2);
+    expect_clear_and_within_limits(out);
+    for (double t = 0.0; t <= out.trajectory.duration_s(); t += 1e-4) {
+      JointVector q, qd, qdd;
+      sample(out.trajectory, t, q, qd, &qdd);
+      for (int i = 0; i < kArmJointCount; ++i) {
+        ASSERT_LE(std::fabs(qd[i]), limits.max_velocity[i] * (1 + 1e-9)) << t;
+        ASSERT_LE(std::fabs(qdd[i]), limits.max_acceleration[i] * (1 + 1e-9)) << t;
+      }
+    }
+    Trajectory stopping;
+    ASSERT_EQ(retime_path(out.path, limits, RetimeMode::kStopAtWaypoints, stopping),
+              TrajectoryResult::kOk);
+    EXPECT_LT(out.trajectory.duration_s(), stopping.duration_s());
+  }
+  EXPECT_EQ(searched, 6);
+  EXPECT_EQ(planner_.stop_and_go_count(), 0u);
+}
+
+TEST_F(TabletopPlanning, WithoutRefinementRoundsTheLastResortStopsAtEveryWaypoint) {
+  // spline_rounds 0: no spline is ever verified, so the planner falls back to
+  // stopping at every waypoint, counts it, and stays on the checked path.
+  PlannerParams params;
+  params.spline_rounds = 0;
+  MotionPlanner planner(robot(), *body_, params);
+  planner.set_obstacles(*map_);
+  const JointVector q0 = start();
+  const std::vector<JointVector> goals = feasible(Eigen::Vector3d(0.26, 0.22, -0.80), 0.0);
+  ASSERT_FALSE(goals.empty());
+  PlanOutput out;
+  ASSERT_EQ(planner.plan(side_, state_, q0, goals, PlanOptions{}, out), PlanResult::kOk)
+      << out.message;
+  ASSERT_FALSE(out.direct);
+  EXPECT_FALSE(out.spline);
+  EXPECT_EQ(planner.stop_and_go_count(), 1u);
+  const CollisionChecker& checker = planner.prepare(side_, state_, true);
+  test::expect_within_limits(out.trajectory, arm_motion_limits(checker.arm()), checker.arm());
+  for (double t = 0.0; t <= out.trajectory.duration_s(); t += 2e-3) {
+    JointVector q, qd;
+    sample(out.trajectory, t, q, qd);
+    double nearest = 1e9;
+    for (size_t k = 0; k + 1 < out.path.size(); ++k) {
+      const JointVector d = out.path[k + 1] - out.path[k];
+      const double s = std::clamp((q - out.path[k]).dot(d) / d.squaredNorm(), 0.0, 1.0);
+      nearest = std::min(nearest, (out.path[k] + s * d - q).norm());
+    }
+    ASSERT_LT(nearest, 1e-9) << t;
+  }
 }
 
 TEST_F(TabletopPlanning, WithoutObstacleAvoidanceTheMapIsIgnored) {

@@ -302,6 +302,202 @@ TEST(RetimePath, RefusesEmptyAndNonFinitePaths) {
   EXPECT_GE(trajectory.points.size(), 2u);
 }
 
+// A joint-space obstacle for retime_checked_path: a disc in joints 0 and 1.
+struct JointBall {
+  Eigen::Vector2d center = Eigen::Vector2d::Zero();
+  double radius = 0.0;
+  bool touches(const JointVector& q) const {
+    return (Eigen::Vector2d(q[0], q[1]) - center).norm() < radius;
+  }
+};
+
+// Every piece of the trajectory with a sample inside the ball, sampled every 0.1 ms.
+std::vector<size_t> touching_pieces(const Trajectory& trajectory, const JointBall& ball) {
+  std::vector<size_t> pieces;
+  for (size_t k = 0; k + 1 < trajectory.points.size(); ++k) {
+    const double t0 = trajectory.points[k].time_s, t1 = trajectory.points[k + 1].time_s;
+    for (double t = t0; t <= t1; t += 1e-4) {
+      JointVector q, qd;
+      sample(trajectory, std::min(t, t1), q, qd);
+      if (ball.touches(q)) {
+        pieces.push_back(k);
+        break;
+      }
+    }
+  }
+  return pieces;
+}
+
+// The corner path: 1 rad along joint 1, then 1 rad along joint 0, vertices
+// every 0.1 rad; the other joints mid-range.
+std::vector<JointVector> corner_path(const ArmKinematics& arm) {
+  JointVector base;
+  for (int i = 0; i < kArmJointCount; ++i) {
+    base[i] = 0.5 * (arm.limits()[i].min_position + arm.limits()[i].max_position);
+  }
+  std::vector<JointVector> path;
+  for (int k = -10; k <= 10; ++k) {
+    JointVector q = base;
+    if (k <= 0) q[1] += 0.1 * k;
+    if (k > 0) q[0] += 0.1 * k;
+    path.push_back(q);
+  }
+  return path;
+}
+
+// A ball just off the path where `swinging` (a spline near the path) strays
+// farthest from it, clear of the polyline by half that distance and holding
+// the farthest point.
+JointBall ball_where_it_swings_out(const std::vector<JointVector>& path, const Trajectory& swinging,
+                                   double& deviation) {
+  deviation = 0.0;
+  Eigen::Vector2d farthest = Eigen::Vector2d::Zero(), foot = Eigen::Vector2d::Zero();
+  for (double t = 0.0; t <= swinging.duration_s(); t += 1e-3) {
+    JointVector q, qd;
+    sample(swinging, t, q, qd);
+    double nearest = 1e9;
+    JointVector nearest_on = path[0];
+    for (size_t k = 0; k + 1 < path.size(); ++k) {
+      const JointVector d = path[k + 1] - path[k];
+      const double s = std::clamp((q - path[k]).dot(d) / d.squaredNorm(), 0.0, 1.0);
+      const JointVector on = path[k] + s * d;
+      if ((q - on).norm() < nearest) {
+        nearest = (q - on).norm();
+        nearest_on = on;
+      }
+    }
+    if (nearest > deviation) {
+      deviation = nearest;
+      farthest = Eigen::Vector2d(q[0], q[1]);
+      foot = Eigen::Vector2d(nearest_on[0], nearest_on[1]);
+    }
+  }
+  JointBall ball;
+  ball.radius = 0.1;
+  if (deviation > 0.0) {
+    ball.center = foot + (farthest - foot).normalized() * (0.5 * deviation + ball.radius);
+  }
+  return ball;
+}
+
+TEST(RetimeCheckedPath, PathAroundAnObstacleGetsASplineMadeClearWithinEveryLimit) {
+  const ArmKinematics arm(robot(), ArmSide::kLeft);
+  const MotionLimits limits = arm_motion_limits(arm);
+  const std::vector<JointVector> path = corner_path(arm);
+  // The spline through only the path's end and corner vertices swings out of
+  // the corner: the ball is where it does, clear of the path itself.
+  Trajectory plain;
+  ASSERT_EQ(
+      retime_path({path.front(), path[10], path.back()}, limits, RetimeMode::kCubicSpline, plain),
+      TrajectoryResult::kOk);
+  double deviation = 0.0;
+  const JointBall ball = ball_where_it_swings_out(path, plain, deviation);
+  ASSERT_GT(deviation, 0.02);
+  ASSERT_FALSE(touching_pieces(plain, ball).empty());
+  for (double s = 0.0; s <= 1.0; s += 1e-3) {  // the polyline is clear
+    for (size_t k = 0; k + 1 < path.size(); ++k) {
+      ASSERT_FALSE(ball.touches(path[k] + s * (path[k + 1] - path[k])));
+    }
+  }
+
+  const PieceCheck check = [&](const Trajectory& t, std::vector<size_t>& failing) {
+    const std::vector<size_t> touching = touching_pieces(t, ball);
+    failing.insert(failing.end(), touching.begin(), touching.end());
+  };
+  SplineRefinement refinement;
+  refinement.simplify_tolerance_rad = 0.3;  // start with few vertices: the first fit touches
+  Trajectory trajectory;
+  SplineReport report;
+  ASSERT_EQ(retime_checked_path(path, limits, check, refinement, trajectory, &report),
+            TrajectoryResult::kOk);
+  EXPECT_GT(report.rounds, 1);  // refined, not the first fit
+  EXPECT_GT(report.restored, 0u);
+  EXPECT_EQ(report.vertices, path.size());
+  EXPECT_EQ(trajectory.points.size(), report.waypoints + 2);  // a spline, not stop-and-go
+  EXPECT_TRUE(touching_pieces(trajectory, ball).empty());
+  expect_within_limits(trajectory, limits, arm);
+  // Densely (0.1 ms), velocity and acceleration against the limits.
+  for (double t = 0.0; t <= trajectory.duration_s(); t += 1e-4) {
+    JointVector q, qd, qdd;
+    sample(trajectory, t, q, qd, &qdd);
+    for (int i = 0; i < kArmJointCount; ++i) {
+      ASSERT_LE(std::fabs(qd[i]), limits.max_velocity[i] * (1 + kRelativeSlack)) << t;
+      ASSERT_LE(std::fabs(qdd[i]), limits.max_acceleration[i] * (1 + kRelativeSlack)) << t;
+    }
+  }
+  // From rest at the first vertex to rest at the last, every waypoint on the polyline.
+  EXPECT_LT((trajectory.points.front().position - path.front()).norm(), 1e-12);
+  EXPECT_LT((trajectory.points.back().position - path.back()).norm(), 1e-12);
+  // Faster than stopping at every waypoint of the same path (what the planner did before).
+  Trajectory stopping;
+  ASSERT_EQ(retime_path(path, limits, RetimeMode::kStopAtWaypoints, stopping),
+            TrajectoryResult::kOk);
+  EXPECT_LT(trajectory.duration_s(), 0.5 * stopping.duration_s());
+}
+
+TEST(RetimePath, SplineThroughEveryVertexIsTimedPerPieceWithinTheLimits) {
+  // The C2 spline through all 21 vertices of the corner path: each piece
+  // gets its own time (the tight corner slow, the straight legs fast), within
+  // every limit and faster than stopping at each vertex.
+  const ArmKinematics arm(robot(), ArmSide::kLeft);
+  const MotionLimits limits = arm_motion_limits(arm);
+  const std::vector<JointVector> path = corner_path(arm);
+  Trajectory trajectory;
+  ASSERT_EQ(retime_path(path, limits, RetimeMode::kCubicSpline, trajectory), TrajectoryResult::kOk);
+  expect_within_limits(trajectory, limits, arm);
+  Trajectory stopping;
+  ASSERT_EQ(retime_path(path, limits, RetimeMode::kStopAtWaypoints, stopping),
+            TrajectoryResult::kOk);
+  EXPECT_LT(trajectory.duration_s(), stopping.duration_s());
+}
+
+TEST(RetimeCheckedPath, CheckThatNeverPassesIsRefusedAfterTheRounds) {
+  const ArmKinematics arm(robot(), ArmSide::kLeft);
+  const MotionLimits limits = arm_motion_limits(arm);
+  const std::vector<JointVector> path = corner_path(arm);
+  int calls = 0;
+  const PieceCheck always_fails = [&](const Trajectory& t, std::vector<size_t>& failing) {
+    ++calls;
+    for (size_t k = 0; k + 1 < t.points.size(); ++k) failing.push_back(k);
+  };
+  SplineRefinement refinement;
+  refinement.max_rounds = 5;
+  Trajectory trajectory;
+  SplineReport report;
+  EXPECT_EQ(retime_checked_path(path, limits, always_fails, refinement, trajectory, &report),
+            TrajectoryResult::kNotVerified);
+  EXPECT_TRUE(trajectory.points.empty());
+  EXPECT_EQ(report.rounds, 5);
+  EXPECT_EQ(calls, 5);
+  // Bad input is refused before any check.
+  EXPECT_EQ(retime_checked_path({}, limits, always_fails, refinement, trajectory),
+            TrajectoryResult::kEmptyPath);
+  std::vector<JointVector> bad = path;
+  bad[3][2] = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_EQ(retime_checked_path(bad, limits, always_fails, refinement, trajectory),
+            TrajectoryResult::kNotFinite);
+  EXPECT_EQ(calls, 5);
+}
+
+TEST(RetimeCheckedPath, StraightPathIsOneMoveAlongTheLine) {
+  // Vertices on one joint-space line: left out, the chord is the path itself.
+  const ArmKinematics arm(robot(), ArmSide::kRight);
+  const MotionLimits limits = arm_motion_limits(arm);
+  std::mt19937_64 rng(21);
+  const JointVector a = random_configuration(arm, rng), b = random_configuration(arm, rng);
+  std::vector<JointVector> path;
+  for (int k = 0; k <= 6; ++k) path.push_back(a + (b - a) * (k / 6.0));
+  Trajectory trajectory;
+  SplineReport report;
+  ASSERT_EQ(retime_checked_path(path, limits, nullptr, SplineRefinement{}, trajectory, &report),
+            TrajectoryResult::kOk);
+  EXPECT_EQ(report.waypoints, 2u);
+  SynchronizedMove move;
+  ASSERT_EQ(move.plan(a, b, limits), TrajectoryResult::kOk);
+  EXPECT_NEAR(trajectory.duration_s(), move.duration_s(), 1e-9);
+  expect_within_limits(trajectory, limits, arm);
+}
+
 TEST(TrajectoryLibrary, NeedsNoInverseKinematics) {
   // The controller links ardop_trajectory for sample(); the IK is not its business.
   const std::string links = ARDOP_TRAJECTORY_LINKS;

@@ -104,7 +104,12 @@ void move_figures(const ardop::RobotDescription& robot, const std::string& sourc
   const double margin = planner.params().margin_m;
   std::mt19937_64 rng(11);
   std::uniform_real_distribution<double> jitter(-0.04, 0.04);
-  std::vector<double> durations, stop_and_go, ratios, cpu_ms, waypoints;
+  std::vector<double> durations, stop_and_go, ratios, cpu_ms, waypoints, rounds;
+  auto mean_rounds = [&] {
+    double sum = 0.0;
+    for (double n_rounds : rounds) sum += n_rounds;
+    return rounds.empty() ? 0.0 : sum / rounds.size();
+  };
   int moves = 0, planned = 0, timed_as_spline = 0, searched = 0;
   const int placements = 20;
   for (int n = 0; n < placements; ++n) {
@@ -198,6 +203,7 @@ void move_figures(const ardop::RobotDescription& robot, const std::string& sourc
       timed_as_spline += result.spline;
       durations.push_back(result.trajectory.duration_s());
       waypoints.push_back(static_cast<double>(result.path.size()));
+      rounds.push_back(result.timing_rounds);
       Trajectory stopping;
       if (retime_path(result.path, arm_motion_limits(checker.arm()), RetimeMode::kStopAtWaypoints,
                       stopping) == TrajectoryResult::kOk) {
@@ -205,9 +211,12 @@ void move_figures(const ardop::RobotDescription& robot, const std::string& sourc
         ratios.push_back(result.trajectory.duration_s() / stopping.duration_s());
       }
       if (std::getenv("ARDOP_BENCH_VERBOSE")) {
-        std::fprintf(stderr, "move %d: %s %zu waypoints %.2f s (stop-and-go %.2f s) %.1f ms\n",
+        std::fprintf(stderr,
+                     "move %d: %s %zu waypoints (%zu timed, %d rounds) %.2f s (stop-and-go %.2f "
+                     "s) %.1f ms\n",
                      moves, result.spline ? "spline" : "STOP", result.path.size(),
-                     result.trajectory.duration_s(), stopping.duration_s(), cpu_ms.back());
+                     result.timed_waypoints, result.timing_rounds, result.trajectory.duration_s(),
+                     stopping.duration_s(), cpu_ms.back());
       }
     }
   }
@@ -218,6 +227,9 @@ void move_figures(const ardop::RobotDescription& robot, const std::string& sourc
   out["moves_planned_rate"] = planned / std::max(1.0, static_cast<double>(moves));
   out["moves_searched_fraction"] = searched / std::max(1.0, static_cast<double>(planned));
   out["moves_spline_fraction"] = timed_as_spline / std::max(1.0, static_cast<double>(planned));
+  out["moves_stop_and_go_count"] = static_cast<double>(planner.stop_and_go_count());
+  out["moves_timing_rounds_max"] = quantile(rounds, 1.0);
+  out["moves_timing_rounds_mean"] = mean_rounds();
   out["moves_duration_median_s"] = quantile(durations, 0.5);
   out["moves_duration_p95_s"] = quantile(durations, 0.95);
   out["moves_duration_max_s"] = quantile(durations, 1.0);

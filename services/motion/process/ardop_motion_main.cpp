@@ -74,6 +74,7 @@ int main(int argc, char** argv) {
       take_octomap();  // a map that came just before the request applies to it
       bool execute = false;
       plan_response_t response;
+      const size_t stop_and_go_before = service.stop_and_go_count();
       try {
         response = service.answer_plan(request, node.clock().now_utime(), execute);
       } catch (const std::exception& e) {  // never die on input
@@ -88,6 +89,12 @@ int main(int argc, char** argv) {
       if (response.error_code != plan_response_t::OK) {
         ARDOP_LOG_INFO("plan %lld refused (%d): %s", static_cast<long long>(request.request_id),
                        response.error_code, response.error_message.c_str());
+      } else if (service.stop_and_go_count() != stop_and_go_before) {
+        ARDOP_LOG_WARN(
+            "plan %lld: no spline verified collision-free; timed stopping at every "
+            "waypoint (%.2f s; %zu such plans so far)",
+            static_cast<long long>(request.request_id), response.duration_s,
+            service.stop_and_go_count());
       }
     });
     node.every(0.05, take_octomap);

@@ -1,6 +1,6 @@
 // OMPL RRT-Connect over the six joints of one arm, with ARDOP's collision
 // checker, OMPL's shortcutting and B-spline smoothing, and cubic-spline time
-// parametrisation verified densely against collisions.
+// parametrisation made to verify densely against collisions.
 #include "ardop/motion/planner.hpp"
 
 #include <ompl/base/ProblemDefinition.h>
@@ -156,33 +156,58 @@ CollisionChecker& MotionPlanner::prepare(ArmSide side, const RobotState& state,
 }
 
 bool MotionPlanner::time_path(const CollisionChecker& c, const std::vector<JointVector>& path,
-                              double velocity_scale, PlanOutput& out) const {
-  // A cubic spline through the waypoints, kept only if it stays within the
-  // limits and clear of everything, checked densely; else stop at every
-  // waypoint, which stays exactly on the checked path.
+                              double velocity_scale, bool simplify, PlanOutput& out) const {
   const MotionLimits limits = arm_motion_limits(c.arm(), velocity_scale);
-  Trajectory timed;
-  bool spline_ok =
-      retime_path(path, limits, RetimeMode::kCubicSpline, timed) == TrajectoryResult::kOk;
-  if (spline_ok && path.size() > 2) {
-    double longest_step = 0.0;
-    JointVector prev = path.front();
-    // Samples at most half a motion step apart at the fastest joint speeds.
-    const double dt = 0.5 * params_.motion_step_rad / limits.max_velocity.norm();
-    for (double t = 0.0; t <= timed.duration_s() + dt && spline_ok; t += dt) {
-      JointVector q, qd;
-      sample(timed, t, q, qd);
-      longest_step = std::max(longest_step, (q - prev).norm());
-      prev = q;
-      spline_ok = c.valid(q, params_.margin_m);
+  // Checked configurations at most `spacing` of joint-space arc apart: the
+  // trajectory is sampled every dt (no joint faster than its limit, so a
+  // sample moves at most `spacing`) and a sample is checked when going on
+  // without it would leave more than `spacing` since the last checked one.
+  const double spacing = 0.5 * params_.motion_step_rad;
+  const double dt = spacing / limits.max_velocity.norm();
+  const double margin = params_.margin_m;
+  const PieceCheck clear = [&](const Trajectory& t, std::vector<size_t>& failing) {
+    const std::vector<TrajectoryPoint>& p = t.points;
+    size_t piece = 0;
+    auto check = [&](double time_s, const JointVector& q) {
+      while (piece + 2 < p.size() && p[piece + 1].time_s <= time_s) ++piece;
+      if (c.valid(q, margin)) return;
+      if (failing.empty() || failing.back() != piece) failing.push_back(piece);
+    };
+    JointVector previous = p.front().position, q, qd;
+    double previous_s = 0.0, arc = 0.0;
+    check(0.0, previous);
+    const double end_s = t.duration_s();
+    for (double time_s = dt;; time_s += dt) {
+      const bool last = time_s >= end_s;
+      if (last) time_s = end_s;
+      sample(t, time_s, q, qd);
+      const double step = (q - previous).norm();
+      if (arc > 0.0 && arc + step > spacing) {
+        check(previous_s, previous);
+        arc = 0.0;
+      }
+      arc += step;
+      previous = q;
+      previous_s = time_s;
+      if (last) break;
     }
-    spline_ok = spline_ok && longest_step <= 0.5 * params_.motion_step_rad + 1e-12;
-  }
-  out.spline = spline_ok;
-  if (spline_ok) {
-    out.trajectory = timed;
+    check(end_s, previous);
+  };
+  SplineRefinement refinement;
+  refinement.simplify_tolerance_rad = simplify ? params_.spline_tolerance_rad : 0.0;
+  refinement.max_rounds = params_.spline_rounds;
+  SplineReport report;
+  const TrajectoryResult timed =
+      retime_checked_path(path, limits, clear, refinement, out.trajectory, &report);
+  out.timing_rounds = report.rounds;
+  out.spline = timed == TrajectoryResult::kOk;
+  if (out.spline) {
+    out.timed_waypoints = report.waypoints;
     return true;
   }
+  // Last resort: stop at every waypoint, exactly on the checked path.
+  ++stop_and_go_count_;
+  out.timed_waypoints = path.size();
   return retime_path(path, limits, RetimeMode::kStopAtWaypoints, out.trajectory) ==
          TrajectoryResult::kOk;
 }
@@ -216,7 +241,7 @@ PlanResult MotionPlanner::time_checked_path(ArmSide side, const RobotState& stat
     }
   }
   const double scale = options.velocity_scale > 0.0 ? std::min(1.0, options.velocity_scale) : 1.0;
-  return finish(c, path, scale, t0, out);
+  return finish(c, path, scale, false, t0, out);
 }
 
 PlanResult MotionPlanner::read_options(const PlanOptions& options, double& budget_s, double& scale,
@@ -350,8 +375,9 @@ PlanResult MotionPlanner::search_path(ArmPlanning& arm, const JointVector& start
 }
 
 PlanResult MotionPlanner::finish(const CollisionChecker& c, const std::vector<JointVector>& path,
-                                 double scale, Clock::time_point t0, PlanOutput& out) const {
-  if (!time_path(c, path, scale, out)) {
+                                 double scale, bool simplify, Clock::time_point t0,
+                                 PlanOutput& out) const {
+  if (!time_path(c, path, scale, simplify, out)) {
     out.message = "could not time the path";
     out.planning_time_s = seconds_since(t0);
     return PlanResult::kNoPath;
@@ -390,7 +416,7 @@ PlanResult MotionPlanner::plan(ArmSide side, const RobotState& state, const Join
     out.planning_time_s = seconds_since(t0);
     return result;
   }
-  return finish(c, path, scale, t0, out);
+  return finish(c, path, scale, true, t0, out);
 }
 
 }  // namespace ardop::motion

@@ -12,7 +12,8 @@ namespace {
 
 constexpr double kSameTimeS = 1e-9;
 constexpr double kSameWaypointRad = 1e-9;
-constexpr double kMinIntervalS = 1e-4;  // s, shortest knot interval of a spline
+constexpr double kMinIntervalS = 1e-4;      // s, shortest knot interval of a spline
+constexpr double kPositionSlackRad = 1e-9;  // rounding allowed at the position limits
 // Per-piece time scaling of a spline: rounds of refit and rescale, and how
 // far one round may shorten a piece that has room (lengthening is not damped).
 // Each round multiplies a piece's time by (ratio / target)^gain: the gain < 1
@@ -248,6 +249,94 @@ void timed_spline(const std::vector<JointVector>& path, const MotionLimits& limi
   }
 }
 
+// Consecutive duplicates dropped (one waypoint: twice), after checking the input.
+TrajectoryResult clean_path(const std::vector<JointVector>& waypoints, const MotionLimits& limits,
+                            std::vector<JointVector>& path) {
+  path.clear();
+  if (waypoints.empty()) return TrajectoryResult::kEmptyPath;
+  if (!limits_valid(limits)) return TrajectoryResult::kInvalidLimits;
+  for (const JointVector& q : waypoints) {
+    if (!q.allFinite()) return TrajectoryResult::kNotFinite;
+    if (path.empty() || (q - path.back()).cwiseAbs().maxCoeff() > kSameWaypointRad) {
+      path.push_back(q);
+    }
+  }
+  if (path.size() == 1) path.push_back(path.front());
+  return TrajectoryResult::kOk;
+}
+
+// Stop-and-go: one phase-synchronized move per segment, rest at every waypoint.
+TrajectoryResult stop_at_waypoints(const std::vector<JointVector>& path, const MotionLimits& limits,
+                                   Trajectory& out) {
+  out.points.clear();
+  double t0 = 0.0;
+  for (size_t k = 0; k + 1 < path.size(); ++k) {
+    SynchronizedMove move;
+    const TrajectoryResult r = move.plan(path[k], path[k + 1], limits);
+    if (r != TrajectoryResult::kOk) return r;
+    const double period = std::max(move.duration_s() / 8.0, 1e-3);
+    const Trajectory piece = move.to_trajectory(period);
+    for (const TrajectoryPoint& p : piece.points) {
+      if (!out.points.empty() && p.time_s + t0 - out.points.back().time_s < kSameTimeS) continue;
+      out.points.push_back(TrajectoryPoint{p.time_s + t0, p.position, p.velocity});
+    }
+    t0 = out.points.back().time_s;
+  }
+  return TrajectoryResult::kOk;
+}
+
+// Joint-space distance of q from the segment a..b.
+double distance_to_segment(const JointVector& q, const JointVector& a, const JointVector& b) {
+  const JointVector d = b - a;
+  const double length2 = d.squaredNorm();
+  const double s = length2 > 0.0 ? std::clamp((q - a).dot(d) / length2, 0.0, 1.0) : 0.0;
+  return (a + s * d - q).norm();
+}
+
+// The vertex strictly between i and j farthest from the chord path[i]..path[j]
+// (j - i >= 2), and its distance.
+size_t farthest_from_chord(const std::vector<JointVector>& path, size_t i, size_t j,
+                           double& distance) {
+  size_t farthest = i + 1;
+  distance = -1.0;
+  for (size_t k = i + 1; k < j; ++k) {
+    const double d = distance_to_segment(path[k], path[i], path[j]);
+    if (d > distance) {
+      distance = d;
+      farthest = k;
+    }
+  }
+  return farthest;
+}
+
+// Douglas-Peucker: marks in keep the vertices needed for every left-out one
+// to lie within tolerance_rad of the chord of the kept ones around it.
+void simplify(const std::vector<JointVector>& path, double tolerance_rad, std::vector<char>& keep) {
+  keep.assign(path.size(), 0);
+  keep.front() = keep.back() = 1;
+  std::vector<std::pair<size_t, size_t>> ranges = {{0, path.size() - 1}};
+  while (!ranges.empty()) {
+    const auto [i, j] = ranges.back();
+    ranges.pop_back();
+    if (j - i < 2) continue;
+    double distance = 0.0;
+    const size_t k = farthest_from_chord(path, i, j, distance);
+    if (distance <= tolerance_rad) continue;
+    keep[k] = 1;
+    ranges.push_back({i, k});
+    ranges.push_back({k, j});
+  }
+}
+
+// The waypoint segment (waypoints[s] to waypoints[s + 1]) that piece p of the
+// spline through `waypoints` (>= 3) interpolates: the extra knots split the
+// first and the last segment into two pieces each.
+size_t spline_piece_segment(size_t piece, size_t waypoints) {
+  if (piece <= 1) return 0;
+  if (piece + 1 >= waypoints) return waypoints - 2;
+  return piece - 1;
+}
+
 }  // namespace
 
 const char* to_string(TrajectoryResult result) {
@@ -266,6 +355,8 @@ const char* to_string(TrajectoryResult result) {
       return "discontinuity (branch flip or singularity on the line)";
     case TrajectoryResult::kEmptyPath:
       return "empty path";
+    case TrajectoryResult::kNotVerified:
+      return "no spline passed the check within the refinement rounds";
   }
   return "unknown";
 }
@@ -518,36 +609,13 @@ Trajectory SynchronizedMove::to_trajectory(double period_s) const {
 TrajectoryResult retime_path(const std::vector<JointVector>& waypoints, const MotionLimits& limits,
                              RetimeMode mode, Trajectory& out) {
   out.points.clear();
-  if (waypoints.empty()) return TrajectoryResult::kEmptyPath;
-  if (!limits_valid(limits)) return TrajectoryResult::kInvalidLimits;
   std::vector<JointVector> path;
-  for (const JointVector& q : waypoints) {
-    if (!q.allFinite()) return TrajectoryResult::kNotFinite;
-    if (path.empty() || (q - path.back()).cwiseAbs().maxCoeff() > kSameWaypointRad) {
-      path.push_back(q);
-    }
-  }
-  if (path.size() == 1) path.push_back(path.front());
-
+  const TrajectoryResult cleaned = clean_path(waypoints, limits, path);
+  if (cleaned != TrajectoryResult::kOk) return cleaned;
   if (mode == RetimeMode::kStopAtWaypoints || path.size() == 2) {
-    double t0 = 0.0;
-    for (size_t k = 0; k + 1 < path.size(); ++k) {
-      SynchronizedMove move;
-      const TrajectoryResult r = move.plan(path[k], path[k + 1], limits);
-      if (r != TrajectoryResult::kOk) return r;
-      const double period = std::max(move.duration_s() / 8.0, 1e-3);
-      const Trajectory piece = move.to_trajectory(period);
-      for (const TrajectoryPoint& p : piece.points) {
-        if (!out.points.empty() && p.time_s + t0 - out.points.back().time_s < kSameTimeS) continue;
-        out.points.push_back(TrajectoryPoint{p.time_s + t0, p.position, p.velocity});
-      }
-      t0 = out.points.back().time_s;
-    }
-    return TrajectoryResult::kOk;
+    return stop_at_waypoints(path, limits, out);
   }
-
   timed_spline(path, limits, out);
-  constexpr double kPositionSlackRad = 1e-9;
   for (size_t k = 0; k + 1 < out.points.size(); ++k) {
     if (!segment_within_positions(out.points[k], out.points[k + 1], limits, kPositionSlackRad)) {
       out.points.clear();
@@ -555,6 +623,75 @@ TrajectoryResult retime_path(const std::vector<JointVector>& waypoints, const Mo
     }
   }
   return TrajectoryResult::kOk;
+}
+
+TrajectoryResult retime_checked_path(const std::vector<JointVector>& waypoints,
+                                     const MotionLimits& limits, const PieceCheck& check,
+                                     const SplineRefinement& refinement, Trajectory& out,
+                                     SplineReport* report) {
+  out.points.clear();
+  SplineReport local;
+  SplineReport& r = report ? *report : local;
+  r = SplineReport{};
+  std::vector<JointVector> path;
+  const TrajectoryResult cleaned = clean_path(waypoints, limits, path);
+  if (cleaned != TrajectoryResult::kOk) return cleaned;
+  r.vertices = path.size();
+  std::vector<char> keep;
+  simplify(path, std::max(0.0, refinement.simplify_tolerance_rad), keep);
+  std::vector<JointVector> kept;
+  std::vector<size_t> index, failing, segments;
+  Trajectory candidate;
+  for (int round = 1; round <= refinement.max_rounds; ++round) {
+    r.rounds = round;
+    kept.clear();
+    index.clear();
+    for (size_t k = 0; k < path.size(); ++k) {
+      if (!keep[k]) continue;
+      kept.push_back(path[k]);
+      index.push_back(k);
+    }
+    failing.clear();
+    if (kept.size() == 2) {  // along the chord: within the position limits
+      const TrajectoryResult line = stop_at_waypoints(kept, limits, candidate);
+      if (line != TrajectoryResult::kOk) return line;
+    } else {
+      timed_spline(kept, limits, candidate);
+      for (size_t k = 0; k + 1 < candidate.points.size(); ++k) {
+        if (!segment_within_positions(candidate.points[k], candidate.points[k + 1], limits,
+                                      kPositionSlackRad)) {
+          failing.push_back(k);
+        }
+      }
+    }
+    if (check) check(candidate, failing);
+    if (failing.empty()) {
+      out = std::move(candidate);
+      r.waypoints = kept.size();
+      return TrajectoryResult::kOk;
+    }
+    if (path.size() >= refinement.max_waypoints) break;
+    segments.clear();
+    for (size_t piece : failing) {
+      if (piece + 1 >= candidate.points.size()) continue;  // not a piece
+      segments.push_back(kept.size() == 2 ? 0 : spline_piece_segment(piece, kept.size()));
+    }
+    std::sort(segments.begin(), segments.end());
+    segments.erase(std::unique(segments.begin(), segments.end()), segments.end());
+    // From the last segment back, so the indices of the earlier ones stay valid.
+    for (auto s = segments.rbegin(); s != segments.rend(); ++s) {
+      const size_t i = index[*s], j = index[*s + 1];
+      if (j - i >= 2) {
+        double distance = 0.0;
+        keep[farthest_from_chord(path, i, j, distance)] = 1;
+      } else {
+        path.insert(path.begin() + static_cast<std::ptrdiff_t>(j), 0.5 * (path[i] + path[j]));
+        keep.insert(keep.begin() + static_cast<std::ptrdiff_t>(j), 1);
+      }
+      ++r.restored;
+    }
+  }
+  return TrajectoryResult::kNotVerified;
 }
 
 }  // namespace ardop::motion

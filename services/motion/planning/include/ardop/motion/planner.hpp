@@ -1,7 +1,14 @@
 // Collision-aware joint-space planning of one ARDOP arm: OMPL RRT-Connect with
 // the CollisionChecker, then OMPL shortcutting and B-spline smoothing, then
-// time parametrisation (cubic spline re-timing, verified densely; falls back to
-// stopping at the waypoints, which stays on the checked path).
+// time parametrisation: a cubic spline timed per piece within the velocity,
+// acceleration and jerk limits, through the vertices of the checked path that
+// keep it near the path, verified densely against collisions (margin_m, a
+// check at least every motion_step_rad / 2 of joint motion); where a piece
+// touches something the spline passes more of the path's vertices (or the
+// midpoints of its straight segments) and is refitted, up to spline_rounds
+// times (retime_checked_path). Only if that never verifies is the path timed
+// stopping at every waypoint, which stays exactly on the checked path
+// (PlanOutput::spline false; counted by stop_and_go_count()).
 //
 // Continuous safety: edges are checked every motion_step_rad of joint-space
 // distance with the margin raised by a padding that covers the largest
@@ -47,6 +54,11 @@ struct PlannerParams {
   double motion_step_rad = 0.01;       // rad, joint-space spacing of edge checks
   double endpoint_ramp_rad = 0.2;      // rad, around start and goals only margin_m applies
   int smoothing_steps = 3;             // B-spline smoothing passes
+  // rad: vertices of a searched path this close to the chord of their kept
+  // neighbours are first left out of its spline (smoother and faster; the
+  // dense check puts them back where needed). Cartesian lines keep every vertex.
+  double spline_tolerance_rad = 0.05;
+  int spline_rounds = 12;  // refit-and-check rounds before stop-and-go
   // OMPL's global seed, set by the first MotionPlanner of the process (OMPL
   // allows it only once, before any random number is drawn); 0 = OMPL's own.
   unsigned random_seed = 1;
@@ -70,6 +82,8 @@ struct PlanOutput {
   double straight_line_rad = 0.0;          // joint-space distance start to goal
   bool direct = false;                     // the straight joint-space line was free
   bool spline = false;                     // timed as a spline (else stopping at waypoints)
+  int timing_rounds = 0;                   // spline fits checked (1: the first passed)
+  size_t timed_waypoints = 0;              // waypoints the timed trajectory passes
   Contact contact = Contact::kNone;        // what the start or goal touches when refused
   ContactReport contact_report;            // the same, explained
   std::string message;                     // one human line when not kOk
@@ -113,6 +127,8 @@ class MotionPlanner {
   // The same with the map and allowed contacts of `options`.
   CollisionChecker& prepare(ArmSide side, const RobotState& state, const PlanOptions& options);
   const PlannerParams& params() const { return params_; }
+  // Plans timed stopping at every waypoint because no spline verified (since construction).
+  size_t stop_and_go_count() const { return stop_and_go_count_; }
   double padding_m() const { return padding_m_; }
 
  private:
@@ -135,12 +151,14 @@ class MotionPlanner {
                          PlanOutput& out) const;
   // Times the path and fills the output.
   PlanResult finish(const CollisionChecker& c, const std::vector<JointVector>& path, double scale,
-                    Clock::time_point t0, PlanOutput& out) const;
-  // Times a checked path into out.trajectory (spline if it verifies, else stop-and-go).
+                    bool simplify, Clock::time_point t0, PlanOutput& out) const;
+  // Times a checked path into out.trajectory (a spline made to verify, else
+  // stop-and-go); simplify: leave out vertices near the chord at first.
   bool time_path(const CollisionChecker& c, const std::vector<JointVector>& path,
-                 double velocity_scale, PlanOutput& out) const;
+                 double velocity_scale, bool simplify, PlanOutput& out) const;
   PlannerParams params_;
   double padding_m_ = 0.0;
+  mutable size_t stop_and_go_count_ = 0;
   std::shared_ptr<const ObstacleMap> obstacles_;
   std::unique_ptr<ArmPlanning> arms_[kArmCount];
 };

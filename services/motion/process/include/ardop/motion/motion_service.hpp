@@ -50,6 +50,8 @@ class MotionService {
   bool has_joint_state() const { return has_joint_state_; }
   bool has_octomap() const { return planner_.obstacles() != nullptr; }
   size_t octomap_voxels() const;
+  // Plans whose spline never verified, timed stopping at every waypoint instead.
+  size_t stop_and_go_count() const { return planner_.stop_and_go_count(); }
 
  private:
   // The arm's joints in the latest joint state, or false if any is missing.

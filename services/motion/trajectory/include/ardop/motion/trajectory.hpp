@@ -13,6 +13,13 @@
 //    piece: each piece of the spline gets the time its own velocity,
 //    acceleration and jerk need (iterated, as the spline couples its
 //    pieces), then one last uniform scale makes every limit hold exactly.
+//  - retime_checked_path: a planner's checked polyline as such a spline made
+//    to pass the planner's check (e.g. collision-free when sampled densely):
+//    the spline first passes only the vertices needed to stay near the
+//    polyline, then, wherever a piece fails, passes more of its vertices (or
+//    the midpoints of its straight segments) and is refitted, a bounded number
+//    of rounds; the caller falls back to stopping at the waypoints only if that
+//    never passes.
 // Output: points (time, positions, velocities) that the controller
 // interpolates with cubic Hermite segments; sample() is that interpolation.
 // Every emitted trajectory is piecewise cubic with its pieces' ends among the
@@ -27,6 +34,7 @@
 
 #include <Eigen/Geometry>
 #include <array>
+#include <functional>
 #include <limits>
 #include <vector>
 
@@ -42,6 +50,7 @@ enum class TrajectoryResult {
   kUnreachable,    // Cartesian line: a sample the IK cannot reach
   kDiscontinuity,  // Cartesian line: a joint would jump (branch flip or singularity)
   kEmptyPath,      // fewer than one waypoint
+  kNotVerified,    // no spline passing the caller's check within the refinement rounds
 };
 
 const char* to_string(TrajectoryResult result);
@@ -125,5 +134,42 @@ enum class RetimeMode {
 // position limits between waypoints.
 TrajectoryResult retime_path(const std::vector<JointVector>& waypoints, const MotionLimits& limits,
                              RetimeMode mode, Trajectory& out);
+
+// The caller's check of a candidate trajectory (e.g. dense collision checks):
+// appends the index k of every Hermite piece (points[k] to points[k + 1]) that
+// fails; leaves failing_pieces empty if all pass.
+using PieceCheck =
+    std::function<void(const Trajectory& trajectory, std::vector<size_t>& failing_pieces)>;
+
+struct SplineRefinement {
+  // rad (joint-space distance): vertices of the path this close to the chord
+  // between the vertices kept around them are left out of the first spline
+  // (Douglas-Peucker). Fewer, farther waypoints make a smoother, faster
+  // spline; the check puts vertices back where they are needed.
+  double simplify_tolerance_rad = 0.05;
+  int max_rounds = 12;         // fits checked before giving up
+  size_t max_waypoints = 800;  // the refined path never grows beyond this
+};
+
+struct SplineReport {
+  int rounds = 0;        // fits checked (1: the first one passed)
+  size_t waypoints = 0;  // waypoints the final trajectory passes
+  size_t vertices = 0;   // vertices of the (deduplicated) path given
+  size_t restored = 0;   // vertices put back and midpoints inserted after failures
+};
+
+// Times the polyline `path` (consecutive duplicates dropped) from rest to rest
+// as a spline within every limit (position limits included) that `check`
+// passes. Two vertices (or a path within the tolerance of its chord) start as
+// one SynchronizedMove along the chord. Every waypoint of the result is a
+// point of the polyline (a vertex or a point on one of its segments). A
+// failing piece between kept vertices i and j puts back the left-out vertex
+// farthest from that chord, or, when none is left out, inserts the midpoint of
+// segment i..j; then the spline is refitted and checked again.
+// kNotVerified (out empty) if no spline passes within the rounds.
+TrajectoryResult retime_checked_path(const std::vector<JointVector>& path,
+                                     const MotionLimits& limits, const PieceCheck& check,
+                                     const SplineRefinement& refinement, Trajectory& out,
+                                     SplineReport* report = nullptr);
 
 }  // namespace ardop::motion
