@@ -104,7 +104,7 @@ void move_figures(const ardop::RobotDescription& robot, const std::string& sourc
   const double margin = planner.params().margin_m;
   std::mt19937_64 rng(11);
   std::uniform_real_distribution<double> jitter(-0.04, 0.04);
-  std::vector<double> durations, stop_and_go, ratios, cpu_ms, waypoints, rounds;
+  std::vector<double> durations, stop_and_go, ratios, cpu_ms, waypoints, rounds, timed;
   auto mean_rounds = [&] {
     double sum = 0.0;
     for (double n_rounds : rounds) sum += n_rounds;
@@ -204,6 +204,7 @@ void move_figures(const ardop::RobotDescription& robot, const std::string& sourc
       durations.push_back(result.trajectory.duration_s());
       waypoints.push_back(static_cast<double>(result.path.size()));
       rounds.push_back(result.timing_rounds);
+      timed.push_back(static_cast<double>(result.timed_waypoints));
       Trajectory stopping;
       if (retime_path(result.path, arm_motion_limits(checker.arm()), RetimeMode::kStopAtWaypoints,
                       stopping) == TrajectoryResult::kOk) {
@@ -237,6 +238,8 @@ void move_figures(const ardop::RobotDescription& robot, const std::string& sourc
   out["moves_stop_and_go_total_s"] = total_stop;
   out["moves_vs_stop_and_go_median"] = quantile(ratios, 0.5);
   out["moves_waypoints_median"] = quantile(waypoints, 0.5);
+  out["moves_timed_waypoints_median"] = quantile(timed, 0.5);
+  out["moves_timed_waypoints_max"] = quantile(timed, 1.0);
   out["moves_plan_cpu_median_ms"] = quantile(cpu_ms, 0.5);
   out["moves_plan_cpu_p95_ms"] = quantile(cpu_ms, 0.95);
 }

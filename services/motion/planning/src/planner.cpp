@@ -168,10 +168,12 @@ bool MotionPlanner::time_path(const CollisionChecker& c, const std::vector<Joint
   const PieceCheck clear = [&](const Trajectory& t, std::vector<size_t>& failing) {
     const std::vector<TrajectoryPoint>& p = t.points;
     size_t piece = 0;
-    auto check = [&](double time_s, const JointVector& q) {
+    auto fail_at = [&](double time_s) {  // times never decrease
       while (piece + 2 < p.size() && p[piece + 1].time_s <= time_s) ++piece;
-      if (c.valid(q, margin)) return;
       if (failing.empty() || failing.back() != piece) failing.push_back(piece);
+    };
+    auto check = [&](double time_s, const JointVector& q) {
+      if (!c.valid(q, margin)) fail_at(time_s);
     };
     JointVector previous = p.front().position, q, qd;
     double previous_s = 0.0, arc = 0.0;
@@ -182,6 +184,9 @@ bool MotionPlanner::time_path(const CollisionChecker& c, const std::vector<Joint
       if (last) time_s = end_s;
       sample(t, time_s, q, qd);
       const double step = (q - previous).norm();
+      // Cannot happen within the velocity limits; a piece that moved farther
+      // between two samples is not verified at this resolution.
+      if (step > spacing * (1.0 + 1e-6)) fail_at(previous_s);
       if (arc > 0.0 && arc + step > spacing) {
         check(previous_s, previous);
         arc = 0.0;
