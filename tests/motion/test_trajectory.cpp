@@ -479,6 +479,44 @@ TEST(RetimeCheckedPath, CheckThatNeverPassesIsRefusedAfterTheRounds) {
   EXPECT_EQ(calls, 5);
 }
 
+TEST(RetimeCheckedPath, SplineThatWouldLeaveThePositionLimitsIsRefinedUntilItStaysWithin) {
+  // Joint 1 rises close to its upper limit and comes back a little while
+  // joint 0 sweeps on, as a checked polyline of 21 vertices: the spline
+  // through its corner overshoots the limit; retime_checked_path puts vertices
+  // back until it stays within. With the corner exactly on the limit no spline
+  // through it can (it passes with a velocity): refused, for the caller to stop there.
+  const ArmKinematics arm(robot(), ArmSide::kLeft);
+  const MotionLimits limits = arm_motion_limits(arm);
+  auto at = [&](int joint, double fraction) {
+    const JointLimits& l = arm.limits()[joint];
+    return l.min_position + fraction * (l.max_position - l.min_position);
+  };
+  for (const double peak : {0.99, 1.0}) {
+    JointVector a, b, c;
+    for (int i = 0; i < kArmJointCount; ++i) a[i] = b[i] = c[i] = at(i, 0.5);
+    a[0] = at(0, 0.1), b[0] = at(0, 0.5), c[0] = at(0, 0.9);
+    a[1] = at(1, 0.1), b[1] = at(1, peak), c[1] = at(1, peak - 0.02);
+    Trajectory trajectory;
+    ASSERT_EQ(retime_path({a, b, c}, limits, RetimeMode::kCubicSpline, trajectory),
+              TrajectoryResult::kJointLimits)
+        << peak;
+    std::vector<JointVector> path;
+    for (int k = 0; k <= 10; ++k) path.push_back(a + (b - a) * (k / 10.0));
+    for (int k = 1; k <= 10; ++k) path.push_back(b + (c - b) * (k / 10.0));
+    SplineReport report;
+    const TrajectoryResult r =
+        retime_checked_path(path, limits, nullptr, SplineRefinement{}, trajectory, &report);
+    if (peak < 1.0) {
+      ASSERT_EQ(r, TrajectoryResult::kOk) << to_string(r);
+      EXPECT_GT(report.rounds, 1);
+      expect_within_limits(trajectory, limits, arm);
+    } else {
+      EXPECT_EQ(r, TrajectoryResult::kNotVerified);
+      EXPECT_TRUE(trajectory.points.empty());
+    }
+  }
+}
+
 TEST(RetimeCheckedPath, StraightPathIsOneMoveAlongTheLine) {
   // Vertices on one joint-space line: left out, the chord is the path itself.
   const ArmKinematics arm(robot(), ArmSide::kRight);
