@@ -14,12 +14,13 @@ constexpr double kSameTimeS = 1e-9;
 constexpr double kSameWaypointRad = 1e-9;
 constexpr double kMinIntervalS = 1e-4;      // s, shortest knot interval of a spline
 constexpr double kPositionSlackRad = 1e-9;  // rounding allowed at the position limits
-// Per-piece time scaling of a spline: rounds of refit and rescale, and how
-// far one round may shorten a piece that has room (lengthening is not damped).
-// Each round multiplies a piece's time by (ratio / target)^gain: the gain < 1
-// damps the coupling of neighbouring pieces through the spline (gain 1
-// oscillates: measured with bench_motion, gain 0.3 settles in ~60 rounds);
-// the target a little under 1 leaves room for that coupling.
+// Per-piece time scaling of a spline (timed_spline): each of at most
+// kTimingRounds rounds refits the spline and multiplies every piece's time by
+// (ratio / target)^gain; a piece with room is shortened by the square root of
+// that, at most to kMaxSpeedUpPerRound of its time. The gain < 1 damps the
+// coupling of neighbouring pieces through the spline (gain 1 oscillates;
+// measured with bench_motion, gain 0.3 settles within 60 rounds: 200 rounds
+// gain 0.3 % of robot time); the target a little under 1 leaves room for it.
 constexpr int kTimingRounds = 60;
 constexpr double kTimingGain = 0.3;
 constexpr double kTimingTarget = 0.98;
