@@ -124,6 +124,7 @@ struct Observed {
   ardop::controller_status_t status;
   int64_t statuses = 0;
   std::string vision_status;
+  int64_t vision_status_utime = 0;  // when ardop-vision sent it (its wall clock)
   int64_t frames = 0, frames_checked = 0, late_frames_from_before_stop = 0;
   double worst_stamp_error_s = 0;     // |image utime - wall clock at dispatch|, printed only
   double worst_image_vs_joint_s = 0;  // |image utime - newest joint state utime| at arrival
@@ -145,7 +146,10 @@ class RealtimeStack : public ::testing::Test {
       ++seen_.statuses;
     };
     health_.fn = [this](const ardop::heartbeat_t& m) {
-      if (m.process == "ardop-vision") seen_.vision_status = m.status_text;
+      if (m.process == "ardop-vision") {
+        seen_.vision_status = m.status_text;
+        seen_.vision_status_utime = m.utime;
+      }
     };
     depth_.fn = [this](const ardop::image_t& m) { on_depth(m); };
     detections_.fn = [this](const ardop::detections_t& m) {
@@ -185,6 +189,12 @@ class RealtimeStack : public ::testing::Test {
       if (done()) return true;
     }
     return false;
+  }
+  // Waits for a heartbeat of ardop-vision sent after now (not one still queued
+  // in the test's receive buffer on a loaded machine).
+  bool fresh_vision_status() {
+    const int64_t asked = wall_utime();
+    return spin_until(10.0, [&] { return seen_.vision_status_utime > asked; });
   }
   void spin_for(double seconds) {
     spin_until(seconds, [] { return false; });
@@ -257,9 +267,9 @@ TEST_F(RealtimeStack, VisionMapsEveryFrameAtItsWallClockTimeAlsoAfterTheSimulato
   // arm may knock the ball off the table before the controller arms.)
   ASSERT_TRUE(spin_until(30.0, [&] { return seen_.detections > 0; })) << vision.log();
   // Frames rendered before the controller's first joint state are older than
-  // all of them, rightly: the count starts here. (A heartbeat every second.)
-  seen_.vision_status.clear();
-  ASSERT_TRUE(spin_until(5.0, [&] { return !seen_.vision_status.empty(); }));
+  // all of them, rightly: the count starts a second after the first detections.
+  spin_for(1.0);
+  ASSERT_TRUE(fresh_vision_status());
   const int64_t too_old_at_start = count_of(seen_.vision_status, kTooOld);
   // Phase 1: 8 s of real time.
   const int64_t detections_before = seen_.detections, maps_before = seen_.maps;
@@ -286,8 +296,7 @@ TEST_F(RealtimeStack, VisionMapsEveryFrameAtItsWallClockTimeAlsoAfterTheSimulato
   EXPECT_GE(seen_.detections - detections_after_stop, 6) << vision.log();
   EXPECT_GE(seen_.maps - maps_before, 4) << vision.log();
   // The latest heartbeat of vision, after all frames above.
-  seen_.vision_status.clear();
-  ASSERT_TRUE(spin_until(5.0, [&] { return !seen_.vision_status.empty(); }));
+  ASSERT_TRUE(fresh_vision_status());
 
   EXPECT_GT(seen_.frames_checked, 60);
   EXPECT_LE(seen_.late_frames_from_before_stop, 1);  // one frame in flight at most
