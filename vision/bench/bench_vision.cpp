@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <ctime>
 #include <fstream>
@@ -42,12 +43,37 @@ double ms_since(Clock::time_point t0) {
 
 struct MapFigures {
   double fast_ms = 0, octomap_ms = 0, octomap_exact_ms = 0, agreement = 0, agreement_exact = 0;
-  double first_frame_ms = 0;
+  double first_frame_ms = 0, later_frames_ms = 0;  // the first frame builds the tree
   size_t points = 0;
+  MapUpdateStats last_stats;  // of our last frame
 };
 
+// One frame of our pipeline: deprojection + self-filter + map update. Two
+// names (not inlined) so callgrind can count the first frame, which builds
+// the tree, apart from the others: --toggle-collect='*map_later_frame*'.
+using FrameView = DepthView;
+__attribute__((noinline)) MapUpdateStats map_frame(const FrameView& depth, const RayTable& rays,
+                                                   const Eigen::Isometry3d& cam,
+                                                   const SelfFilter& filter, FramePoints* points,
+                                                   FastMapper* mapper) {
+  deproject_frame(depth, rays, cam, &filter, points);
+  return mapper->insert(points->xyz.data(), points->size(), points->origin);
+}
+__attribute__((noipa)) MapUpdateStats map_first_frame(const FrameView& depth, const RayTable& rays,
+                                                      const Eigen::Isometry3d& cam,
+                                                      const SelfFilter& filter, FramePoints* points,
+                                                      FastMapper* mapper) {
+  return map_frame(depth, rays, cam, filter, points, mapper);
+}
+__attribute__((noipa)) MapUpdateStats map_later_frame(const FrameView& depth, const RayTable& rays,
+                                                      const Eigen::Isometry3d& cam,
+                                                      const SelfFilter& filter, FramePoints* points,
+                                                      FastMapper* mapper) {
+  return map_frame(depth, rays, cam, filter, points, mapper);
+}
+
 MapFigures bench_map(const RobotDescription& robot, const VisionConfig& config, double resolution,
-                     int frames, bool with_exact_reference) {
+                     int frames, bool with_exact_reference, bool with_reference = true) {
   MapConfig map = config.map;
   map.resolution_m = resolution;
   const Intrinsics k = Intrinsics::from(robot.camera);
@@ -80,14 +106,17 @@ MapFigures bench_map(const RobotDescription& robot, const VisionConfig& config, 
   double total = 0;
   for (int i = 0; i < frames; ++i) {
     const auto t0 = Clock::now();
-    deproject_frame(view(rendered[i]), rays, cam, &filter, &points);
-    mapper.insert(points.xyz.data(), points.size(), points.origin);
+    figures.last_stats =
+        i == 0 ? map_first_frame(view(rendered[i]), rays, cam, filter, &points, &mapper)
+               : map_later_frame(view(rendered[i]), rays, cam, filter, &points, &mapper);
     const double ms = ms_since(t0);
     if (i == 0) figures.first_frame_ms = ms;
     total += ms;
     figures.points = points.size();
   }
   figures.fast_ms = total / frames;
+  figures.later_frames_ms = (total - figures.first_frame_ms) / (frames - 1);
+  if (!with_reference) return figures;
   // OctoMap: insertPointCloud of the same points (deprojection not timed).
   auto reference = [&](bool discretize, int n, double* ms_out) {
     octomap::OcTree tree(resolution);
@@ -132,14 +161,32 @@ MapFigures bench_map(const RobotDescription& robot, const VisionConfig& config, 
   return figures;
 }
 
+// --profile-map RES: only our map pipeline on 10 frames at RES m (no OctoMap
+// reference, no detectors), for valgrind --tool=callgrind or perf.
+int profile_map(const RobotDescription& robot, const VisionConfig& config, double resolution) {
+  const MapFigures m = bench_map(robot, config, resolution, 10, false, false);
+  const MapUpdateStats& s = m.last_stats;
+  std::printf(
+      "map_ms_per_frame %.3f first_frame_ms %.3f later_frames_ms %.3f points %zu endpoint_voxels "
+      "%zu occupied_updates %zu "
+      "free_updates %zu traversal_steps %zu tree_updates %zu state_changes %zu\n",
+      m.fast_ms, m.first_frame_ms, m.later_frames_ms, m.points, s.endpoint_voxels,
+      s.occupied_updates, s.free_updates, s.traversal_steps, s.tree_updates, s.state_changes);
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   std::string out_path = "build/bench/vision.json";
-  for (int i = 1; i + 1 < argc; ++i)
+  double profile_resolution = 0;
+  for (int i = 1; i + 1 < argc; ++i) {
     if (std::strcmp(argv[i], "--out") == 0) out_path = argv[i + 1];
+    if (std::strcmp(argv[i], "--profile-map") == 0) profile_resolution = std::atof(argv[i + 1]);
+  }
   const RobotDescription robot = load_robot_description(ARDOP_ROBOT_DESCRIPTION);
   const VisionConfig config = load_vision_config(ARDOP_SOURCE_DIR "/config/vision.yaml");
+  if (profile_resolution > 0) return profile_map(robot, config, profile_resolution);
   std::map<std::string, double> figures;
   const MapFigures m2 = bench_map(robot, config, 0.02, 10, true);
   const MapFigures m1 = bench_map(robot, config, 0.01, 10, false);

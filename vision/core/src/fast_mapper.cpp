@@ -5,6 +5,8 @@
 #include <algorithm>
 #include <cfloat>
 #include <cmath>
+#include <cstddef>
+#include <limits>
 
 namespace ardop::vision {
 namespace {
@@ -24,10 +26,6 @@ uint64_t spread3(uint64_t x) {
 }
 uint64_t morton(uint64_t x, uint64_t y, uint64_t z) {
   return spread3(x) | spread3(y) << 1 | spread3(z) << 2;
-}
-// Bit of voxel (x, y, z) (each 0..3) inside its 4x4x4 block, in Morton order.
-inline int block_bit(int x, int y, int z) {
-  return (x & 1) | (y & 1) << 1 | (z & 1) << 2 | (x >> 1) << 3 | (y >> 1) << 4 | (z >> 1) << 5;
 }
 
 }  // namespace
@@ -57,20 +55,40 @@ FastMapper::FastMapper(const MapConfig& config)
   clamp_max_log_ = tree_->getClampingThresMaxLog();
   occupied_log_ = tree_->getOccupancyThresLog();
   for (int i = 0; i < 3; ++i) {
-    const int lo =
-        static_cast<int>(std::floor(inv_resolution_ * config.bounds_min[i])) + kKeyOffset;
-    const int hi =
-        static_cast<int>(std::floor(inv_resolution_ * config.bounds_max[i])) + kKeyOffset;
-    key_min_[i] = std::max(0, lo) & ~3;
-    blocks_[i] = ((std::min(hi, 65535) | 3) - key_min_[i] + 1) / 4;
+    const int lo = std::clamp(
+        static_cast<int>(std::floor(inv_resolution_ * config.bounds_min[i])) + kKeyOffset, 0,
+        2 * kKeyOffset - 1);
+    const int hi = std::clamp(
+        static_cast<int>(std::floor(inv_resolution_ * config.bounds_max[i])) + kKeyOffset, 0,
+        2 * kKeyOffset - 1);
+    key_min_[i] = lo & ~3;
+    local_lo_[i] = lo - key_min_[i];
+    local_hi_[i] = std::max(hi - key_min_[i], local_lo_[i] - 1);  // empty if hi < lo
+    blocks_[i] = std::max(0, local_hi_[i]) / 4 + 1;
   }
-  const size_t words = static_cast<size_t>(blocks_[0]) * blocks_[1] * blocks_[2];
-  free_words_.assign(words, 0);
-  occupied_words_.assign(words, 0);
+  block_stride_[0] = 1;
+  block_stride_[1] = static_cast<size_t>(blocks_[0]);
+  block_stride_[2] = static_cast<size_t>(blocks_[0]) * static_cast<size_t>(blocks_[1]);
+  for (int axis = 0; axis < 3; ++axis) {
+    // The axis's bits in a block's Morton index: bit `axis` and bit `axis + 3`.
+    auto in_block = [axis](int phase) { return (phase & 1) << axis | (phase >> 1) << (axis + 3); };
+    const std::ptrdiff_t block_jump = 64 * static_cast<std::ptrdiff_t>(block_stride_[axis]);
+    for (int phase = 0; phase < 4; ++phase) {
+      step_delta_[axis][1][phase] = phase < 3 ? in_block(phase + 1) - in_block(phase)
+                                              : in_block(0) - in_block(3) + block_jump;
+      step_delta_[axis][0][phase] = phase > 0 ? in_block(phase - 1) - in_block(phase)
+                                              : in_block(3) - in_block(0) - block_jump;
+    }
+  }
+  const size_t blocks = block_stride_[2] * static_cast<size_t>(blocks_[2]);
+  free_words_.assign(blocks, 0);
+  occupied_words_.assign(blocks, 0);
+  log_odds_.assign(64 * blocks, std::numeric_limits<float>::quiet_NaN());
 }
 
 void FastMapper::clear() {
   tree_->clear();
+  std::fill(log_odds_.begin(), log_odds_.end(), std::numeric_limits<float>::quiet_NaN());
 }
 
 inline __attribute__((always_inline)) bool FastMapper::key_of(const float p[3], int key[3]) const {
@@ -85,23 +103,20 @@ inline __attribute__((always_inline)) bool FastMapper::key_of(const float p[3], 
 
 inline __attribute__((always_inline)) bool FastMapper::in_grid(const int key[3]) const {
   for (int i = 0; i < 3; ++i) {
-    const unsigned local = static_cast<unsigned>(key[i] - key_min_[i]);
-    if (local >= static_cast<unsigned>(4 * blocks_[i])) return false;
+    const int local = key[i] - key_min_[i];
+    if (local < local_lo_[i] || local > local_hi_[i]) return false;
   }
   return true;
 }
 
 inline __attribute__((always_inline)) bool FastMapper::mark(std::vector<uint64_t>& words,
-                                                            const int key[3]) {
-  const int x = key[0] - key_min_[0], y = key[1] - key_min_[1], z = key[2] - key_min_[2];
-  const size_t index =
-      (static_cast<size_t>(z >> 2) * blocks_[1] + static_cast<size_t>(y >> 2)) * blocks_[0] +
-      static_cast<size_t>(x >> 2);
-  const uint64_t bit = uint64_t{1} << block_bit(x & 3, y & 3, z & 3);
-  uint64_t& word = words[index];
+                                                            size_t index) {
+  const size_t word_index = index >> 6;
+  const uint64_t bit = uint64_t{1} << (index & 63);
+  uint64_t& word = words[word_index];
   if (word & bit) return true;
-  if (free_words_[index] == 0 && occupied_words_[index] == 0) {
-    touched_.push_back(static_cast<uint32_t>(index));
+  if (free_words_[word_index] == 0 && occupied_words_[word_index] == 0) {
+    touched_.push_back(static_cast<uint32_t>(word_index));
   }
   word |= bit;
   return false;
@@ -109,52 +124,97 @@ inline __attribute__((always_inline)) bool FastMapper::mark(std::vector<uint64_t
 
 // Amanatides-Woo from the endpoint voxel back to the camera's voxel: the same
 // voxels OctoMap's computeRayKeys visits from the camera to the endpoint
-// (endpoint excluded, camera voxel included).
-void FastMapper::cast_back(const double start[3], const int start_key[3], const double origin[3],
-                           const int origin_key[3], MapUpdateStats* stats) {
-  if (start_key[0] == origin_key[0] && start_key[1] == origin_key[1] &&
-      start_key[2] == origin_key[2]) {
-    return;
-  }
+// (endpoint excluded, camera voxel included). Each axis may step only as far
+// as the camera's voxel and the grid's edge allow, so the walk ends at the
+// camera's voxel or where the ray leaves the bounds, with no per-step key
+// comparison or bounds test.
+size_t FastMapper::cast_back(const double start[3], const int start_key[3], const double origin[3],
+                             const int origin_key[3]) {
   double dir[3] = {origin[0] - start[0], origin[1] - start[1], origin[2] - start[2]};
   const double length = std::sqrt(dir[0] * dir[0] + dir[1] * dir[1] + dir[2] * dir[2]);
-  if (!(length > 0)) return;
-  int cur[3] = {start_key[0], start_key[1], start_key[2]};
-  int step[3];
+  if (!(length > 0)) return 0;
   double t_max[3], t_delta[3];
+  int step[3], to_origin[3], cur[3];  // cur: grid-local voxel
   for (int i = 0; i < 3; ++i) {
     dir[i] /= length;
     step[i] = dir[i] > 0 ? 1 : (dir[i] < 0 ? -1 : 0);
+    cur[i] = start_key[i] - key_min_[i];
     if (step[i] != 0) {
-      const double border = (cur[i] - kKeyOffset + 0.5) * resolution_ + step[i] * resolution_ * 0.5;
+      const double border =
+          (start_key[i] - kKeyOffset + 0.5) * resolution_ + step[i] * resolution_ * 0.5;
       t_max[i] = (border - start[i]) / dir[i];
       t_delta[i] = resolution_ / std::fabs(dir[i]);
+      to_origin[i] = std::max(0, step[i] * (origin_key[i] - start_key[i]));
     } else {
       t_max[i] = DBL_MAX;
       t_delta[i] = DBL_MAX;
+      to_origin[i] = 0;
     }
   }
-  const bool exact = config_.exact_rays;
+  auto inside = [this](const int local[3]) {
+    for (int i = 0; i < 3; ++i)
+      if (local[i] < local_lo_[i] || local[i] > local_hi_[i]) return false;
+    return true;
+  };
   size_t steps = 0;
+  const bool exact = config_.exact_rays;
   int run = 0;  // consecutive voxels already cleared by other rays
-  for (;;) {
-    int dim;
-    if (t_max[0] < t_max[1]) {
-      dim = t_max[0] < t_max[2] ? 0 : 2;
-    } else {
-      dim = t_max[1] < t_max[2] ? 1 : 2;
-    }
-    cur[dim] += step[dim];
-    t_max[dim] += t_delta[dim];
-    if (!in_grid(cur)) break;
+  if (!inside(cur)) {
+    // An endpoint outside the bounds: walk (without marking) to where the
+    // ray enters them, if it does.
+    do {
+      const int axis =
+          t_max[0] < t_max[1] ? (t_max[0] < t_max[2] ? 0 : 2) : (t_max[1] < t_max[2] ? 1 : 2);
+      if (--to_origin[axis] < 0) return steps;
+      cur[axis] += step[axis];
+      t_max[axis] += t_delta[axis];
+    } while (!inside(cur));
     ++steps;
-    const bool already_free = mark(free_words_, cur);
-    run = already_free ? run + 1 : 0;
-    if (run >= kMergeRun && !exact) break;
-    if (cur[0] == origin_key[0] && cur[1] == origin_key[1] && cur[2] == origin_key[2]) break;
-    if (std::min(std::min(t_max[0], t_max[1]), t_max[2]) > length) break;
+    const int key[3] = {cur[0] + key_min_[0], cur[1] + key_min_[1], cur[2] + key_min_[2]};
+    if (mark(free_words_, index_of(key))) run = 1;
   }
-  stats->traversal_steps += steps;
+  // Steps still allowed per axis: to the camera's voxel, inside the grid.
+  int left[3];
+  for (int i = 0; i < 3; ++i) {
+    const int to_edge = step[i] > 0 ? local_hi_[i] - cur[i] : cur[i] - local_lo_[i];
+    left[i] = std::min(to_edge, to_origin[i]);
+  }
+  const int key[3] = {cur[0] + key_min_[0], cur[1] + key_min_[1], cur[2] + key_min_[2]};
+  size_t index = index_of(key);
+  double tx = t_max[0], ty = t_max[1], tz = t_max[2];
+  int lx = left[0], ly = left[1], lz = left[2];
+  int px = cur[0] & 3, py = cur[1] & 3, pz = cur[2] & 3;
+  const int sx = step[0], sy = step[1], sz = step[2];
+  const std::ptrdiff_t* dx = step_delta_[0][sx > 0 ? 1 : 0];
+  const std::ptrdiff_t* dy = step_delta_[1][sy > 0 ? 1 : 0];
+  const std::ptrdiff_t* dz = step_delta_[2][sz > 0 ? 1 : 0];
+  for (;;) {
+    // The axis whose border comes first (ties as OctoMap's computeRayKeys).
+    const int axis = tx < ty ? (tx < tz ? 0 : 2) : (ty < tz ? 1 : 2);
+    if (axis == 0) {
+      if (--lx < 0) break;
+      index += dx[px];
+      px = (px + sx) & 3;
+      tx += t_delta[0];
+    } else if (axis == 1) {
+      if (--ly < 0) break;
+      index += dy[py];
+      py = (py + sy) & 3;
+      ty += t_delta[1];
+    } else {
+      if (--lz < 0) break;
+      index += dz[pz];
+      pz = (pz + sz) & 3;
+      tz += t_delta[2];
+    }
+    ++steps;
+    if (mark(free_words_, index)) {
+      if (++run >= kMergeRun && !exact) break;
+    } else {
+      run = 0;
+    }
+  }
+  return steps;
 }
 
 MapUpdateStats FastMapper::insert(const float* xyz, size_t count, const Eigen::Vector3f& origin_f) {
@@ -185,12 +245,19 @@ MapUpdateStats FastMapper::insert(const float* xyz, size_t count, const Eigen::V
     const float d[3] = {centre[0] - origin_p[0], centre[1] - origin_p[1], centre[2] - origin_p[2]};
     const float range2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
     if (range2 <= max_range2) {
-      if (!in_grid(key)) continue;
-      if (mark(occupied_words_, key)) continue;  // this voxel's ray is already cast
-      ++stats.endpoint_voxels;
+      if (in_grid(key)) {
+        if (mark(occupied_words_, index_of(key))) continue;  // this voxel's ray is already cast
+        ++stats.endpoint_voxels;
+      } else if (!far_seen_insert(morton(key[0], key[1], key[2]))) {
+        continue;  // outside the bounds: no obstacle, but its ray may cross them; cast once
+      }
+      if (key[0] == origin_key[0] && key[1] == origin_key[1] && key[2] == origin_key[2]) continue;
       const double start[3] = {centre[0], centre[1], centre[2]};
-      cast_back(start, key, origin, origin_key, &stats);
+      stats.traversal_steps += cast_back(start, key, origin, origin_key);
     } else {
+      // One ray per distinct far endpoint voxel, as OctoMap casts. (One per
+      // voxel where the clipped rays end would cast fewer but left 1-3% of
+      // the free voxels unknown at 2 cm.)
       if (key[0] == last_far_key[0] && key[1] == last_far_key[1] && key[2] == last_far_key[2]) {
         continue;  // same ray as the previous pixel's
       }
@@ -200,19 +267,24 @@ MapUpdateStats FastMapper::insert(const float* xyz, size_t count, const Eigen::V
       const float end[3] = {origin_p[0] + d[0] * scale, origin_p[1] + d[1] * scale,
                             origin_p[2] + d[2] * scale};
       int end_key[3];
-      if (!key_of(end, end_key) || !in_grid(end_key)) continue;
+      if (!key_of(end, end_key)) continue;
+      if (end_key[0] == origin_key[0] && end_key[1] == origin_key[1] &&
+          end_key[2] == origin_key[2]) {
+        continue;
+      }
       const double start[3] = {end[0], end[1], end[2]};
-      cast_back(start, end_key, origin, origin_key, &stats);
+      stats.traversal_steps += cast_back(start, end_key, origin, origin_key);
     }
   }
   for (size_t slot : far_used_) far_table_[slot] = 0;
   far_used_.clear();
-  collect_updates();
-  for (const Update& u : updates_) (u.hit ? stats.occupied_updates : stats.free_updates)++;
+  collect_updates(&stats);
+  stats.tree_updates = updates_.size();
   if (!updates_.empty()) {
     bool created = false;
     octomap::OcTreeNode* root = tree_->ensure_root(&created);
-    apply(root, 0, created, 0, updates_.size(), &stats);
+    if (!created && !tree_->nodeHasChildren(root)) tree_->expandNode(root);  // all one value
+    apply(root, 0, 0, updates_.size());
     tree_->note_size_changed();
   }
   return stats;
@@ -238,64 +310,51 @@ bool FastMapper::far_seen_insert(uint64_t code) {
   return true;
 }
 
-void FastMapper::collect_updates() {
+// Every marked voxel gets its one update of the frame (occupied wins) in the
+// shadow; only those whose value changes become tree updates. OctoMap's
+// updateNode skips an update that clamping makes a no-op in the same way.
+void FastMapper::collect_updates(MapUpdateStats* stats) {
   updates_.clear();
-  // Block Morton codes need 42 bits: sort (code, index) pairs packed in two words.
-  struct Entry {
-    uint64_t code;
-    uint32_t index;
-  };
-  static thread_local std::vector<Entry> entries;
-  entries.clear();
-  entries.reserve(touched_.size());
+  sorted_blocks_.clear();
   for (uint32_t index : touched_) {
-    const size_t bx = index % blocks_[0];
-    const size_t by = (index / blocks_[0]) % blocks_[1];
-    const size_t bz = index / (static_cast<size_t>(blocks_[0]) * blocks_[1]);
-    entries.push_back(
+    const size_t bx = index % block_stride_[1];
+    const size_t by = (index / block_stride_[1]) % static_cast<size_t>(blocks_[1]);
+    const size_t bz = index / block_stride_[2];
+    sorted_blocks_.push_back(
         {morton((key_min_[0] >> 2) + bx, (key_min_[1] >> 2) + by, (key_min_[2] >> 2) + bz), index});
   }
-  std::sort(entries.begin(), entries.end(),
-            [](const Entry& a, const Entry& b) { return a.code < b.code; });
-  for (const Entry& e : entries) {
-    const uint64_t occupied = occupied_words_[e.index];
-    uint64_t all = occupied | free_words_[e.index];
+  touched_.clear();
+  std::sort(sorted_blocks_.begin(), sorted_blocks_.end(),
+            [](const TouchedBlock& a, const TouchedBlock& b) { return a.morton < b.morton; });
+  for (const TouchedBlock& block : sorted_blocks_) {
+    const uint64_t occupied = occupied_words_[block.index];
+    uint64_t all = occupied | free_words_[block.index];
+    occupied_words_[block.index] = 0;
+    free_words_[block.index] = 0;
+    float* values = &log_odds_[64 * static_cast<size_t>(block.index)];
     while (all) {
       const int bit = __builtin_ctzll(all);
-      updates_.push_back({e.code << 6 | static_cast<uint64_t>(bit), ((occupied >> bit) & 1) != 0});
       all &= all - 1;
+      const bool hit = ((occupied >> bit) & 1) != 0;
+      ++(hit ? stats->occupied_updates : stats->free_updates);
+      float& value = values[bit];
+      const bool created = std::isnan(value);
+      const float before = created ? 0.0f : value;
+      if (!created && (hit ? before >= clamp_max_log_ : before <= clamp_min_log_)) continue;
+      const float after =
+          std::min(std::max(before + (hit ? hit_log_ : miss_log_), clamp_min_log_), clamp_max_log_);
+      if (!created && after == before) continue;
+      if (created || (before >= occupied_log_) != (after >= occupied_log_)) ++stats->state_changes;
+      value = after;
+      updates_.push_back({block.morton << 6 | static_cast<uint64_t>(bit), after});
     }
-    occupied_words_[e.index] = 0;
-    free_words_[e.index] = 0;
   }
-  touched_.clear();
 }
 
 // One depth-first pass over the Morton-sorted updates in [begin, end), all
-// inside node's cube; mirrors OccupancyOcTreeBase::updateNodeRecurs.
-void FastMapper::apply(octomap::OcTreeNode* node, int depth, bool just_created, size_t begin,
-                       size_t end, MapUpdateStats* stats) {
-  if (depth == kTreeDepth) {
-    const float before = node->getLogOdds();
-    const bool hit = updates_[begin].hit;
-    float value = before + (hit ? hit_log_ : miss_log_);
-    value = std::min(std::max(value, clamp_min_log_), clamp_max_log_);
-    node->setLogOdds(value);
-    if (just_created || (before >= occupied_log_) != (value >= occupied_log_))
-      ++stats->state_changes;
-    return;
-  }
-  if (!just_created && !tree_->nodeHasChildren(node)) {
-    // A pruned node: its value stands for the whole cube. OctoMap skips updates
-    // that clamping makes no-ops; expand only if one would change something.
-    const float value = node->getLogOdds();
-    bool changes = false;
-    for (size_t i = begin; i < end && !changes; ++i) {
-      changes = updates_[i].hit ? value < clamp_max_log_ : value > clamp_min_log_;
-    }
-    if (!changes) return;
-    tree_->expandNode(node);
-  }
+// inside node's cube; mirrors OccupancyOcTreeBase::updateNodeRecurs, with the
+// pruning and the inner node's occupancy done once per frame per node.
+void FastMapper::apply(octomap::OcTreeNode* node, int depth, size_t begin, size_t end) {
   const int shift = 3 * (kTreeDepth - 1 - depth);
   size_t i = begin;
   while (i < end) {
@@ -311,15 +370,31 @@ void FastMapper::apply(octomap::OcTreeNode* node, int depth, bool just_created, 
       j = i + 1;
       while (j < end && (updates_[j].morton >> shift) == prefix) ++j;
     }
-    bool created = false;
-    if (!tree_->nodeChildExists(node, child)) {
-      tree_->createNodeChild(node, child);
-      created = true;
+    octomap::OcTreeNode* next;
+    if (tree_->nodeChildExists(node, child)) {
+      next = tree_->getNodeChild(node, child);
+      // A pruned node (a leaf above the voxel depth): its value stands for
+      // its whole cube, which an update now splits.
+      if (depth + 1 < kTreeDepth && !tree_->nodeHasChildren(next)) tree_->expandNode(next);
+    } else {
+      next = tree_->createNodeChild(node, child);
     }
-    apply(tree_->getNodeChild(node, child), depth + 1, created, i, j, stats);
+    if (depth + 1 == kTreeDepth) {
+      next->setLogOdds(updates_[i].log_odds);  // one update per voxel: j == i + 1
+    } else {
+      apply(next, depth + 1, i, j);
+    }
     i = j;
   }
-  if (!tree_->pruneNode(node)) node->updateOccupancyChildren();
+  // Children that agree at a clamping threshold are merged, as OctoMap
+  // prunes; children that agree on a value short of it are left apart: they
+  // will change again with the next frames (free space reaches the clamp
+  // in 4 frames), and merging them would only split them again.
+  octomap::OcTreeNode* first =
+      tree_->nodeChildExists(node, 0) ? tree_->getNodeChild(node, 0) : nullptr;
+  const bool clamped =
+      first && (first->getLogOdds() <= clamp_min_log_ || first->getLogOdds() >= clamp_max_log_);
+  if (!clamped || !tree_->pruneNode(node)) node->updateOccupancyChildren();
 }
 
 double map_agreement(const octomap::OcTree& a, const octomap::OcTree& b,

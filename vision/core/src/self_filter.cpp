@@ -53,23 +53,6 @@ void SelfFilter::set_joints(const RobotJoints& joints) {
   }
 }
 
-bool SelfFilter::shape_contains(size_t i, const Eigen::Vector3f& p) const {
-  const Bounds& box = bounds_[i];
-  if (p.x() < box.min.x() || p.x() > box.max.x() || p.y() < box.min.y() || p.y() > box.max.y() ||
-      p.z() < box.min.z() || p.z() > box.max.z()) {
-    return false;
-  }
-  if (i < capsules_.size()) {
-    const PaddedCapsule& c = capsules_[i];
-    const Eigen::Vector3f ap = p - c.a;
-    const float t = std::clamp(ap.dot(c.ab) * c.inv_len2, 0.0f, 1.0f);
-    return (ap - t * c.ab).squaredNorm() <= c.radius2;
-  }
-  const PaddedBox& b = boxes_[i - capsules_.size()];
-  const Eigen::Vector3f local = b.box_from_base * (p - b.centre);
-  return (local.cwiseAbs() - b.half_size).maxCoeff() <= 0.0f;
-}
-
 bool SelfFilter::contains(const Eigen::Vector3f& p) const {
   for (size_t i = 0; i < shape_count(); ++i)
     if (shape_contains(i, p)) return true;
@@ -111,6 +94,11 @@ std::vector<PixelRect> SelfFilter::pixel_rects(const Intrinsics& k,
     std::array<Eigen::Vector3d, 8> c = hull_corners(i);
     for (auto& p : c) p = optical_from_base * p;
     double u0 = 1e18, u1 = -1e18, v0 = 1e18, v1 = -1e18;
+    double z0 = 1e18, z1 = -1e18;
+    for (const Eigen::Vector3d& p : c) {
+      z0 = std::min(z0, p.z());
+      z1 = std::max(z1, p.z());
+    }
     auto add = [&](const Eigen::Vector3d& p) {
       const double u = k.fx * p.x() / p.z() + k.cx, v = k.fy * p.y() / p.z() + k.cy;
       u0 = std::min(u0, u);
@@ -130,6 +118,10 @@ std::vector<PixelRect> SelfFilter::pixel_rects(const Intrinsics& k,
       }
     }
     PixelRect rect;
+    // A depth reading is z along the optical axis, quantised to 1 mm: a
+    // margin of 1 cm keeps the test conservative.
+    rect.depth_min_m = static_cast<float>(z0 - 0.01);
+    rect.depth_max_m = static_cast<float>(z1 + 0.01);
     if (u1 >= u0) {
       rect.u0 = static_cast<int>(std::clamp(std::floor(u0 - margin), 0.0, double(k.width)));
       rect.u1 = static_cast<int>(std::clamp(std::ceil(u1 + margin) + 1, 0.0, double(k.width)));

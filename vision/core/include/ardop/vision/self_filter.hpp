@@ -7,6 +7,7 @@
 #pragma once
 
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <array>
 #include <vector>
 
@@ -18,6 +19,9 @@ namespace ardop::vision {
 
 struct PixelRect {
   int u0 = 0, v0 = 0, u1 = 0, v1 = 0;  // px, inclusive-exclusive [u0, u1) x [v0, v1)
+  // m, the shape's depth range along the optical axis: a pixel whose depth
+  // reading lies outside it cannot show the shape.
+  float depth_min_m = 0, depth_max_m = 0;
   bool empty() const { return u1 <= u0 || v1 <= v0; }
 };
 
@@ -28,10 +32,11 @@ class SelfFilter {
   // The shapes at these joint angles (base frame).
   void set_joints(const RobotJoints& joints);
   bool contains(const Eigen::Vector3f& p_base) const;
-  // Pixels that can show a shape, for a camera at base_from_optical (conservative).
+  // Pixels and depths that can show a shape, for a camera at base_from_optical
+  // (conservative).
   std::vector<PixelRect> pixel_rects(const Intrinsics& intrinsics,
                                      const Eigen::Isometry3d& base_from_optical) const;
-  // Per shape: true if p is inside shape i.
+  // Per shape: true if p is inside shape i (inline: called per pixel).
   size_t shape_count() const { return capsules_.size() + boxes_.size(); }
   bool shape_contains(size_t i, const Eigen::Vector3f& p) const;
 
@@ -62,5 +67,24 @@ class SelfFilter {
   };
   std::vector<Bounds> bounds_;
 };
+
+// The shape's axis-aligned box first: most pixels in a shape's image
+// rectangle are far from it and are rejected with six compares.
+inline bool SelfFilter::shape_contains(size_t i, const Eigen::Vector3f& p) const {
+  const Bounds& box = bounds_[i];
+  if (p.x() < box.min.x() || p.x() > box.max.x() || p.y() < box.min.y() || p.y() > box.max.y() ||
+      p.z() < box.min.z() || p.z() > box.max.z()) {
+    return false;
+  }
+  if (i < capsules_.size()) {
+    const PaddedCapsule& c = capsules_[i];
+    const Eigen::Vector3f ap = p - c.a;
+    const float t = std::clamp(ap.dot(c.ab) * c.inv_len2, 0.0f, 1.0f);
+    return (ap - t * c.ab).squaredNorm() <= c.radius2;
+  }
+  const PaddedBox& b = boxes_[i - capsules_.size()];
+  const Eigen::Vector3f local = b.box_from_base * (p - b.centre);
+  return (local.cwiseAbs() - b.half_size).maxCoeff() <= 0.0f;
+}
 
 }  // namespace ardop::vision
