@@ -30,7 +30,7 @@ find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
 add_executable(ardop-sim app/main.cpp app/simulator.cpp)
 target_include_directories(ardop-sim PRIVATE ${OpenCV_INCLUDE_DIRS})
 target_link_libraries(ardop-sim PRIVATE ardop_sim_physics ardop_sim_board ardop_sim_render
-  ardop_runtime ardop_scene ardop_lcmtypes ${OpenCV_LIBS})
+  ardop_runtime ardop_scene ardop_lcmtypes ardop_image_codec ${OpenCV_LIBS})
 
 ardop_bench(sim SOURCES bench/bench_sim.cpp
   LIBS ardop_sim_physics ardop_sim_render ardop_scene ardop_description ardop_lcmtypes

@@ -225,13 +225,12 @@ void Simulator::publish_camera() {
     // Depth: 16-bit PNG, lossless (the decoded image is the rendered one to the
     // bit). Colour: JPEG of the RGB image (OpenCV encodes BGR), still
     // FORMAT_RGB8 once decoded. row_stride stays that of the raw image.
-    const cv::Mat depth(frame_.height, frame_.width, CV_16UC1, frame_.depth_mm.data());
-    const cv::Mat rgb(frame_.height, frame_.width, CV_8UC3, frame_.rgb.data());
-    cv::cvtColor(rgb, bgr_, cv::COLOR_RGB2BGR);
-    const bool ok = cv::imencode(".png", depth, depth_msg_.data,
-                                 {cv::IMWRITE_PNG_COMPRESSION, options_.png_level}) &&
-                    cv::imencode(".jpg", bgr_, rgb_msg_.data,
-                                 {cv::IMWRITE_JPEG_QUALITY, options_.jpeg_quality});
+    using image_codec::CodecResult;
+    const size_t w = static_cast<size_t>(frame_.width);
+    const bool ok = encoder_.encode_depth_png(frame_.depth_mm.data(), frame_.width, frame_.height,
+                                              2 * w, &depth_msg_.data) == CodecResult::kOk &&
+                    encoder_.encode_rgb_jpeg(frame_.rgb.data(), frame_.width, frame_.height,
+                                             3 * w, &rgb_msg_.data) == CodecResult::kOk;
     if (!ok) {
       ARDOP_LOG_WARN("frame %lld: PNG/JPEG encoding failed; frame not published",
                      static_cast<long long>(depth_msg_.sequence));

@@ -6,11 +6,11 @@
 
 #include <map>
 #include <memory>
-#include <opencv2/core.hpp>
 #include <string>
 #include <vector>
 
 #include "ardop/camera_info_t.hpp"
+#include "ardop/image_codec/image_codec.hpp"
 #include "ardop/image_t.hpp"
 #include "ardop/runtime/node.hpp"
 #include "ardop/sim/board_link.hpp"
@@ -81,7 +81,8 @@ class Simulator {
   std::vector<RenderPrimitive> primitives_;
   Frame frame_;
   image_t depth_msg_, rgb_msg_;
-  cv::Mat bgr_;                  // colour in OpenCV's order, for the JPEG encoder
+  // --compress: the PNG/JPEG code every camera publisher shares (ardop-kinect too).
+  image_codec::ImageEncoder encoder_{{options_.png_level, options_.jpeg_quality}};
   int64_t published_bytes_ = 0;  // image bytes put on the bus (KINECT_DEPTH + RGB)
   camera_info_t info_msg_;
   int64_t epoch_utime_ = 0;
