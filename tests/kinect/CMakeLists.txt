@@ -1,6 +1,8 @@
-# Tests of ardop-kinect (label vision): the stream logic without a device, and
-# its messages against the ones ardop-sim publishes (on an isolated bus).
+# Tests of ardop-kinect (label vision): the stream logic and its raw or
+# compressed output without a device, and its messages against the ones
+# ardop-sim publishes, raw and with --compress (on an isolated bus).
 ardop_gtest(test_kinect_stream LABEL vision SOURCES test_kinect_stream.cpp LIBS ardop_kinect)
+ardop_gtest(test_kinect_output LABEL vision SOURCES test_kinect_output.cpp LIBS ardop_kinect)
 add_executable(test_kinect_sim_format test_kinect_sim_format.cpp)
 target_link_libraries(test_kinect_sim_format PRIVATE ardop_kinect GTest::gtest_main)
 target_compile_definitions(test_kinect_sim_format PRIVATE

@@ -3,7 +3,8 @@
 // KINECT_RGB / KINECT_INFO triple it sends is fed, as libfreenect would hand
 // the buffers over, to a KinectStream built from the same description, and
 // every field of the three messages must be equal (but utime and sequence,
-// which are the device's) - the data bytes included.
+// which are the device's) - the data bytes included. With --compress on both
+// sides (one encoder, services/image_codec) the depth PNG bytes are equal too.
 #include <fcntl.h>
 #include <gtest/gtest.h>
 #include <signal.h>
@@ -12,9 +13,12 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cmath>
 #include <lcm/lcm-cpp.hpp>
 #include <thread>
 
+#include "ardop/image_codec/image_codec.hpp"
+#include "ardop/kinect/kinect_output.hpp"
 #include "ardop/kinect/kinect_stream.hpp"
 
 extern char** environ;
@@ -51,14 +55,13 @@ void expect_same_image(const image_t& ours, const image_t& sim, const char* what
   EXPECT_EQ(ours.getEncodedSize(), sim.getEncodedSize());
 }
 
-TEST(KinectSimFormat, StreamMessagesEqualTheSimulatorsFieldForField) {
-  const RobotDescription robot = load_robot_description(ARDOP_ROBOT_DESCRIPTION);
+// Runs ardop-sim for 0.2 s of simulated time and collects its camera messages.
+void run_simulator(bool compress, Captured* captured) {
   lcm::LCM bus(kBusUrl);
   ASSERT_TRUE(bus.good());
-  Captured captured;
-  bus.subscribe("KINECT_DEPTH", &Captured::on_depth, &captured)->setQueueCapacity(100);
-  bus.subscribe("KINECT_RGB", &Captured::on_rgb, &captured)->setQueueCapacity(100);
-  bus.subscribe("KINECT_INFO", &Captured::on_info, &captured)->setQueueCapacity(100);
+  bus.subscribe("KINECT_DEPTH", &Captured::on_depth, captured)->setQueueCapacity(100);
+  bus.subscribe("KINECT_RGB", &Captured::on_rgb, captured)->setQueueCapacity(100);
+  bus.subscribe("KINECT_INFO", &Captured::on_info, captured)->setQueueCapacity(100);
 
   // Lock-step with no participants: as fast as the renderer goes; 0.2 s of
   // simulated time gives 6 frames of the pick-and-place scene.
@@ -67,6 +70,7 @@ TEST(KinectSimFormat, StreamMessagesEqualTheSimulatorsFieldForField) {
   std::vector<std::string> args = {
       binary, "--fast",    "--duration", "0.2",      "--scene",
       scene,  "--lcm-url", kBusUrl,      "--config", ARDOP_ROBOT_DESCRIPTION};
+  if (compress) args.push_back("--compress");
   std::vector<char*> argv;
   for (std::string& a : args) argv.push_back(a.data());
   argv.push_back(nullptr);
@@ -91,9 +95,15 @@ TEST(KinectSimFormat, StreamMessagesEqualTheSimulatorsFieldForField) {
   }
   ASSERT_TRUE(exited) << "ardop-sim did not finish its 0.2 s";
   ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0);
-  ASSERT_GE(captured.depth.size(), 3u);
-  ASSERT_EQ(captured.depth.size(), captured.rgb.size());
-  ASSERT_EQ(captured.depth.size(), captured.info.size());
+  ASSERT_GE(captured->depth.size(), 3u);
+  ASSERT_EQ(captured->depth.size(), captured->rgb.size());
+  ASSERT_EQ(captured->depth.size(), captured->info.size());
+}
+
+TEST(KinectSimFormat, StreamMessagesEqualTheSimulatorsFieldForField) {
+  const RobotDescription robot = load_robot_description(ARDOP_ROBOT_DESCRIPTION);
+  Captured captured;
+  ASSERT_NO_FATAL_FAILURE(run_simulator(false, &captured));
 
   kinect::KinectStream stream(robot.camera, {});
   uint32_t device_ts = 123'456;
@@ -132,6 +142,48 @@ TEST(KinectSimFormat, StreamMessagesEqualTheSimulatorsFieldForField) {
   }
   // The scene is in view: the comparison is over real depth, not empty frames.
   EXPECT_GT(nonzero_depth, 10000);
+}
+
+// Both --compress: ardop-sim's depth PNG, decoded and handed to ardop-kinect's
+// stream and output as libfreenect would, comes out as the same PNG bytes
+// (one encoder, same options: the defaults of both, level 1 / quality 90);
+// the colour JPEG, re-encoded, carries the same fields and decodes to nearly
+// the same image.
+TEST(KinectSimFormat, CompressedMessagesMatchTheSimulatorsCompressedOnes) {
+  const RobotDescription robot = load_robot_description(ARDOP_ROBOT_DESCRIPTION);
+  Captured captured;
+  ASSERT_NO_FATAL_FAILURE(run_simulator(true, &captured));
+  kinect::KinectStream stream(robot.camera, {});
+  kinect::KinectOutput output({true, {1, 90}});
+  uint32_t device_ts = 5'000;
+  for (size_t i = 0; i < captured.depth.size(); ++i) {
+    SCOPED_TRACE("frame " + std::to_string(i));
+    const image_t& sim_depth = captured.depth[i];
+    const image_t& sim_rgb = captured.rgb[i];
+    ASSERT_EQ(sim_depth.compression, +image_t::COMPRESSION_PNG);
+    ASSERT_EQ(sim_rgb.compression, +image_t::COMPRESSION_JPEG);
+    image_t depth, rgb;
+    ASSERT_EQ(image_codec::decompress(sim_depth, &depth), image_codec::CodecResult::kOk);
+    ASSERT_EQ(image_codec::decompress(sim_rgb, &rgb), image_codec::CodecResult::kOk);
+    stream.on_depth(depth.data.data(), depth.data.size(), device_ts, sim_depth.utime);
+    ASSERT_EQ(stream.on_rgb(rgb.data.data(), rgb.data.size(), device_ts + 30'000, sim_depth.utime),
+              kinect::FrameResult::kPairReady);
+    device_ts += kinect::kFramePeriodTicks;
+    ASSERT_EQ(output.prepare(stream), image_codec::CodecResult::kOk);
+    expect_same_image(output.depth(), sim_depth, "KINECT_DEPTH (PNG)");
+    const image_t& ours = output.rgb();
+    EXPECT_EQ(ours.frame, sim_rgb.frame);
+    EXPECT_EQ(ours.width, sim_rgb.width);
+    EXPECT_EQ(ours.height, sim_rgb.height);
+    EXPECT_EQ(ours.row_stride, sim_rgb.row_stride);
+    EXPECT_EQ(ours.pixel_format, sim_rgb.pixel_format);
+    EXPECT_EQ(ours.compression, sim_rgb.compression);
+    image_t our_rgb;
+    ASSERT_EQ(image_codec::decompress(ours, &our_rgb), image_codec::CodecResult::kOk);
+    double error = 0;
+    for (size_t k = 0; k < rgb.data.size(); ++k) error += std::abs(our_rgb.data[k] - rgb.data[k]);
+    EXPECT_LT(error / rgb.data.size(), 3.0);
+  }
 }
 
 }  // namespace

@@ -2,7 +2,9 @@
 // 640 x 480 depth (registered to the colour camera, millimetres) and RGB at
 // 30 Hz; KinectStream pairs them, stamps them with the host time of exposure
 // and publishes KINECT_DEPTH, KINECT_RGB and KINECT_INFO exactly as ardop-sim
-// does, with the intrinsics of the robot description (config/ardop.yaml).
+// does, with the intrinsics of the robot description (config/ardop.yaml);
+// with --compress, depth as lossless PNG and colour as JPEG through the same
+// encoder as ardop-sim --compress (KinectOutput, services/image_codec).
 //
 // No device, or the device unplugged: the process keeps running, reports
 // STATE_FAULT with the reason in its heartbeat, logs the reason once (and
@@ -12,6 +14,7 @@
 // is closed and reopened.
 #include <string>
 
+#include "ardop/kinect/kinect_output.hpp"
 #include "ardop/kinect/kinect_stream.hpp"
 #include "ardop/runtime/node.hpp"
 #include "src/freenect_camera.hpp"
@@ -28,6 +31,7 @@ int main(int argc, char** argv) {
   double retry_s = 2.0;
   double stall_s = 2.0;
   double latency_s = 0.0;
+  kinect::OutputOptions output_options;
   cli.add_option("--device", &device_index, "index of the Kinect when several are plugged in");
   cli.add_option("--depth-format", &depth_format,
                  "registered (mm, registered to colour: what ardop-vision expects) or raw11 "
@@ -39,6 +43,13 @@ int main(int argc, char** argv) {
   cli.add_option("--latency", &latency_s,
                  "s from exposure to the device timestamp, subtracted from every utime",
                  {0.0, 0.5});
+  cli.add_flag("--compress", &output_options.compress,
+               "publish depth as lossless PNG and colour as JPEG (image_t.compression), as "
+               "ardop-sim --compress does");
+  cli.add_option("--jpeg-quality", &output_options.encoder.jpeg_quality,
+                 "1..100: JPEG quality of the colour image with --compress");
+  cli.add_option("--png-level", &output_options.encoder.png_level,
+                 "0..9: zlib level of the depth PNG with --compress (all lossless)");
   return run_process(cli, argc, argv, [&](Node& node) {
     if (cli.sim_time()) {
       throw StartupError(
@@ -51,13 +62,25 @@ int main(int argc, char** argv) {
     }
     if (device_index < 0) throw StartupError("--device: >= 0");
     options.latency_s = latency_s;
+    if (output_options.encoder.jpeg_quality < 1 || output_options.encoder.jpeg_quality > 100)
+      throw StartupError("--jpeg-quality: 1..100");
+    if (output_options.encoder.png_level < 0 || output_options.encoder.png_level > 9)
+      throw StartupError("--png-level: 0..9");
     kinect::KinectStream stream(node.robot().camera, options);
+    kinect::KinectOutput output(output_options);
 
     auto publish_if_ready = [&](kinect::FrameResult result, const char* what) {
       if (result == kinect::FrameResult::kPairReady) {
-        node.publish(channels::kKinectDepth, stream.depth_message());
-        node.publish(channels::kKinectRgb, stream.rgb_message());
-        node.publish(channels::kKinectInfo, stream.info_message());
+        const image_codec::CodecResult packed = output.prepare(stream);
+        if (packed != image_codec::CodecResult::kOk) {
+          ARDOP_LOG_WARN("pair %lld not published: compression failed: %s",
+                         static_cast<long long>(stream.depth_message().sequence),
+                         image_codec::to_string(packed));
+          return;
+        }
+        node.publish(channels::kKinectDepth, output.depth());
+        node.publish(channels::kKinectRgb, output.rgb());
+        node.publish(channels::kKinectInfo, output.info());
       } else if (result != kinect::FrameResult::kPending) {
         ARDOP_LOG_WARN("%s frame dropped: %s", what, kinect::to_string(result));
       }
@@ -101,8 +124,9 @@ int main(int argc, char** argv) {
             stream.reset();
             last_frame_ns = monotonic_ns();
             last_reason.clear();
-            ARDOP_LOG_INFO("Kinect %d open: %s depth and RGB, 640 x 480 at 30 Hz", device_index,
-                           depth_format.c_str());
+            ARDOP_LOG_INFO("Kinect %d open: %s depth and RGB, 640 x 480 at 30 Hz%s", device_index,
+                           depth_format.c_str(),
+                           output.compressing() ? ", published as PNG depth + JPEG colour" : "");
             node.set_state(heartbeat_t::STATE_RUNNING, "streaming");
           } else {
             if (why != last_reason) {
@@ -132,13 +156,14 @@ int main(int argc, char** argv) {
     const kinect::StreamCounters& c = stream.counters();
     ARDOP_LOG_INFO(
         "opened %lld times; %lld pairs published; depth/RGB accepted %lld / %lld, lost %lld / "
-        "%lld, unpaired %lld / %lld; %lld wrong size, %lld out of order, %lld skipped for rate",
+        "%lld, unpaired %lld / %lld; %lld wrong size, %lld out of order, %lld skipped for rate, "
+        "%lld not compressed",
         static_cast<long long>(opened), static_cast<long long>(c.published),
         static_cast<long long>(c.depth_frames), static_cast<long long>(c.rgb_frames),
         static_cast<long long>(c.depth_lost), static_cast<long long>(c.rgb_lost),
         static_cast<long long>(c.unpaired_depth), static_cast<long long>(c.unpaired_rgb),
         static_cast<long long>(c.bad_size), static_cast<long long>(c.out_of_order),
-        static_cast<long long>(c.skipped_for_rate));
+        static_cast<long long>(c.skipped_for_rate), static_cast<long long>(output.failed()));
     return 0;
   });
 }
