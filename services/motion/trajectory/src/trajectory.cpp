@@ -1,6 +1,6 @@
 // Synchronized trapezoidal and S-curve moves, path re-timing (stop-and-go, or a
-// C2 cubic spline at rest with zero acceleration at both ends, uniformly time
-// scaled) and the controller's cubic Hermite interpolation.
+// C2 cubic spline at rest with zero acceleration at both ends, timed per
+// piece) and the controller's cubic Hermite interpolation.
 #include "ardop/motion/trajectory.hpp"
 
 #include <algorithm>
@@ -12,6 +12,19 @@ namespace {
 
 constexpr double kSameTimeS = 1e-9;
 constexpr double kSameWaypointRad = 1e-9;
+constexpr double kMinIntervalS = 1e-4;      // s, shortest knot interval of a spline
+constexpr double kPositionSlackRad = 1e-9;  // rounding allowed at the position limits
+// Per-piece time scaling of a spline (timed_spline): each of at most
+// kTimingRounds rounds refits the spline and multiplies every piece's time by
+// (ratio / target)^gain; a piece with room is shortened by the square root of
+// that, at most to kMaxSpeedUpPerRound of its time. The gain < 1 damps the
+// coupling of neighbouring pieces through the spline (gain 1 oscillates;
+// measured with bench_motion, gain 0.3 settles within 60 rounds: 200 rounds
+// gain 0.3 % of robot time); the target a little under 1 leaves room for it.
+constexpr int kTimingRounds = 60;
+constexpr double kTimingGain = 0.3;
+constexpr double kTimingTarget = 0.98;
+constexpr double kMaxSpeedUpPerRound = 0.7;
 
 bool limits_valid(const MotionLimits& limits) {
   return limits.max_velocity.allFinite() && limits.max_acceleration.allFinite() &&
@@ -36,19 +49,23 @@ void hermite(const TrajectoryPoint& p0, const TrajectoryPoint& p1, double tau, J
   if (qdd) *qdd = 2.0 * c2 + 6.0 * tau * c3;
 }
 
-// Largest |velocity| / limit and |acceleration| / limit of a Hermite segment (exact).
-void segment_peaks(const TrajectoryPoint& p0, const TrajectoryPoint& p1, const MotionLimits& limits,
-                   double& velocity_ratio, double& acceleration_ratio, double& jerk_ratio) {
+// How much slower a Hermite piece would have to run to keep every limit: the
+// largest of |velocity| / limit, sqrt(|acceleration| / limit) and
+// cbrt(|jerk| / limit) over its joints (exact: acceleration is linear on the
+// piece, velocity quadratic, jerk constant). Stretching the piece's time by
+// that factor (velocities / f, accelerations / f^2, jerks / f^3) makes it
+// just fit.
+double piece_ratio(const TrajectoryPoint& p0, const TrajectoryPoint& p1,
+                   const MotionLimits& limits) {
   const double h = p1.time_s - p0.time_s;
   const JointVector dq = p1.position - p0.position;
   const JointVector c2 = (3.0 * dq / h - 2.0 * p0.velocity - p1.velocity) / h;
   const JointVector c3 = (-2.0 * dq / h + p0.velocity + p1.velocity) / (h * h);
+  double velocity_ratio = 0.0, acceleration_ratio = 0.0, jerk_ratio = 0.0;
   for (int i = 0; i < kArmJointCount; ++i) {
-    // Acceleration is linear in tau: extremes at the ends.
     const double a0 = 2.0 * c2[i], a1 = 2.0 * c2[i] + 6.0 * h * c3[i];
     acceleration_ratio = std::max(
         acceleration_ratio, std::max(std::fabs(a0), std::fabs(a1)) / limits.max_acceleration[i]);
-    // Velocity is quadratic: ends and the vertex.
     double v = std::max(std::fabs(p0.velocity[i]), std::fabs(p1.velocity[i]));
     if (c3[i] != 0.0) {
       const double tau = -c2[i] / (3.0 * c3[i]);
@@ -57,11 +74,11 @@ void segment_peaks(const TrajectoryPoint& p0, const TrajectoryPoint& p1, const M
       }
     }
     velocity_ratio = std::max(velocity_ratio, v / limits.max_velocity[i]);
-    // Jerk is constant on a cubic segment.
     if (limits.max_jerk[i] > 0.0) {
       jerk_ratio = std::max(jerk_ratio, std::fabs(6.0 * c3[i]) / limits.max_jerk[i]);
     }
   }
+  return std::max({velocity_ratio, std::sqrt(acceleration_ratio), std::cbrt(jerk_ratio)});
 }
 
 // True if a Hermite segment stays within the position limits (exact: the
@@ -103,20 +120,23 @@ bool segment_within_positions(const TrajectoryPoint& p0, const TrajectoryPoint& 
   return true;
 }
 
-// Knots, in time, of the spline through path: each waypoint segment takes
-// the rest-to-rest time of its slowest joint (before uniform scaling); the
-// first and the last segment are halved by the extra knots.
-std::vector<double> spline_intervals(const std::vector<JointVector>& path,
-                                     const MotionLimits& limits) {
+// First guess of the knot intervals of the spline through path: an inner
+// segment takes the time its slowest joint needs at full speed; the first and
+// the last (each split in two by an extra knot) the rest-to-rest time of their
+// slowest joint, since the spline starts and ends at rest.
+std::vector<double> initial_intervals(const std::vector<JointVector>& path,
+                                      const MotionLimits& limits) {
   std::vector<double> h;
   for (size_t k = 0; k + 1 < path.size(); ++k) {
+    const bool end_segment = k == 0 || k + 2 == path.size();
     double t = 0.0;
     for (int i = 0; i < kArmJointCount; ++i) {
-      t = std::max(t, rest_to_rest_time(std::fabs(path[k + 1][i] - path[k][i]),
-                                        limits.max_velocity[i], limits.max_acceleration[i]));
+      const double d = std::fabs(path[k + 1][i] - path[k][i]);
+      t = std::max(t, end_segment
+                          ? rest_to_rest_time(d, limits.max_velocity[i], limits.max_acceleration[i])
+                          : d / limits.max_velocity[i]);
     }
-    t = std::max(t, 1e-6);
-    const bool end_segment = k == 0 || k + 2 == path.size();
+    t = std::max(t, kMinIntervalS);
     h.push_back(end_segment ? 0.5 * t : t);
     if (end_segment) h.push_back(0.5 * t);
   }
@@ -197,6 +217,127 @@ void zero_end_spline(const std::vector<JointVector>& path, const std::vector<dou
   }
 }
 
+// The spline through path (>= 3 waypoints) timed piece by piece: from the
+// first guess, each round refits the spline and stretches every piece that
+// breaks a limit by its piece_ratio (shortening, damped, those with room), so
+// time goes where the path needs it (a tight turn, the ends) instead of one
+// uniform scale set by the worst piece. The spline is global, so a piece's
+// change moves its neighbours a little; rounds settle that. A last uniform
+// scale by the largest remaining ratio makes every limit hold exactly.
+void timed_spline(const std::vector<JointVector>& path, const MotionLimits& limits,
+                  Trajectory& out) {
+  std::vector<double> h = initial_intervals(path, limits);
+  std::vector<double> ratio(h.size(), 1.0);
+  for (int round = 0;; ++round) {
+    zero_end_spline(path, h, out);
+    double largest_change = 0.0;
+    for (size_t k = 0; k < h.size(); ++k) {
+      ratio[k] = piece_ratio(out.points[k], out.points[k + 1], limits);
+    }
+    if (round == kTimingRounds) break;
+    for (size_t k = 0; k < h.size(); ++k) {
+      double factor = std::pow(ratio[k] / kTimingTarget, kTimingGain);
+      if (factor < 1.0) factor = std::max(std::sqrt(factor), kMaxSpeedUpPerRound);
+      h[k] = std::max(kMinIntervalS, h[k] * factor);
+      largest_change = std::max(largest_change, std::fabs(factor - 1.0));
+    }
+    if (largest_change < 1e-3) break;
+  }
+  const double scale = std::max(*std::max_element(ratio.begin(), ratio.end()), 1e-9) * (1.0 + 1e-9);
+  for (TrajectoryPoint& p : out.points) {
+    p.time_s *= scale;
+    p.velocity /= scale;
+  }
+}
+
+// Consecutive duplicates dropped (one waypoint: twice), after checking the input.
+TrajectoryResult clean_path(const std::vector<JointVector>& waypoints, const MotionLimits& limits,
+                            std::vector<JointVector>& path) {
+  path.clear();
+  if (waypoints.empty()) return TrajectoryResult::kEmptyPath;
+  if (!limits_valid(limits)) return TrajectoryResult::kInvalidLimits;
+  for (const JointVector& q : waypoints) {
+    if (!q.allFinite()) return TrajectoryResult::kNotFinite;
+    if (path.empty() || (q - path.back()).cwiseAbs().maxCoeff() > kSameWaypointRad) {
+      path.push_back(q);
+    }
+  }
+  if (path.size() == 1) path.push_back(path.front());
+  return TrajectoryResult::kOk;
+}
+
+// Stop-and-go: one phase-synchronized move per segment, rest at every waypoint.
+TrajectoryResult stop_at_waypoints(const std::vector<JointVector>& path, const MotionLimits& limits,
+                                   Trajectory& out) {
+  out.points.clear();
+  double t0 = 0.0;
+  for (size_t k = 0; k + 1 < path.size(); ++k) {
+    SynchronizedMove move;
+    const TrajectoryResult r = move.plan(path[k], path[k + 1], limits);
+    if (r != TrajectoryResult::kOk) return r;
+    const double period = std::max(move.duration_s() / 8.0, 1e-3);
+    const Trajectory piece = move.to_trajectory(period);
+    for (const TrajectoryPoint& p : piece.points) {
+      if (!out.points.empty() && p.time_s + t0 - out.points.back().time_s < kSameTimeS) continue;
+      out.points.push_back(TrajectoryPoint{p.time_s + t0, p.position, p.velocity});
+    }
+    t0 = out.points.back().time_s;
+  }
+  return TrajectoryResult::kOk;
+}
+
+// Joint-space distance of q from the segment a..b.
+double distance_to_segment(const JointVector& q, const JointVector& a, const JointVector& b) {
+  const JointVector d = b - a;
+  const double length2 = d.squaredNorm();
+  const double s = length2 > 0.0 ? std::clamp((q - a).dot(d) / length2, 0.0, 1.0) : 0.0;
+  return (a + s * d - q).norm();
+}
+
+// The vertex strictly between i and j farthest from the chord path[i]..path[j]
+// (j - i >= 2), and its distance.
+size_t farthest_from_chord(const std::vector<JointVector>& path, size_t i, size_t j,
+                           double& distance) {
+  size_t farthest = i + 1;
+  distance = -1.0;
+  for (size_t k = i + 1; k < j; ++k) {
+    const double d = distance_to_segment(path[k], path[i], path[j]);
+    if (d > distance) {
+      distance = d;
+      farthest = k;
+    }
+  }
+  return farthest;
+}
+
+// Douglas-Peucker: marks in keep the vertices needed for every left-out one
+// to lie within tolerance_rad of the chord of the kept ones around it.
+void simplify(const std::vector<JointVector>& path, double tolerance_rad, std::vector<char>& keep) {
+  keep.assign(path.size(), 0);
+  keep.front() = keep.back() = 1;
+  std::vector<std::pair<size_t, size_t>> ranges = {{0, path.size() - 1}};
+  while (!ranges.empty()) {
+    const auto [i, j] = ranges.back();
+    ranges.pop_back();
+    if (j - i < 2) continue;
+    double distance = 0.0;
+    const size_t k = farthest_from_chord(path, i, j, distance);
+    if (distance <= tolerance_rad) continue;
+    keep[k] = 1;
+    ranges.push_back({i, k});
+    ranges.push_back({k, j});
+  }
+}
+
+// The waypoint segment (waypoints[s] to waypoints[s + 1]) that piece p of the
+// spline through `waypoints` (>= 3) interpolates: the extra knots split the
+// first and the last segment into two pieces each.
+size_t spline_piece_segment(size_t piece, size_t waypoints) {
+  if (piece <= 1) return 0;
+  if (piece + 1 >= waypoints) return waypoints - 2;
+  return piece - 1;
+}
+
 }  // namespace
 
 const char* to_string(TrajectoryResult result) {
@@ -215,6 +356,8 @@ const char* to_string(TrajectoryResult result) {
       return "discontinuity (branch flip or singularity on the line)";
     case TrajectoryResult::kEmptyPath:
       return "empty path";
+    case TrajectoryResult::kNotVerified:
+      return "no spline passed the check within the refinement rounds";
   }
   return "unknown";
 }
@@ -467,57 +610,89 @@ Trajectory SynchronizedMove::to_trajectory(double period_s) const {
 TrajectoryResult retime_path(const std::vector<JointVector>& waypoints, const MotionLimits& limits,
                              RetimeMode mode, Trajectory& out) {
   out.points.clear();
-  if (waypoints.empty()) return TrajectoryResult::kEmptyPath;
-  if (!limits_valid(limits)) return TrajectoryResult::kInvalidLimits;
   std::vector<JointVector> path;
-  for (const JointVector& q : waypoints) {
-    if (!q.allFinite()) return TrajectoryResult::kNotFinite;
-    if (path.empty() || (q - path.back()).cwiseAbs().maxCoeff() > kSameWaypointRad) {
-      path.push_back(q);
-    }
-  }
-  if (path.size() == 1) path.push_back(path.front());
-
+  const TrajectoryResult cleaned = clean_path(waypoints, limits, path);
+  if (cleaned != TrajectoryResult::kOk) return cleaned;
   if (mode == RetimeMode::kStopAtWaypoints || path.size() == 2) {
-    double t0 = 0.0;
-    for (size_t k = 0; k + 1 < path.size(); ++k) {
-      SynchronizedMove move;
-      const TrajectoryResult r = move.plan(path[k], path[k + 1], limits);
-      if (r != TrajectoryResult::kOk) return r;
-      const double period = std::max(move.duration_s() / 8.0, 1e-3);
-      const Trajectory piece = move.to_trajectory(period);
-      for (const TrajectoryPoint& p : piece.points) {
-        if (!out.points.empty() && p.time_s + t0 - out.points.back().time_s < kSameTimeS) continue;
-        out.points.push_back(TrajectoryPoint{p.time_s + t0, p.position, p.velocity});
-      }
-      t0 = out.points.back().time_s;
-    }
-    return TrajectoryResult::kOk;
+    return stop_at_waypoints(path, limits, out);
   }
-
-  const std::vector<double> h = spline_intervals(path, limits);
-  zero_end_spline(path, h, out);
-  constexpr double kPositionSlackRad = 1e-9;
+  timed_spline(path, limits, out);
   for (size_t k = 0; k + 1 < out.points.size(); ++k) {
     if (!segment_within_positions(out.points[k], out.points[k + 1], limits, kPositionSlackRad)) {
       out.points.clear();
       return TrajectoryResult::kJointLimits;
     }
   }
-  // Uniform time scaling by s: velocities / s, accelerations / s^2, jerks / s^3.
-  double velocity_ratio = 0.0, acceleration_ratio = 0.0, jerk_ratio = 0.0;
-  for (size_t k = 0; k + 1 < out.points.size(); ++k) {
-    segment_peaks(out.points[k], out.points[k + 1], limits, velocity_ratio, acceleration_ratio,
-                  jerk_ratio);
-  }
-  const double scale =
-      std::max({velocity_ratio, std::sqrt(acceleration_ratio), std::cbrt(jerk_ratio), 1e-9}) *
-      (1.0 + 1e-9);
-  for (TrajectoryPoint& p : out.points) {
-    p.time_s *= scale;
-    p.velocity /= scale;
-  }
   return TrajectoryResult::kOk;
+}
+
+TrajectoryResult retime_checked_path(const std::vector<JointVector>& waypoints,
+                                     const MotionLimits& limits, const PieceCheck& check,
+                                     const SplineRefinement& refinement, Trajectory& out,
+                                     SplineReport* report) {
+  out.points.clear();
+  SplineReport local;
+  SplineReport& r = report ? *report : local;
+  r = SplineReport{};
+  std::vector<JointVector> path;
+  const TrajectoryResult cleaned = clean_path(waypoints, limits, path);
+  if (cleaned != TrajectoryResult::kOk) return cleaned;
+  r.vertices = path.size();
+  std::vector<char> keep;
+  simplify(path, std::max(0.0, refinement.simplify_tolerance_rad), keep);
+  std::vector<JointVector> kept;
+  std::vector<size_t> index, failing, segments;
+  Trajectory candidate;
+  for (int round = 1; round <= refinement.max_rounds; ++round) {
+    r.rounds = round;
+    kept.clear();
+    index.clear();
+    for (size_t k = 0; k < path.size(); ++k) {
+      if (!keep[k]) continue;
+      kept.push_back(path[k]);
+      index.push_back(k);
+    }
+    failing.clear();
+    if (kept.size() == 2) {  // along the chord: within the position limits
+      const TrajectoryResult line = stop_at_waypoints(kept, limits, candidate);
+      if (line != TrajectoryResult::kOk) return line;
+    } else {
+      timed_spline(kept, limits, candidate);
+      for (size_t k = 0; k + 1 < candidate.points.size(); ++k) {
+        if (!segment_within_positions(candidate.points[k], candidate.points[k + 1], limits,
+                                      kPositionSlackRad)) {
+          failing.push_back(k);
+        }
+      }
+    }
+    if (check) check(candidate, failing);
+    if (failing.empty()) {
+      out = std::move(candidate);
+      r.waypoints = kept.size();
+      return TrajectoryResult::kOk;
+    }
+    if (path.size() >= refinement.max_waypoints) break;
+    segments.clear();
+    for (size_t piece : failing) {
+      if (piece + 1 >= candidate.points.size()) continue;  // not a piece
+      segments.push_back(kept.size() == 2 ? 0 : spline_piece_segment(piece, kept.size()));
+    }
+    std::sort(segments.begin(), segments.end());
+    segments.erase(std::unique(segments.begin(), segments.end()), segments.end());
+    // From the last segment back, so the indices of the earlier ones stay valid.
+    for (auto s = segments.rbegin(); s != segments.rend(); ++s) {
+      const size_t i = index[*s], j = index[*s + 1];
+      if (j - i >= 2) {
+        double distance = 0.0;
+        keep[farthest_from_chord(path, i, j, distance)] = 1;
+      } else {
+        path.insert(path.begin() + static_cast<std::ptrdiff_t>(j), 0.5 * (path[i] + path[j]));
+        keep.insert(keep.begin() + static_cast<std::ptrdiff_t>(j), 1);
+      }
+      ++r.restored;
+    }
+  }
+  return TrajectoryResult::kNotVerified;
 }
 
 }  // namespace ardop::motion
