@@ -66,25 +66,36 @@ octomap::OcTree octomap_reference(const MapConfig& c, const std::vector<TableFra
 }  // namespace
 
 TEST(FastMapper, ExactModeBuildsTheSameMapAsInsertPointCloud) {
+  // Six frames: free space reaches the clamp after four, so the updates
+  // clamping makes no-ops (skipped by the mapper's shadow of the log-odds, as
+  // by OctoMap's updateNode) and the pruning at the clamp are exercised.
   const MapConfig c = map_config(0.02, true);
-  const std::vector<TableFrame> frames{table_frame(true, 1), table_frame(true, 2)};
+  std::vector<TableFrame> frames;
+  for (uint32_t seed = 1; seed <= 6; ++seed) frames.push_back(table_frame(true, seed));
   FastMapper mapper(c);
   for (const TableFrame& f : frames)
     mapper.insert(f.points.xyz.data(), f.points.size(), f.points.origin);
   const octomap::OcTree reference = octomap_reference(c, frames);
   EXPECT_GE(map_agreement(reference, mapper.tree(), c.bounds_min, c.bounds_max),
             0.999);  // ties only
-  // Same log-odds at the occupied voxels, not just the same states (reverse
-  // traversal differs from OctoMap's only where a ray passes exactly through an edge).
-  size_t checked = 0;
-  for (auto it = reference.begin_leafs(), end = reference.end_leafs(); it != end; ++it) {
-    if (!reference.isNodeOccupied(*it) || it.getDepth() != 16) continue;
+  // Same log-odds at every voxel, free and occupied, not just the same states
+  // (reverse traversal differs from OctoMap's only where a ray passes exactly
+  // through an edge).
+  size_t checked = 0, occupied = 0, differing = 0;
+  for (auto it = reference.begin_leafs(16), end = reference.end_leafs(); it != end; ++it) {
+    const octomap::point3d p = it.getCoordinate();
+    if (p.x() < c.bounds_min.x() || p.y() < c.bounds_min.y() || p.z() < c.bounds_min.z() ||
+        p.x() > c.bounds_max.x() || p.y() > c.bounds_max.y() || p.z() > c.bounds_max.z()) {
+      continue;
+    }
     const octomap::OcTreeNode* mine = mapper.tree().search(it.getKey());
-    ASSERT_NE(mine, nullptr);
-    EXPECT_FLOAT_EQ(mine->getLogOdds(), it->getLogOdds());
     ++checked;
+    occupied += reference.isNodeOccupied(*it);
+    differing += !mine || mine->getLogOdds() != it->getLogOdds();
   }
-  EXPECT_GT(checked, 500u);
+  EXPECT_GT(occupied, 500u);
+  EXPECT_GT(checked, 5000u);  // leaves: the free space is mostly pruned into larger cubes
+  EXPECT_LE(differing, checked / 1000) << differing << " of " << checked << " voxels differ";
 }
 
 TEST(FastMapper, DefaultModeAgreesWithInsertPointCloud) {
@@ -134,4 +145,44 @@ TEST(FastMapper, IgnoresPointsOutsideTheBoundsAndNonFinitePoints) {
   EXPECT_EQ(stats.occupied_updates, 1u);
   EXPECT_TRUE(mapper.tree().isNodeOccupied(mapper.tree().search(0.51, 0.01, -0.79)));
   EXPECT_EQ(mapper.tree().search(0.51, 0.91, -0.79), nullptr);
+}
+
+TEST(FastMapper, RayOfAnEndpointOutsideTheBoundsClearsItsPartInside) {
+  MapConfig c = map_config(0.02, false);
+  c.bounds_min = {0.0, -0.3, -1.0};
+  c.bounds_max = {0.6, 0.3, 0.2};
+  FastMapper mapper(c);
+  // Camera inside the bounds, the endpoint beyond x = 0.6 (within range).
+  const std::vector<float> point{1.0f, 0.01f, 0.05f};
+  const MapUpdateStats stats = mapper.insert(point.data(), 1, Eigen::Vector3f(0.01f, 0.01f, 0.05f));
+  EXPECT_EQ(stats.occupied_updates, 0u);
+  EXPECT_EQ(mapper.tree().search(1.0, 0.01, 0.05), nullptr);  // no obstacle outside the bounds
+  for (double x : {0.05, 0.3, 0.59}) {
+    const octomap::OcTreeNode* n = mapper.tree().search(x, 0.01, 0.05);
+    ASSERT_NE(n, nullptr) << "x " << x;
+    EXPECT_FALSE(mapper.tree().isNodeOccupied(n)) << "x " << x;
+  }
+  EXPECT_EQ(mapper.tree().search(0.65, 0.01, 0.05), nullptr);  // outside: not updated
+  // Seen from outside the bounds, the part of the ray inside them is cleared as well.
+  FastMapper from_outside(c);
+  const std::vector<float> inside{0.3f, 0.01f, -0.5f};
+  from_outside.insert(inside.data(), 1, Eigen::Vector3f(0.3f, 0.01f, 0.5f));
+  EXPECT_TRUE(from_outside.tree().isNodeOccupied(from_outside.tree().search(0.3, 0.01, -0.5)));
+  const octomap::OcTreeNode* free_inside = from_outside.tree().search(0.3, 0.01, 0.0);
+  ASSERT_NE(free_inside, nullptr);
+  EXPECT_FALSE(from_outside.tree().isNodeOccupied(free_inside));
+  EXPECT_EQ(from_outside.tree().search(0.3, 0.01, 0.3), nullptr);
+}
+
+TEST(FastMapper, ClearForgetsTheMapAndTheNextFrameRebuildsIt) {
+  const MapConfig c = map_config(0.02, false);
+  FastMapper mapper(c);
+  const TableFrame f = table_frame(true, 7);
+  const MapUpdateStats first = mapper.insert(f.points.xyz.data(), f.points.size(), f.points.origin);
+  mapper.clear();
+  EXPECT_EQ(mapper.tree().size(), 0u);
+  const MapUpdateStats again = mapper.insert(f.points.xyz.data(), f.points.size(), f.points.origin);
+  // Every voxel is new again: as many written as the first time.
+  EXPECT_EQ(again.tree_updates, first.tree_updates);
+  EXPECT_EQ(again.state_changes, first.state_changes);
 }

@@ -1,6 +1,7 @@
 // Whole-frame deprojection (eq. 18 per pixel) with the self-filter.
 #include "ardop/vision/depth_frame.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <vector>
 
@@ -35,6 +36,7 @@ void deproject_rows(const DepthView& depth, const RayTable& rays,
   for (int v = 0; v < h; ++v) {
     const uint8_t* row = depth.data + static_cast<size_t>(v) * depth.row_stride;
     const float* ray = rays.ray(0, v);
+    float row_min = dmax, row_max = dmin;  // m, depth range of the row's readings
     for (int u = 0; u < w; ++u) {
       float z;
       if constexpr (kFormat == DepthView::Format::kU16Millimetres) {
@@ -49,11 +51,17 @@ void deproject_rows(const DepthView& depth, const RayTable& rays,
       row_xyz[3 * u + 1] = ty + z * (r10 * x + r11 * y + r12);
       row_xyz[3 * u + 2] = tz + z * (r20 * x + r21 * y + r22);
       row_depth[u] = z;
-      row_keep[u] = z >= dmin && z <= dmax;  // false for NaN
+      const bool reading = z >= dmin && z <= dmax;  // false for NaN
+      row_keep[u] = reading;
+      if (reading) {
+        row_min = std::min(row_min, z);
+        row_max = std::max(row_max, z);
+      }
     }
     for (size_t s = 0; s < rects.size(); ++s) {
       const PixelRect& r = rects[s];
       if (r.empty() || v < r.v0 || v >= r.v1) continue;
+      if (r.depth_max_m < row_min || r.depth_min_m > row_max) continue;  // no reading at its depth
       for (int u = r.u0; u < r.u1; ++u) {
         if (!row_keep[u] || row_depth[u] < r.depth_min_m || row_depth[u] > r.depth_max_m) continue;
         const float* p = &row_xyz[3 * u];

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cfloat>
+#include <climits>
 #include <cmath>
 #include <cstddef>
 #include <limits>
@@ -188,6 +189,9 @@ size_t FastMapper::cast_back(const double start[3], const int start_key[3], cons
   const std::ptrdiff_t* dx = step_delta_[0][sx > 0 ? 1 : 0];
   const std::ptrdiff_t* dy = step_delta_[1][sy > 0 ? 1 : 0];
   const std::ptrdiff_t* dz = step_delta_[2][sz > 0 ? 1 : 0];
+  uint64_t* const free_words = free_words_.data();
+  const uint64_t* const occupied_words = occupied_words_.data();
+  const int merge_run = exact ? INT_MAX : kMergeRun;
   for (;;) {
     // The axis whose border comes first (ties as OctoMap's computeRayKeys).
     const int axis = tx < ty ? (tx < tz ? 0 : 2) : (ty < tz ? 1 : 2);
@@ -208,10 +212,19 @@ size_t FastMapper::cast_back(const double start[3], const int start_key[3], cons
       tz += t_delta[2];
     }
     ++steps;
-    if (mark(free_words_, index)) {
-      if (++run >= kMergeRun && !exact) break;
+    // mark(free_words_, index), with the arrays in locals the compiler keeps
+    // in registers (touched_.push_back could otherwise alias them).
+    const size_t word_index = index >> 6;
+    const uint64_t bit = uint64_t{1} << (index & 63);
+    const uint64_t word = free_words[word_index];
+    if (word & bit) {
+      if (++run >= merge_run) break;
     } else {
       run = 0;
+      if (word == 0 && occupied_words[word_index] == 0) {
+        touched_.push_back(static_cast<uint32_t>(word_index));
+      }
+      free_words[word_index] = word | bit;
     }
   }
   return steps;
