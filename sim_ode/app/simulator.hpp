@@ -15,11 +15,11 @@
 #include <atomic>
 #include <map>
 #include <memory>
-#include <opencv2/core.hpp>
 #include <string>
 #include <vector>
 
 #include "ardop/camera_info_t.hpp"
+#include "ardop/image_codec/image_codec.hpp"
 #include "ardop/image_t.hpp"
 #include "ardop/runtime/node.hpp"
 #include "ardop/sim/board_link.hpp"
@@ -134,7 +134,8 @@ class Simulator {
   Renderer renderer_;
   Frame frame_;
   image_t depth_msg_, rgb_msg_;
-  cv::Mat bgr_;  // colour in OpenCV's order, for the JPEG encoder
+  // --compress: the PNG/JPEG code every camera publisher shares (ardop-kinect too).
+  image_codec::ImageEncoder encoder_{{options_.png_level, options_.jpeg_quality}};
   camera_info_t info_msg_;
   int64_t frames_offered_ = 0;  // Kinect frames due (physics thread)
   int64_t frames_dropped_ = 0;  // due while the previous one was still rendering
