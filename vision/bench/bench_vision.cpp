@@ -194,6 +194,10 @@ int main(int argc, char** argv) {
   figures["map_ms_per_frame_2cm"] = m2.fast_ms;
   figures["map_ms_per_frame_1cm"] = m1.fast_ms;
   figures["map_first_frame_ms_1cm"] = m1.first_frame_ms;
+  // The first frame builds the tree (OctoMap allocates every node); frames 2-10
+  // update it, as every frame of a running map does.
+  figures["map_later_frames_ms_2cm"] = m2.later_frames_ms;
+  figures["map_later_frames_ms_1cm"] = m1.later_frames_ms;
   figures["octomap_insert_ms_per_frame_2cm"] = m2.octomap_ms;
   figures["octomap_insert_ms_per_frame_1cm"] = m1.octomap_ms;
   figures["octomap_insert_undiscretized_ms_per_frame_2cm"] = m2.octomap_exact_ms;
