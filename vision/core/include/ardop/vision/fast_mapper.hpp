@@ -9,11 +9,12 @@
 // wins over free within a frame, farther endpoints clear their ray up to
 // max_range only. Every voxel gets at most one update per frame, with
 // OctoMap's log-odds, clamping and pruning. Voxels outside the bounds box are
-// not updated (as OctoMap's bounding-box limit does).
+// not updated (as OctoMap's bounding-box limit does); the ray of an endpoint
+// outside them still clears the voxels where it crosses them.
 //
 // Why it is faster (profiled with callgrind, docs/performance.md):
-// (1) endpoints are deduplicated per voxel and rays beyond max_range per
-//     clipped end voxel, so each voxel casts one ray; (2) rays are walked from
+// (1) endpoints (and endpoints beyond max_range) are deduplicated per voxel,
+//     so each voxel casts one ray; (2) rays are walked from
 //     the endpoint back towards the camera by a 3D DDA over a flat per-frame
 //     bitset of the bounds (the voxel index stepped by a stride, no hashing)
 //     and, in the default mode, stop once they run along voxels another ray of
