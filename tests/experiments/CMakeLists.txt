@@ -38,3 +38,5 @@ if(TARGET ardop-tictactoe AND TARGET ardop-sim AND TARGET ardop-vision)
   ardop_script_test(tictactoe_game LABEL experiments TIMEOUT 1200
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_tictactoe_game.sh)
 endif()
+ardop_gtest(test_tictactoe_handling LABEL experiments SOURCES test_tictactoe_handling.cpp
+  LIBS ardop_tictactoe_play)

@@ -3,11 +3,13 @@
 # --sim re-runs it inside tools/netns-run): ardop-sim with the Tic-Tac-Toe
 # scene, ardop-controller on its pty, ardop-motion and ardop-vision.
 #  1. A scripted human (O in cells 0, 8, 2 through SIM_COMMAND) against the
-#     perfect X: every human move is read by vision, every X is taken at
-#     x_supply and laid in its cell (scored by the true pose), and X wins with
-#     the moves perfect_move chooses.
-#  2. An X supply out of the arm's reach: the game ends in an error with the
-#     planner's reason, the tally counts it and the exit status is 1.
+#     perfect X: every human move is read by vision, every X is found by vision
+#     in the human's hand near x_supply (held off it and turned), taken there
+#     and laid in its cell (scored by the true pose, every other token
+#     unmoved), and X wins with the moves perfect_move chooses.
+#  2. An X supply out of the arm's reach (vision still sees the X there): the
+#     game ends in an error with the planner's reason, the tally counts it and
+#     the exit status is 1.
 # Bad options are refused before anything starts.
 set -euo pipefail
 build=${ARDOP_BUILD_DIR:?}
@@ -42,6 +44,10 @@ grep -q "^game 1/1 (script:0,8,2, human first): O 0, X 4, O 8, X 1, O 2, X 7 -> 
   "$tmp/out" || fail "scripted game: not the expected moves"
 [ "$(tail -1 "$tmp/out")" = "tictactoe: 1 games, 1 won, 0 drawn, 0 lost, 0 errors" ] ||
   fail "last line: $(tail -1 "$tmp/out")"
+grep -q "ardop-tictactoe.*INFO: vision: the handed-over X at " "$tmp/err" ||
+  fail "scripted game: the X was not located by vision"
+grep -q "^  tokens on the board moved at most [0-9.]* mm during the robot's moves$" "$tmp/out" ||
+  fail "scripted game: no disturbance figure"
 
 # 2. The supply out of reach.
 sed 's/^  position: \[0.31, 0.14, -0.68\].*/  position: [0.95, 0.14, -0.68]/' \
@@ -53,7 +59,7 @@ set +e
 code=$?
 set -e
 [ $code -eq 1 ] || fail "unreachable supply: exit $code"
-grep -q "^  error: placing X in cell 4: over x_supply: ardop-motion: " "$tmp/out" ||
+grep -q "^  error: placing X in cell 4: over the X token: ardop-motion: " "$tmp/out" ||
   fail "unreachable supply: no planner reason"
 [ "$(tail -1 "$tmp/out")" = "tictactoe: 1 games, 0 won, 0 drawn, 0 lost, 1 errors" ] ||
   fail "unreachable supply, last line: $(tail -1 "$tmp/out")"

@@ -286,21 +286,30 @@ Execution Session::execute(joint_trajectory_t trajectory, double timeout_s, doub
 
 std::optional<Sighting> Session::observe(const std::string& class_name, int frames, int min_hits,
                                          double timeout_s, std::string* why) {
-  std::vector<Eigen::Vector3d> positions;
-  int seen = 0;
-  auto previous = detections_fn_;
-  detections_fn_ = [&](const detections_t& d) {
-    if (previous) previous(d);
-    ++seen;
+  // The most confident detection of the class in each frame.
+  const DetectionPick pick = [&](const detections_t& d) -> std::optional<Eigen::Vector3d> {
     int best = -1;
     for (int i = 0; i < d.num_detections; ++i) {
       if (d.class_name[i] == class_name && (best < 0 || d.confidence[i] > d.confidence[best])) {
         best = i;
       }
     }
-    if (best >= 0) {
-      positions.emplace_back(d.position[best][0], d.position[best][1], d.position[best][2]);
-    }
+    if (best < 0) return std::nullopt;
+    return Eigen::Vector3d(d.position[best][0], d.position[best][1], d.position[best][2]);
+  };
+  return observe(pick, class_name, frames, min_hits, timeout_s, why);
+}
+
+std::optional<Sighting> Session::observe(const DetectionPick& pick, const std::string& what,
+                                         int frames, int min_hits, double timeout_s,
+                                         std::string* why) {
+  std::vector<Eigen::Vector3d> positions;
+  int seen = 0;
+  auto previous = detections_fn_;
+  detections_fn_ = [&](const detections_t& d) {
+    if (previous) previous(d);
+    ++seen;
+    if (const auto p = pick(d)) positions.push_back(*p);
   };
   const bool ok = wait_until([&] { return seen >= frames; }, timeout_s, why);
   detections_fn_ = previous;
@@ -312,9 +321,8 @@ std::optional<Sighting> Session::observe(const std::string& class_name, int fram
     return std::nullopt;
   }
   if (static_cast<int>(positions.size()) < min_hits) {
-    set(why, "ardop-vision saw no " + class_name + " in " +
-                 std::to_string(seen - positions.size()) + " of " + std::to_string(seen) +
-                 " frames");
+    set(why, "ardop-vision saw no " + what + " in " + std::to_string(seen - positions.size()) +
+                 " of " + std::to_string(seen) + " frames");
     return std::nullopt;
   }
   return combine_detections(positions);

@@ -19,12 +19,13 @@
 
 #include <cmath>
 #include <cstdio>
+#include <memory>
 #include <optional>
 #include <string>
 
+#include "ardop/experiments/experiment_program.hpp"
 #include "ardop/experiments/localize.hpp"
 #include "ardop/experiments/session.hpp"
-#include "ardop/experiments/sim_stack.hpp"
 #include "ardop/runtime/node.hpp"
 #include "ardop/scene/scene.hpp"
 #include "ardop/vision/vision_config.hpp"
@@ -52,23 +53,15 @@ bool stdin_line_ready() {
 }  // namespace
 
 int main(int argc, char** argv) {
-  ExperimentArgs args;
-  try {
-    args = prepare_experiment(argc, argv);
-  } catch (const StackError& e) {
-    std::fprintf(stderr, "ardop-localize: %s\n", e.what());
-    return 1;
-  }
-  runtime::CommandLine cli("ardop-localize",
-                           "Section 3.1: the strip's dimensions from its four corners found by "
-                           "ardop-vision, over trials that move and turn it.");
-  bool sim = false, fast = false, exact_depth = false;
+  ExperimentProgram program("ardop-localize",
+                            "Section 3.1: the strip's dimensions from its four corners found by "
+                            "ardop-vision, over trials that move and turn it.");
+  runtime::CommandLine& cli = program.cli();
+  bool exact_depth = false;
   int trials = 10, frames = 5, seed = 1;
   double tolerance_cm = 0.4;
   std::string scene_path = std::string(ARDOP_SOURCE_DIR) + "/config/scenes/localization.yaml";
-  std::string vision_config_path, strip_size_text, run_dir;
-  cli.add_flag("--sim", &sim, "start the simulated stack itself, on an isolated bus");
-  cli.add_flag("--fast", &fast, "lock-step simulation (with --sim; implies --sim-time)");
+  std::string vision_config_path, strip_size_text;
   cli.add_flag("--exact-depth", &exact_depth, "with --sim: the simulator's depth noise model off");
   cli.add_option("--trials", &trials, "trials, each with the strip moved and turned");
   cli.add_option("--frames", &frames, "frames whose corners are averaged per trial");
@@ -82,12 +75,10 @@ int main(int argc, char** argv) {
   cli.add_option("--vision-config", &vision_config_path,
                  "vision settings (the table_view head pose); default: vision.yaml next to "
                  "--config");
-  cli.add_option("--run-dir", &run_dir,
-                 "with --sim: directory of the stack's logs (default /tmp/ardop-localize-PID)");
-  return runtime::run_process(cli, args.argc(), args.argv(), [&](runtime::Node& node) -> int {
+  program.add_stack_options(/*record_and_snapshot=*/false);
+  return program.run(argc, argv, [&](runtime::Node& node) -> int {
     if (trials < 1 || trials > 10000) throw StartupError("--trials: 1..10000");
     if (frames < 1 || frames > 300) throw StartupError("--frames: 1..300");
-    if (fast && !sim && !cli.sim_time()) throw StartupError("--fast needs --sim or --sim-time");
     const scene::Scene scene = scene::load_scene(scene_path);
     if (!scene.strip) throw StartupError(scene_path + ": the scene has no strip");
     const scene::Strip& strip = *scene.strip;
@@ -106,26 +97,13 @@ int main(int argc, char** argv) {
       vision_config_path = vision::default_vision_config_path(cli.config_path());
     const vision::VisionConfig vision_config = vision::load_vision_config(vision_config_path);
 
-    std::optional<SimStack> stack;
-    if (sim) {
-      SimStackOptions options;
-      options.bin_dir = own_bin_dir();
-      options.config_path = cli.config_path();
-      options.run_dir =
-          run_dir.empty() ? "/tmp/ardop-localize-" + std::to_string(getpid()) : run_dir;
-      options.fast = fast;
-      options.scene = scene_path;
-      options.seed = seed;
-      options.exact_depth = exact_depth;
-      options.motion = false;
-      try {
-        stack.emplace(options);
-      } catch (const StackError& e) {
-        ARDOP_LOG_ERROR("%s", e.what());
-        return 1;
-      }
-    }
-    Session session(node, stack ? &*stack : nullptr);
+    SimStackOptions options;
+    options.scene = scene_path;
+    options.seed = seed;
+    options.exact_depth = exact_depth;
+    options.motion = false;
+    const std::unique_ptr<SimStack> stack = program.start_stack(options);
+    Session session(node, stack.get());
     std::string why;
     auto stopped_or_failed = [&](const std::string& what) {
       if (node.stopping()) return 0;  // SIGINT/SIGTERM: a clean stop
@@ -133,13 +111,10 @@ int main(int argc, char** argv) {
       std::printf("localize: 0 trials, max error nan cm\n");
       return 1;
     };
-    const std::vector<std::string> needed =
-        stack ? stack->process_names()
-              : std::vector<std::string>{"ardop-controller", "ardop-vision"};
-    if (!session.wait_for_processes(needed, kStartTimeout_s, &why)) {
-      return stopped_or_failed("the stack is not running");
+    if (!wait_and_arm(session, stack.get(), {"ardop-controller", "ardop-vision"}, kStartTimeout_s,
+                      kStartTimeout_s, &why)) {
+      return stopped_or_failed("starting");
     }
-    if (!session.arm(kStartTimeout_s, &why)) return stopped_or_failed("arming the controller");
     if (!session.point_head(vision_config.table_view.pan_rad, vision_config.table_view.tilt_rad,
                             kStartTimeout_s, &why) ||
         !session.pause(0.5, &why)) {  // the true head settles behind the servo model

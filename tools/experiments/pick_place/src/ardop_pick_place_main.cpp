@@ -18,12 +18,12 @@
 #include <array>
 #include <cmath>
 #include <cstdio>
-#include <ctime>
 #include <memory>
 #include <set>
 #include <string>
 #include <vector>
 
+#include "ardop/experiments/experiment_program.hpp"
 #include "ardop/experiments/pick_place.hpp"
 #include "ardop/experiments/pick_place_trial.hpp"
 #include "ardop/experiments/session.hpp"
@@ -69,27 +69,17 @@ constexpr double kTableSnap_m = 0.02;
 constexpr double kMaxSightingOffset_m = 0.10;
 
 struct Options {
-  bool sim = false, fast = false;
   std::string ball_text, cup_text;
   int trials = 1;
   int seed = 0;  // 0: the scene's placement for one trial, seed 1 for more
   std::string scene_path = std::string(ARDOP_SOURCE_DIR) + "/config/scenes/pick_and_place.yaml";
   double camera_rate_hz = 5.0;
-  std::string record_path;
-  std::string snapshot_dir;
-  std::string run_dir;
+  std::string snapshot_dir;  // --snapshot (the program's own PNG labels go there)
 };
 
 std::string format_point(const Eigen::Vector3d& p) {
   char buffer[96];
   std::snprintf(buffer, sizeof buffer, "(%.3f, %.3f, %.3f)", p.x(), p.y(), p.z());
-  return buffer;
-}
-
-std::string utc_stamp() {
-  char buffer[32];
-  const std::time_t now = std::time(nullptr);
-  std::strftime(buffer, sizeof buffer, "%Y%m%dT%H%M%SZ", std::gmtime(&now));
   return buffer;
 }
 
@@ -177,7 +167,7 @@ bool Experiment::move_arm(ArmSide arm, const motion::JointVector& goal,
   request.goal_type = plan_request_t::GOAL_JOINTS;
   for (int k = 0; k < 6; ++k) request.joint_goal[k] = goal[k];
   request.orientation[0] = 1.0;
-  request.avoid_obstacles = std::getenv("PP_NOOBS") == nullptr;
+  request.avoid_obstacles = true;
   request.velocity_scale = kVelocityScale;
   request.time_budget_s = kPlanBudget_s;
   for (const AllowedBox& box : allowed) {
@@ -458,21 +448,13 @@ TrialGeometry geometry_of(const scene::Scene& scene) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  ExperimentArgs args;
-  try {
-    args = prepare_experiment(argc, argv);
-  } catch (const StackError& e) {
-    std::fprintf(stderr, "ardop-pick-place: %s\n", e.what());
-    return 1;
-  }
-  runtime::CommandLine cli(
+  ExperimentProgram program(
       "ardop-pick-place",
       "Section 3.2: the left arm picks the ball vision finds, hands it over on the stand, the "
       "right arm drops it into the cup. Prints every trial's errors; last line "
       "'pick-place: K/N succeeded, max error e_x=A e_y=B e_z=C cm'.");
+  runtime::CommandLine& cli = program.cli();
   Options o;
-  cli.add_flag("--sim", &o.sim, "start the simulated stack on an isolated bus");
-  cli.add_flag("--fast", &o.fast, "lock-step simulation, as fast as the machine allows");
   cli.add_option("--ball", &o.ball_text,
                  "x,y[,z]: ball centre, m, base frame (no z: on the table)");
   cli.add_option("--cup", &o.cup_text, "x,y[,z]: centre of the cup's base, m (no z: on the table)");
@@ -484,11 +466,9 @@ int main(int argc, char** argv) {
   cli.add_option("--scene", &o.scene_path, "scene file (table, ball, cup, handover stand)");
   cli.add_option("--camera-rate", &o.camera_rate_hz, "Hz of the simulated Kinect (--sim)",
                  runtime::NumberRange::positive());
-  cli.add_option("--record", &o.record_path, "FILE: lcm-logger records the bus there (--sim)");
-  cli.add_option("--snapshot", &o.snapshot_dir,
-                 "DIR: PNGs of the start, the handover and the drop (start_*.png, ...) (--sim)");
-  cli.add_option("--run-dir", &o.run_dir, "DIR for the stack's logs (--sim; default under /tmp)");
-  return runtime::run_process(cli, args.argc(), args.argv(), [&](Node& node) -> int {
+  program.add_stack_options(/*record_and_snapshot=*/true);
+  return program.run(argc, argv, [&](Node& node) -> int {
+    o.snapshot_dir = program.snapshot_dir();
     if (o.trials < 1) throw runtime::StartupError("--trials: at least 1");
     const scene::Scene scene = scene::load_scene(o.scene_path);
     if (!scene.table || !scene.ball || !scene.cup || !scene.handover) {
@@ -558,22 +538,10 @@ int main(int argc, char** argv) {
       }
     }
 
-    std::unique_ptr<SimStack> stack;
-    if (o.sim) {
-      SimStackOptions s;
-      s.bin_dir = own_bin_dir();
-      s.config_path = cli.config_path();
-      s.run_dir = o.run_dir.empty()
-                      ? "/tmp/ardop-pick-place-" + utc_stamp() + "-" + std::to_string(::getpid())
-                      : o.run_dir;
-      s.fast = o.fast;
-      s.camera_rate_hz = o.camera_rate_hz;
-      s.scene = o.scene_path;
-      s.snapshot_dir = o.snapshot_dir;
-      s.record_path = o.record_path;
-      stack = std::make_unique<SimStack>(s);
-      std::printf("stack: %s, logs in %s\n", o.fast ? "lock-step" : "real time", s.run_dir.c_str());
-    }
+    SimStackOptions stack_options;
+    stack_options.camera_rate_hz = o.camera_rate_hz;
+    stack_options.scene = o.scene_path;
+    std::unique_ptr<SimStack> stack = program.start_stack(stack_options);
     Session session(node, stack.get());
     std::string why;
     const std::vector<std::string> wanted =

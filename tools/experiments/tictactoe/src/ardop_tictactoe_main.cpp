@@ -1,44 +1,53 @@
 // ardop-tictactoe: the paper's Tic-Tac-Toe experiment (section 3.3). The robot
 // reads the board by ardop-vision after each human move (ARDOP_DETECTIONS'
 // board_cells, trusted after several agreeing frames), plays X with the perfect
-// strategy of ardop_tictactoe (X never loses), takes the X token where the
-// human hands it over (the scene's x_supply) and places it in the chosen cell
-// with the arm the scene assigns to it, through ardop-motion and
-// ardop-controller.
+// strategy of ardop_tictactoe (X never loses), finds the X token the human
+// holds out near x_supply by vision (token_x) and takes it there, and places
+// it in the chosen cell with the arm the scene assigns to it, through
+// ardop-motion and ardop-controller. Every move of the arm is planned around
+// vision's OctoMap, with contact allowed only with the X token (where it is
+// taken, and the sheet under it where it is let go); every arrival over the
+// supply or a cell and every departure is a vertical line.
 //
 // In simulation the human is --opponent random|perfect|script:CELLS acting
 // through SIM_COMMAND: it lays an O token flat in a cell (a little off the
-// centre and turned, as a hand would) and holds an X token up at x_supply for
-// the gripper to take. The scorer reads SIM_GROUND_TRUTH only to check where
-// the robot's X tokens ended up; perception never uses it.
+// centre and turned, as a hand would) and holds an X token up near x_supply
+// (off it and turned) for the gripper to take. The scorer reads
+// SIM_GROUND_TRUTH only to check where the tokens ended up, and which move of
+// the arm pushed one; perception never uses it.
 //
 // Errors (each ends its game, counted in E, and the program exits 1): a board
 // read that is not the board the game must have (a misread, or an illegal
-// human move), an X misplaced (by vision or by the true pose), a failed grasp,
+// human move), an X misplaced (by vision or by the true pose), a token on the
+// board disturbed out of its cell, a failed grasp, an X not seen in the hand,
 // a plan or execution that failed. Last line:
 //   tictactoe: N games, W won, D drawn, L lost, E errors
 //
 //   ardop-tictactoe --sim --fast --games 3 --opponent random
 #include <unistd.h>
 
+#include <algorithm>
 #include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <random>
 #include <string>
+#include <utility>
 #include <vector>
 
+#include "ardop/experiments/experiment_program.hpp"
 #include "ardop/experiments/session.hpp"
-#include "ardop/experiments/sim_stack.hpp"
 #include "ardop/experiments/tictactoe.hpp"
 #include "ardop/experiments/tictactoe_play.hpp"
 #include "ardop/motion/kinematics.hpp"
 #include "ardop/runtime/log.hpp"
 #include "ardop/runtime/node.hpp"
 #include "ardop/scene/scene.hpp"
+#include "ardop/vision/vision_config.hpp"
 
 namespace {
 
@@ -59,17 +68,22 @@ constexpr double kReleaseHeight_m = 0.012;
 // Pre-grasp and lift: this far back along the approach, clear of the token
 // the human holds and of the tokens on the board.
 constexpr double kApproachDistance_m = 0.06;
-// Before the joint-space moves to and from the rest the hand rises above the
-// pre-grasp and pre-place points, as high as the arm reaches with the same
-// approach (the first of these it reaches): the swing between a reach over the
-// table and the rest beside the body then passes high over the tokens (a
-// swing from 6 cm up knocked an O off the near row).
-constexpr double kTransitLifts_m[] = {0.12, 0.09, 0.06, 0.03};
-constexpr double kGripGapOpen_m = 0.065;  // m: open around the 3 cm X (4.2 cm diagonal)
-// m: opened just past the X to let it go: a finger opened wide over the board
-// pushed the O of the neighbouring cell 1 cm (seen by the scorer).
-constexpr double kGripGapRelease_m = 0.045;
-constexpr double kVelocityScale = 0.8;    // of the joint velocity limits
+// Every arrival over the supply or a cell and every departure is a vertical
+// line between the token and kApproachDistance_m over it; the moves between
+// those points are planned around vision's map (the tokens on the board are
+// in it), so they need no extra height (which costs a slow line each way).
+// Where the straight-down approach is out of reach (near the edge of the
+// arm's reach, a token held off x_supply), the gripper tilts: these angles
+// from vertical, in kApproachAzimuths directions each, in order. The arm's
+// table reach was studied with approaches within 45 degrees (docs/workspace.md).
+constexpr double kApproachTilts_rad[] = {0.25, 0.5, 0.75};
+constexpr int kApproachAzimuths = 8;
+// m between each finger and the card's corners: the fingers open around its
+// diagonal (vision does not give its turn), and open as far to let it go (a
+// turned card is held by its corners, up to its diagonal apart: the fingers
+// must open past that to let go); no farther, so they stay over the cell.
+constexpr double kFingerClearance_m = 0.005;
+constexpr double kVelocityScale = 1.0;  // of the joint velocity limits
 constexpr double kGripperTolerance_rad = 0.02;
 constexpr double kSettle_s = 0.3;  // s for a token to drop and settle before the board is read
 constexpr double kHumanMoveTimeout_s = 15.0;  // s to see the simulated human's move on the board
@@ -81,6 +95,29 @@ constexpr double kPlanTimeout_s = 30.0;
 constexpr int kTrustedReads = 3;       // frames in a row that must agree (StableBoardReader)
 constexpr double kPlanBudget_s = 3.0;  // s of planning per request (the default 1 s is short
                                        // for a path around the map on a busy machine)
+// The handed-over X is looked for this far around x_supply (a hand holds it
+// roughly there), in kLookFrames frames of which kLookHits must show it.
+constexpr double kSupplySearch_m = 0.08;
+constexpr int kLookFrames = 4;
+constexpr int kLookHits = 2;
+constexpr double kLookTimeout_s = 10.0;
+// Allowed contacts around a token (the X at the supply, the cell it goes to):
+// the map's voxel and this much more beyond the gripper capsule's reach.
+constexpr double kContactMargin_m = 0.005;
+// Vision's self-filter remnants of the resting arm may be touched within the
+// box around the arm at rest (arm_rest_box), grown by a link's radius, a
+// voxel and the self-filter's padding (vision.yaml), down to kRestBoxFloor_m
+// over the board: the tokens lie under it and the X is held up at x_supply,
+// outside it (checked at start-up).
+constexpr double kRestBoxFloor_m = 0.08;
+// The simulated human holds the X up to this far off x_supply (m, each of x
+// and y; half of it in z) and turned up to kHandTurn_rad: the robot takes it
+// where vision sees it, not where the scene says.
+constexpr double kHandOffset_m = 0.01;
+constexpr double kHandTurn_rad = 0.5;
+// A token a move of the arm pushed farther than this is logged with the move
+// (diagnosis; the scorer's tolerance is check_placement's).
+constexpr double kDisturbLog_m = 0.002;
 
 struct Options {
   int games = 1;
@@ -89,10 +126,7 @@ struct Options {
   std::string scene_path = ARDOP_SOURCE_DIR "/config/scenes/tictactoe.yaml";
   int seed = 1;
   double camera_rate_hz = 5.0;
-  std::string run_dir;
-  std::string record;
-  std::string snapshot_dir;
-  bool plan_around_map = false;
+  bool ignore_map = false;
 };
 
 // Feeds ARDOP_DETECTIONS' board into a StableBoardReader while armed.
@@ -117,20 +151,34 @@ struct BoardWatch {
   }
 };
 
+// A box of the map whose voxels some links may touch (plan_request_t's allowed contacts).
+struct AllowedBox {
+  std::string name;
+  Eigen::Vector3d min_m, max_m;
+  int8_t links = plan_request_t::LINK_GRIPPER;  // plan_request_t::LINK_* bits
+};
+
 // The robot: one arm moving tokens, the head looking at the board.
 class Robot {
  public:
-  // plan_around_map: the arm's moves between the supply, the board and the
-  // rest are planned around vision's OctoMap (see --plan-around-map).
+  // use_map: every move of the arm is planned around vision's OctoMap (the
+  // table, the board, the tokens on it, the human's hand), with contact
+  // allowed only with the X token in hand; off: --ignore-map.
   // hand_over_wait_s: at x_supply, before closing (a real human puts the token in).
-  Robot(Session& session, const scene::Scene& scene, BoardWatch& watch, bool plan_around_map,
-        double hand_over_wait_s)
+  // self_filter_padding_m: ardop-vision's (vision.yaml), see rest_remnants().
+  Robot(Session& session, const scene::Scene& scene, BoardWatch& watch, bool use_map,
+        double hand_over_wait_s, double self_filter_padding_m)
       : session_(session),
         robot_(session.node().robot()),
         scene_(scene),
         watch_(watch),
-        plan_around_map_(plan_around_map),
-        hand_over_wait_s_(hand_over_wait_s) {}
+        use_map_(use_map),
+        hand_over_wait_s_(hand_over_wait_s),
+        self_filter_padding_m_(self_filter_padding_m) {}
+
+  // Called after every completed motion of the arm or the gripper with its
+  // name (the scorer's per-move check in simulation).
+  void after_each_move(std::function<void(const std::string&)> fn) { after_move_ = std::move(fn); }
 
   // The board as vision reads it now: a trusted read of frames after `after_utime`.
   std::optional<Board> read_board(int64_t after_utime, double timeout_s, std::string* why) {
@@ -149,16 +197,39 @@ class Robot {
   }
 
   bool look_at_board(std::string* why) {
-    const HeadAim aim = aim_head_at(motion::HeadKinematics(robot_), scene_.board->to_base({0, 0}));
-    if (!session_.point_head(aim.pan_rad, aim.tilt_rad, 20.0, why)) {
-      *why = "pointing the head at the board: " + *why;
-      return false;
-    }
-    return session_.pause(0.5, why);
+    return look_at(scene_.board->to_base({0, 0}), "the board", why);
   }
 
-  // Takes the X token at x_supply and lays it in `cell`; the arm ends at rest.
-  bool place_x(int cell, std::string* why) {
+  // The X token the human holds out, as vision sees it: the centre of the
+  // token (vision gives its visible top), looked for around x_supply with the
+  // head turned there; the head is back on the board after.
+  std::optional<Eigen::Vector3d> find_handed_x(std::string* why) {
+    const Eigen::Vector3d expected = scene_.x_supply->position;
+    if (!look_at(expected, "x_supply", why)) return std::nullopt;
+    const int64_t after = session_.now_utime();
+    const auto seen = session_.observe(
+        [&](const detections_t& d) -> std::optional<Eigen::Vector3d> {
+          if (d.utime < after) return std::nullopt;  // a frame of the head on its way
+          return handed_over_x(d, expected, kSupplySearch_m);
+        },
+        "X token within " + std::to_string(static_cast<int>(kSupplySearch_m * 100)) +
+            " cm of x_supply",
+        kLookFrames, kLookHits, kLookTimeout_s, why);
+    if (!seen) {
+      *why = "the handed-over X: " + *why;
+      return std::nullopt;
+    }
+    const Eigen::Vector3d centre =
+        seen->position_m - Eigen::Vector3d(0, 0, 0.5 * scene_.tokens.thickness);
+    ARDOP_LOG_INFO("vision: the handed-over X at (%.3f, %.3f, %.3f) (%d frames, spread %.1f mm)",
+                   centre.x(), centre.y(), centre.z(), seen->count, seen->spread_m * 1e3);
+    if (!look_at_board(why)) return std::nullopt;
+    return centre;
+  }
+
+  // Takes the X token where vision saw it (`x_at`, its centre) and lays it
+  // in `cell`; the arm ends at rest.
+  bool place_x(int cell, const Eigen::Vector3d& x_at, std::string* why) {
     const scene::Board& board = *scene_.board;
     const ArmSide side = scene::Arm::kLeft == board.serving_arm[row_of(cell)][col_of(cell)]
                              ? ArmSide::kLeft
@@ -171,35 +242,50 @@ class Robot {
       return false;
     }
     side_ = side;
-    const Eigen::Vector3d down = supply.approach.normalized();
     const double grip = robot_.collision.gripper_extension - kTokenInsideTips_m;
+    const double side_m = scene_.tokens.x_side;
+    const double open_gap = grasp_open_gap(side_m, kFingerClearance_m);
     // Frame 6 origin for a token centre `c` held with the approach `a`.
-    auto hold = [&](const Eigen::Vector3d& c, const Eigen::Vector3d& a) { return c - grip * a; };
-    const Eigen::Vector3d grasp = hold(supply.position, down);
-    const Eigen::Vector3d above_supply = grasp - kApproachDistance_m * down;
-    const Eigen::Vector3d place_down = -Eigen::Vector3d::UnitZ();
+    auto hold = [&](const Eigen::Vector3d& c, const Eigen::Vector3d& a) -> Eigen::Vector3d {
+      return c - grip * a;
+    };
+    const Eigen::Vector3d cell_centre = board.cell_center(row_of(cell), col_of(cell));
     const Eigen::Vector3d token_at =
-        board.cell_center(row_of(cell), col_of(cell)) +
-        Eigen::Vector3d(0, 0, 0.5 * scene_.tokens.thickness + kReleaseHeight_m);
-    const Eigen::Vector3d release = hold(token_at, place_down);
-    const Eigen::Vector3d above_cell = release - kApproachDistance_m * place_down;
+        cell_centre + Eigen::Vector3d(0, 0, 0.5 * scene_.tokens.thickness + kReleaseHeight_m);
+    // A tilted gripper lets go higher, so its lowest finger corner is as
+    // high over the sheet as a vertical gripper's tips.
+    auto release_for = [&](const Eigen::Vector3d& a) -> Eigen::Vector3d {
+      const double tilt = std::acos(std::clamp(-a.z(), -1.0, 1.0));
+      return hold(token_at, a) +
+             Eigen::Vector3d(0, 0, tilted_fingers_drop(robot_.gripper, open_gap, tilt));
+    };
+    const std::string in_cell = "cell " + std::to_string(cell);
+    // Contacts the gripper may make with the map: the X where the human holds
+    // it (its voxels stay in the map for a few frames after it is taken), and,
+    // on the straight lines down to the release point and back up only, the
+    // sheet in the cell (the collision capsule's round end reaches below the
+    // fingertips; the fingers themselves stay kReleaseHeight_m over it).
+    const AllowedBox at_supply = token_box("the X token at x_supply", x_at);
+    const AllowedBox at_cell = cell_box("the sheet in " + in_cell, token_at);
 
-    return gripper(kGripGapOpen_m, why) &&
-           reach_from_above(above_supply, down, "over x_supply", why) &&
-           line_to(grasp, "down to the X token", why) &&
-           (hand_over_wait_s_ <= 0 || session_.pause(hand_over_wait_s_, why)) &&
-           gripper(0.0, why) && session_.pause(0.3, why) &&
-           line_to(above_supply, "lifting the X token", why) &&
-           reach(above_cell, place_down, "over cell " + std::to_string(cell), why,
-                 supply.position) &&
-           line_to(release, "down to cell " + std::to_string(cell), why) &&
-           gripper(kGripGapRelease_m, why) && session_.pause(0.3, why) &&
-           line_to(above_cell, "up from the board", why) &&
-           rise(above_cell, "high over the board", why) && rest(true, why);
+    if (!gripper(open_gap, why)) return false;
+    const auto take = plan_descent([&](const Eigen::Vector3d& a) { return hold(x_at, a); },
+                                   supply.approach, {}, {at_supply}, "over the X token", why);
+    if (!take || !descend(*take, {at_supply}, "the X token", why)) return false;
+    if ((hand_over_wait_s_ > 0 && !session_.pause(hand_over_wait_s_, why)) || !gripper(0.0, why) ||
+        !session_.pause(0.3, why) ||
+        !line_to(take->above, {at_supply}, "lifting the X token", why)) {
+      return false;
+    }
+    const auto lay = plan_descent(release_for, -Eigen::Vector3d::UnitZ(), {at_supply}, {at_cell},
+                                  "over " + in_cell, why);
+    return lay && descend(*lay, {at_cell}, in_cell, why) && gripper(open_gap, why) &&
+           session_.pause(0.3, why) && line_to(lay->above, {at_cell}, "up from " + in_cell, why) &&
+           rest(true, why);
   }
 
   // To the arm's rest between moves (rest_pose). avoid: around vision's map
-  // (from over the board); without, the joint path (from the hanging start,
+  // (from over the table); without, the joint path (from the hanging start,
   // whose hand is under the table top: the planner's map has only the top
   // surface, and the straight joint path up to the rest is clear of it).
   bool rest(bool avoid, std::string* why) {
@@ -208,18 +294,35 @@ class Robot {
     const motion::JointVector q = rest_pose(side_);
     for (int k = 0; k < kArmJointCount; ++k) request.joint_goal[k] = q[k];
     request.orientation[0] = 1;
-    request.avoid_obstacles = avoid && plan_around_map_;
+    allow({}, &request);
+    request.avoid_obstacles = avoid && use_map_;
     return move(request, "to rest", why);
+  }
+
+  // The box of rest_remnants() for `side` (public for the start-up check).
+  Box rest_box(ArmSide side) {
+    side_ = side;
+    const AllowedBox box = rest_remnants();
+    return {box.min_m, box.max_m};
   }
 
   // Opens the gripper and rests, after an error (best effort).
   void recover() {
     std::string ignored;
-    gripper(kGripGapOpen_m, &ignored);
+    gripper(grasp_open_gap(scene_.tokens.x_side, kFingerClearance_m), &ignored);
     rest(true, &ignored) || rest(false, &ignored);
   }
 
  private:
+  bool look_at(const Eigen::Vector3d& target, const std::string& what, std::string* why) {
+    const HeadAim aim = aim_head_at(motion::HeadKinematics(robot_), target);
+    if (!session_.point_head(aim.pan_rad, aim.tilt_rad, 20.0, why)) {
+      *why = "pointing the head at " + what + ": " + *why;
+      return false;
+    }
+    return session_.pause(0.5, why);  // the true head settles behind the servo model
+  }
+
   std::vector<std::string> arm_joint_names() const {
     std::vector<std::string> names;
     for (int id : robot_.arm(side_).joint_ids) names.push_back(robot_.joints[id].name);
@@ -234,51 +337,81 @@ class Robot {
       *why = (gap_m > 0 ? "opening " : "closing ") + joint.name + ": " + *why;
       return false;
     }
+    if (after_move_) after_move_(gap_m > 0 ? "opening the gripper" : "closing the gripper");
     return true;
   }
 
-  bool move(plan_request_t request, const std::string& what, std::string* why) {
-    return move_first({request}, what, why, nullptr);
+  // Plans through ardop-motion and executes.
+  bool move(const plan_request_t& request, const std::string& what, std::string* why) {
+    plan_response_t answer;
+    std::string reason;
+    if (!plan_to(request, &answer, &reason)) {
+      *why = what + ": ardop-motion: " + reason;
+      return false;
+    }
+    return run(answer, what, why);
   }
 
-  // Plans the candidates in order and executes the first that ardop-motion
-  // plans; *chosen is its index. The planner's reason for the last if none does.
-  bool move_first(std::vector<plan_request_t> candidates, const std::string& what, std::string* why,
-                  size_t* chosen) {
-    std::optional<plan_response_t> answer;
-    for (size_t i = 0; i < candidates.size(); ++i) {
-      plan_request_t& request = candidates[i];
-      request.arm = side_ == ArmSide::kLeft ? plan_request_t::ARM_LEFT : plan_request_t::ARM_RIGHT;
-      request.velocity_scale = kVelocityScale;
-      request.time_budget_s = kPlanBudget_s;
-      answer = session_.plan(request, kPlanTimeout_s, why);
-      if (!answer) {
-        *why = what + ": no plan: " + *why;
-        return false;
-      }
-      if (answer->error_code == plan_response_t::OK) {
-        if (chosen) *chosen = i;
-        break;
-      }
+  // The map's voxels around a token the gripper may touch: its half diagonal,
+  // a voxel and a margin around `centre` (LINK_GRIPPER only).
+  AllowedBox token_box(const std::string& name, const Eigen::Vector3d& centre) const {
+    const double half = 0.5 * std::sqrt(2.0) * scene_.tokens.x_side + scene_.octomap_resolution_m +
+                        kContactMargin_m;
+    const Eigen::Vector3d h = Eigen::Vector3d::Constant(half);
+    return {name, centre - h, centre + h};
+  }
+  // The sheet under a token let go at `token_at`: as far around as the
+  // gripper capsule reaches with the planner's margin (kContactMargin_m) and
+  // two voxels (a voxel counts by its centre), from below the sheet up to a
+  // voxel over it. Only the vertical lines to and from the release point
+  // use it; the fingers themselves stay kReleaseHeight_m over the sheet.
+  AllowedBox cell_box(const std::string& name, const Eigen::Vector3d& token_at) const {
+    const double half =
+        robot_.collision.gripper_radius + kContactMargin_m + 2 * scene_.octomap_resolution_m;
+    const double top = scene_.board->top_z;
+    return {name,
+            Eigen::Vector3d(token_at.x() - half, token_at.y() - half,
+                            top - robot_.collision.gripper_radius),
+            Eigen::Vector3d(token_at.x() + half, token_at.y() + half,
+                            top + scene_.tokens.thickness + scene_.octomap_resolution_m)};
+  }
+  // The serving arm's self-filter remnants around its rest (arm_rest_box):
+  // grown by a link's radius, the self-filter's padding and a voxel; its
+  // floor kRestBoxFloor_m over the board.
+  AllowedBox rest_remnants() const {
+    const CollisionDescription& c = robot_.collision;
+    const double radius =
+        std::max({c.shoulder_radius, c.upper_arm_radius, c.forearm_radius, c.gripper_radius});
+    const Box box =
+        arm_rest_box(motion::ArmKinematics(robot_, side_), rest_pose(side_), c.gripper_extension,
+                     radius + self_filter_padding_m_ + scene_.octomap_resolution_m,
+                     scene_.board->top_z + kRestBoxFloor_m);
+    return {"self-filter remnants of the arm at rest", box.min_m, box.max_m,
+            plan_request_t::LINK_SHOULDER | plan_request_t::LINK_UPPER_ARM |
+                plan_request_t::LINK_FOREARM | plan_request_t::LINK_GRIPPER};
+  }
+  // Plans around the map (unless --ignore-map) with these contacts allowed,
+  // and always the remnants around the arm's rest.
+  void allow(std::vector<AllowedBox> boxes, plan_request_t* request) const {
+    request->avoid_obstacles = use_map_;
+    boxes.push_back(rest_remnants());
+    request->num_allowed = static_cast<int8_t>(boxes.size());
+    request->allowed_names.clear();
+    request->allowed_min.clear();
+    request->allowed_max.clear();
+    request->allowed_links.clear();
+    for (const AllowedBox& box : boxes) {
+      request->allowed_names.push_back(box.name);
+      request->allowed_min.push_back({box.min_m.x(), box.min_m.y(), box.min_m.z()});
+      request->allowed_max.push_back({box.max_m.x(), box.max_m.y(), box.max_m.z()});
+      request->allowed_links.push_back(box.links);
     }
-    if (!answer || answer->error_code != plan_response_t::OK) {
-      *why = what + ": ardop-motion: " + (answer ? answer->error_message : "nothing to plan");
-      return false;
-    }
-    const Execution run = session_.execute(answer->trajectory, answer->duration_s + 20.0);
-    if (!run.ok()) {
-      *why = what + ": " + to_string(run.state) + (run.why.empty() ? "" : ": " + run.why);
-      return false;
-    }
-    return true;
   }
 
   // To a position with the gripper's z along `approach`: a joint-space path
-  // planned around the obstacles of vision's map (the table, the human's hand
-  // with the token, the tokens on the board). `allowed`: a box the gripper may
-  // touch (where the token it holds was seen: those voxels are the token itself).
+  // planned around the obstacles of vision's map.
   plan_request_t reach_request(const Eigen::Vector3d& position, const Eigen::Vector3d& approach,
-                               const std::optional<Eigen::Vector3d>& allowed) const {
+                               const std::vector<AllowedBox>& allowed) const {
     plan_request_t request{};
     request.goal_type = plan_request_t::GOAL_POSITION_APPROACH;
     for (int k = 0; k < 3; ++k) {
@@ -286,84 +419,147 @@ class Robot {
       request.approach[k] = approach[k];
     }
     request.orientation[0] = 1;
-    request.avoid_obstacles = plan_around_map_;
-    if (allowed) allow_gripper_at(*allowed, "the X token in the gripper", &request);
+    allow(allowed, &request);
     return request;
   }
-  bool reach(const Eigen::Vector3d& position, const Eigen::Vector3d& approach,
-             const std::string& what, std::string* why,
-             const std::optional<Eigen::Vector3d>& allowed = std::nullopt) {
-    return move(reach_request(position, approach, allowed), what, why);
-  }
 
-  // Over `point` as high as the planner finds a way (kTransitLifts_m), then
-  // straight down to it.
-  bool reach_from_above(const Eigen::Vector3d& point, const Eigen::Vector3d& approach,
-                        const std::string& what, std::string* why) {
-    std::vector<plan_request_t> candidates;
-    for (double lift : kTransitLifts_m)
-      candidates.push_back(reach_request(point + Eigen::Vector3d(0, 0, lift), approach, {}));
-    candidates.push_back(reach_request(point, approach, {}));
-    size_t chosen = 0;
-    if (!move_first(candidates, what, why, &chosen)) return false;
-    return chosen == candidates.size() - 1 || line_to(point, what + " (down)", why);
-  }
+  // A vertical descent onto a token: the gripper's approach `approach`, the
+  // frame 6 origin `bottom` where it takes or lets go of the token, `above`
+  // kApproachDistance_m straight over it, and the planned reach to `above`.
+  struct Descent {
+    Eigen::Vector3d approach, bottom, above;
+    plan_response_t reach;
+  };
 
-  // Straight up from `from` (where the hand is), as high as the planner finds
-  // a line (kTransitLifts_m); staying there if none.
-  bool rise(const Eigen::Vector3d& from, const std::string& what, std::string* why) {
-    std::vector<plan_request_t> candidates;
-    for (double lift : kTransitLifts_m) {
-      const auto request = line_request(from + Eigen::Vector3d(0, 0, lift), what, why);
-      if (!request) return false;
-      candidates.push_back(*request);
+  // Plans the whole descent before anything moves: for each approach of
+  // approach_candidates (straight down first, then tilted by kApproachTilts_rad),
+  // the reach to `above`, then the straight line down to `bottom_of(approach)`
+  // (planned from the reach's end). The first approach whose both parts plan
+  // wins; else the straight-down approach's reason.
+  std::optional<Descent> plan_descent(
+      const std::function<Eigen::Vector3d(const Eigen::Vector3d&)>& bottom_of,
+      const Eigen::Vector3d& down, const std::vector<AllowedBox>& reach_allowed,
+      const std::vector<AllowedBox>& line_allowed, const std::string& what, std::string* why) {
+    const std::vector<double> tilts(std::begin(kApproachTilts_rad), std::end(kApproachTilts_rad));
+    std::string first_reason;
+    for (const Eigen::Vector3d& approach : approach_candidates(down, tilts, kApproachAzimuths)) {
+      Descent d{approach, bottom_of(approach), Eigen::Vector3d::Zero(), {}};
+      d.above = d.bottom + kApproachDistance_m * Eigen::Vector3d::UnitZ();
+      std::string reason = "nothing planned";
+      if (plan_to(reach_request(d.above, approach, reach_allowed), &d.reach, &reason)) {
+        // The line down keeps the roll the reach chose (from its end joints).
+        const auto q = last_point(d.reach.trajectory);
+        const auto line_down =
+            q ? line_request(d.bottom, line_allowed, what, q, &reason) : std::nullopt;
+        plan_response_t line;
+        if (line_down && plan_to(*line_down, &line, &reason)) {
+          if (approach != down.normalized()) {
+            ARDOP_LOG_INFO("%s: the gripper tilted %.0f degrees (straight down: %s)", what.c_str(),
+                           std::acos(approach.dot(down.normalized())) * 180 / M_PI,
+                           first_reason.c_str());
+          }
+          return d;
+        }
+      }
+      ARDOP_LOG_DEBUG("%s: approach (%.2f, %.2f, %.2f) not planned: %s", what.c_str(), approach.x(),
+                      approach.y(), approach.z(), reason.c_str());
+      if (first_reason.empty()) first_reason = reason;
+      if (session_.node().stopping()) break;
     }
-    std::string not_planned;
-    if (move_first(candidates, what, &not_planned, nullptr)) return true;
-    ARDOP_LOG_INFO("%s: no higher line planned (%s); going on from here", what.c_str(),
-                   not_planned.c_str());
+    *why = what + ": ardop-motion: " + first_reason;
+    return std::nullopt;
+  }
+
+  // Executes a planned descent: the reach, then the line down to `bottom`
+  // (re-planned from where the arm is).
+  bool descend(const Descent& d, const std::vector<AllowedBox>& line_allowed,
+               const std::string& what, std::string* why) {
+    return run(d.reach, "over " + what, why) &&
+           line_to(d.bottom, line_allowed, "down to " + what, why);
+  }
+
+  // Plans without moving: true and *out when ardop-motion planned it.
+  bool plan_to(plan_request_t request, plan_response_t* out, std::string* reason) {
+    request.arm = side_ == ArmSide::kLeft ? plan_request_t::ARM_LEFT : plan_request_t::ARM_RIGHT;
+    request.velocity_scale = kVelocityScale;
+    request.time_budget_s = kPlanBudget_s;
+    const auto answer = session_.plan(request, kPlanTimeout_s, reason);
+    if (!answer) return false;
+    if (answer->error_code != plan_response_t::OK) {
+      *reason = answer->error_message;
+      return false;
+    }
+    *out = *answer;
     return true;
   }
 
-  // The gripper may touch the map's voxels within kAllowedHalfSize_m of `centre`.
-  static void allow_gripper_at(const Eigen::Vector3d& centre, const std::string& name,
-                               plan_request_t* request) {
-    constexpr double kAllowedHalfSize_m = 0.03;  // the token's half diagonal and a voxel
-    request->num_allowed = 1;
-    request->allowed_names = {name};
-    request->allowed_min.assign(1, std::vector<double>(3));
-    request->allowed_max.assign(1, std::vector<double>(3));
-    for (int k = 0; k < 3; ++k) {
-      request->allowed_min[0][k] = centre[k] - kAllowedHalfSize_m;
-      request->allowed_max[0][k] = centre[k] + kAllowedHalfSize_m;
+  // rad, the arm's joints (s0..s5) at the trajectory's last point.
+  std::optional<motion::JointVector> last_point(const joint_trajectory_t& trajectory) const {
+    if (trajectory.num_points < 1) return std::nullopt;
+    const std::vector<std::string> names = arm_joint_names();
+    const std::vector<double>& last = trajectory.positions.back();
+    motion::JointVector q;
+    for (int k = 0; k < kArmJointCount; ++k) {
+      const auto it =
+          std::find(trajectory.joint_names.begin(), trajectory.joint_names.end(), names[k]);
+      if (it == trajectory.joint_names.end()) return std::nullopt;
+      q[k] = last[static_cast<size_t>(it - trajectory.joint_names.begin())];
     }
-    request->allowed_links = {plan_request_t::LINK_GRIPPER};
+    return q;
+  }
+
+  // Executes a planned answer and waits for the controller to complete it.
+  bool run(const plan_response_t& answer, const std::string& what, std::string* why) {
+    const Execution done = session_.execute(answer.trajectory, answer.duration_s + 20.0);
+    if (!done.ok()) {
+      *why = what + ": " + to_string(done.state) + (done.why.empty() ? "" : ": " + done.why);
+      return false;
+    }
+    ARDOP_LOG_INFO("%s: done in %.2f s (%d points, planning %.0f ms)", what.c_str(),
+                   done.duration_s, answer.trajectory.num_points, answer.planning_time_s * 1e3);
+    if (after_move_) after_move_(what);
+    return true;
   }
 
   // A straight line of the end-effector to `position`, keeping its orientation
   // (the one the controller's joint estimate gives).
-  bool line_to(const Eigen::Vector3d& position, const std::string& what, std::string* why) {
-    const auto request = line_request(position, what, why);
+  bool line_to(const Eigen::Vector3d& position, const std::vector<AllowedBox>& allowed,
+               const std::string& what, std::string* why) {
+    const auto request = line_request(position, allowed, what, std::nullopt, why);
     return request && move(*request, what, why);
   }
+  // start: plan from these joints (the end of a move planned before),
+  // keeping their orientation; none: from where the arm is.
   std::optional<plan_request_t> line_request(const Eigen::Vector3d& position,
-                                             const std::string& what, std::string* why) const {
-    const std::vector<double> q = session_.joint_positions(arm_joint_names());
-    if (q.size() != kArmJointCount) {
-      *why = what + ": no joint state of the arm";
-      return std::nullopt;
-    }
+                                             const std::vector<AllowedBox>& allowed,
+                                             const std::string& what,
+                                             const std::optional<motion::JointVector>& start,
+                                             std::string* why) const {
     motion::JointVector joints;
-    for (int k = 0; k < kArmJointCount; ++k) joints[k] = q[k];
+    if (start) {
+      joints = *start;
+    } else {
+      const std::vector<double> q = session_.joint_positions(arm_joint_names());
+      if (q.size() != kArmJointCount) {
+        *why = what + ": no joint state of the arm";
+        return std::nullopt;
+      }
+      for (int k = 0; k < kArmJointCount; ++k) joints[k] = q[k];
+    }
     const Eigen::Quaterniond orientation(
         motion::ArmKinematics(robot_, side_).forward(joints).linear());
     plan_request_t request{};
+    if (start) {
+      request.use_start = true;
+      for (int k = 0; k < kArmJointCount; ++k) request.start[k] = joints[k];
+    }
     request.goal_type = plan_request_t::GOAL_CARTESIAN_LINE;
     for (int k = 0; k < 3; ++k) request.position[k] = position[k];
     request.orientation[0] = orientation.w();
     request.orientation[1] = orientation.x();
     request.orientation[2] = orientation.y();
     request.orientation[3] = orientation.z();
+    allow(allowed, &request);
     return request;
   }
 
@@ -371,9 +567,11 @@ class Robot {
   const RobotDescription& robot_;
   const scene::Scene& scene_;
   BoardWatch& watch_;
-  bool plan_around_map_;
+  bool use_map_;
   double hand_over_wait_s_;
+  double self_filter_padding_m_;
   ArmSide side_ = ArmSide::kLeft;
+  std::function<void(const std::string&)> after_move_;
 };
 
 // The simulated human: tokens through SIM_COMMAND.
@@ -394,12 +592,17 @@ class SimulatedHuman {
     return name;
   }
 
-  // Holds an X token up at x_supply (flat, as the scene gives it) until a gripper takes it.
+  // Holds an X token up, flat, near x_supply (up to kHandOffset_m off it and
+  // turned up to kHandTurn_rad, as a hand would) until a gripper takes it.
   std::string present_x() {
+    std::uniform_real_distribution<double> offset(-kHandOffset_m, kHandOffset_m),
+        turn(-kHandTurn_rad, kHandTurn_rad);
+    const Eigen::Vector3d at =
+        scene_.x_supply->position + Eigen::Vector3d(offset(rng_), offset(rng_), 0.5 * offset(rng_));
     const std::string name = "x_token_" + std::to_string(next_++);
     place(name, sim_command_t::SHAPE_BOX,
           {scene_.tokens.x_side, scene_.tokens.x_side, scene_.tokens.thickness},
-          scene_.tokens.x_mass, scene_.tokens.x_colour, scene_.x_supply->position, 0.0, true);
+          scene_.tokens.x_mass, scene_.tokens.x_colour, at, turn(rng_), true);
     return name;
   }
 
@@ -445,43 +648,67 @@ class SimulatedHuman {
   std::vector<std::string> placed_;
 };
 
+// The scorer's per-move check (simulation only): after every motion of the
+// arm during the robot's move, how far each token already on the board has
+// moved by the true poses, logged with the motion that pushed it (so a
+// disturbed token names its cause) and the largest kept for the game.
+class MoveWatch {
+ public:
+  explicit MoveWatch(Session& session) : session_(session) {}
+
+  // on_board: the tokens already there; carried: the X the robot is to take.
+  void start(const std::vector<std::pair<std::string, int>>& on_board, const std::string& carried) {
+    carried_ = carried;
+    names_.clear();
+    for (const auto& [name, cell] : on_board) names_.push_back(name);
+    std::string ignored;
+    active_ = session_.fresh_ground_truth(2.0, &ignored);
+    if (active_) baseline_ = previous_ = *session_.ground_truth();
+  }
+  void stop() { active_ = false; }
+  void after(const std::string& what) {
+    std::string ignored;
+    if (!active_ || !session_.fresh_ground_truth(2.0, &ignored)) return;
+    const sim_ground_truth_t& now = *session_.ground_truth();
+    if (const auto x = object_pose(now, carried_)) {
+      const Eigen::Vector3d p = x->translation();
+      const Eigen::Vector3d up = x->linear().col(2);
+      ARDOP_LOG_DEBUG("after %s: %s truly at (%.3f, %.3f, %.3f), tilted %.0f degrees", what.c_str(),
+                      carried_.c_str(), p.x(), p.y(), p.z(),
+                      std::acos(std::min(1.0, std::fabs(up.z()))) * 180 / M_PI);
+    }
+    if (const auto step = largest_displacement(previous_, now, names_);
+        step && step->distance_m > kDisturbLog_m) {
+      ARDOP_LOG_WARN("%s pushed %s by %.1f mm (true pose)", what.c_str(), step->name.c_str(),
+                     step->distance_m * 1e3);
+    }
+    if (const auto total = largest_displacement(baseline_, now, names_))
+      largest_m_ = std::max(largest_m_, total->distance_m);
+    previous_ = now;
+  }
+  // m, the most any token on the board moved during one robot move, over the game.
+  double take_largest() { return std::exchange(largest_m_, 0.0); }
+
+ private:
+  Session& session_;
+  bool active_ = false;
+  std::vector<std::string> names_;
+  std::string carried_;
+  sim_ground_truth_t baseline_, previous_;
+  double largest_m_ = 0.0;
+};
+
 struct GameResult {
   GameLoop loop;
   std::string error;
+  double disturbed_m = 0.0;  // m, MoveWatch::take_largest
 };
-
-// "" when every token lies in its cell by the true poses; else the first
-// problem: the robot's X misplaced or never grasped, or a token disturbed.
-std::string score_tokens(const sim_ground_truth_t& truth, const scene::Scene& scene,
-                         const std::vector<std::pair<std::string, int>>& on_board) {
-  for (size_t k = 0; k < on_board.size(); ++k) {
-    const auto& [name, cell] = on_board[k];
-    const bool robots_x = k + 1 == on_board.size();
-    std::string problem = "token " + name + " is not in the ground truth";
-    for (int i = 0; i < truth.num_objects; ++i) {
-      if (truth.object_name[i] != name) continue;
-      const auto& p = truth.object_position[i];
-      const auto& q = truth.object_orientation[i];
-      const Eigen::Vector3d position(p[0], p[1], p[2]);
-      problem = check_placement(*scene.board, scene.tokens.thickness, cell, position,
-                                Eigen::Quaterniond(q[0], q[1], q[2], q[3]));
-      if (!problem.empty() && robots_x && (position - scene.x_supply->position).norm() < 0.01)
-        problem = "failed grasp: the X token is still at x_supply";
-    }
-    if (!problem.empty()) {
-      return (robots_x ? "misplaced X (true pose): "
-                       : "the arm disturbed " + name + " (true pose): ") +
-             problem;
-    }
-  }
-  return "";
-}
 
 // One game. Returns its record; the error (if any) says what went wrong.
 // opponent: the simulated human's choices (played through `human`), or null
 // for a real human, whose moves are only seen.
-GameResult play(Session& session, Robot& robot, SimulatedHuman& human, Opponent* opponent,
-                const scene::Scene& scene, Mark first) {
+GameResult play(Session& session, Robot& robot, SimulatedHuman& human, MoveWatch& watch_moves,
+                Opponent* opponent, const scene::Scene& scene, Mark first) {
   GameResult result{GameLoop(first), ""};
   GameLoop& game = result.loop;
   std::vector<std::pair<std::string, int>> on_board;  // token name, cell: for the scorer
@@ -520,15 +747,20 @@ GameResult play(Session& session, Robot& robot, SimulatedHuman& human, Opponent*
       }
       continue;
     }
-    // The robot's move.
+    // The robot's move: the X where vision sees it in the human's hand.
     const int cell = game.robot_cell();
     const std::string token = opponent ? human.present_x() : "";
     game.start_robot_move();
-    if (!session.pause(0.2, &why) || !robot.place_x(cell, &why)) {
+    if (opponent) watch_moves.start(on_board, token);
+    std::optional<Eigen::Vector3d> x_at;
+    if (!session.pause(0.2, &why) || !(x_at = robot.find_handed_x(&why)) ||
+        !robot.place_x(cell, *x_at, &why)) {
       game.fail("placing X in cell " + std::to_string(cell) + ": " + why);
+      watch_moves.stop();
       robot.recover();
       break;
     }
+    watch_moves.stop();
     // The scorer: where did the X really end up, and is every other token
     // still in its cell (SIM_GROUND_TRUTH, scoring only)?
     // A real human's tokens are not scored (no ground truth on the robot).
@@ -538,7 +770,9 @@ GameResult play(Session& session, Robot& robot, SimulatedHuman& human, Opponent*
         game.fail("the scorer has no SIM_GROUND_TRUTH: " + why);
         break;
       }
-      const std::string problem = score_tokens(*session.ground_truth(), scene, on_board);
+      const std::string problem =
+          score_tokens(*session.ground_truth(), *scene.board, scene.tokens.thickness,
+                       scene.x_supply->position, on_board);
       if (!problem.empty()) {
         game.fail(problem);
         break;
@@ -555,6 +789,7 @@ GameResult play(Session& session, Robot& robot, SimulatedHuman& human, Opponent*
     }
   }
   result.error = game.error();
+  result.disturbed_m = watch_moves.take_largest();
   return result;
 }
 
@@ -571,20 +806,11 @@ std::string describe(const GameLoop& game, Mark first) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  ExperimentArgs args;
-  try {
-    args = prepare_experiment(argc, argv);
-  } catch (const StackError& e) {
-    std::fprintf(stderr, "ardop-tictactoe: %s\n", e.what());
-    return 1;
-  }
-  runtime::CommandLine cli("ardop-tictactoe",
-                           "The paper's Tic-Tac-Toe (section 3.3): reads the board by "
-                           "ardop-vision, plays X perfectly and places X tokens with the arm.");
+  ExperimentProgram program("ardop-tictactoe",
+                            "The paper's Tic-Tac-Toe (section 3.3): reads the board by "
+                            "ardop-vision, plays X perfectly and places X tokens with the arm.");
+  runtime::CommandLine& cli = program.cli();
   Options o;
-  bool sim = false, fast = false;
-  cli.add_flag("--sim", &sim, "start the simulated stack itself, on an isolated bus");
-  cli.add_flag("--fast", &fast, "lock-step simulation (with --sim, or a lock-step stack)");
   cli.add_option("--games", &o.games, "games to play (1..1000)");
   cli.add_option("--opponent", &o.opponent,
                  "the simulated human: random, perfect or script:CELL,CELL,... (cells "
@@ -596,19 +822,15 @@ int main(int argc, char** argv) {
   cli.add_option("--camera-rate", &o.camera_rate_hz,
                  "Hz of the simulated Kinect with --sim (fewer frames: faster lock-step)",
                  runtime::NumberRange{1.0, 30.0});
-  cli.add_option("--run-dir", &o.run_dir, "with --sim: process logs here (default /tmp/...)");
-  cli.add_option("--record", &o.record, "with --sim: lcm-logger records the bus to this file");
-  cli.add_option("--snapshot", &o.snapshot_dir, "with --sim: ardop-sim writes PNGs here");
-  cli.add_flag("--plan-around-map", &o.plan_around_map,
-               "plan the transfers around vision's OctoMap (off by default: vision's "
-               "self-filter leaves voxels of the arm near the shoulder, and ardop-motion "
-               "then refuses the start; the moves' waypoints keep the arm above the "
-               "table and the tokens instead)");
-  return runtime::run_process(cli, args.argc(), args.argv(), [&](runtime::Node& node) -> int {
+  program.add_stack_options(/*record_and_snapshot=*/true);
+  cli.add_flag("--ignore-map", &o.ignore_map,
+               "plan the arm's moves without vision's OctoMap (diagnosis only: nothing then "
+               "keeps the arm off the tokens on the board)");
+  return program.run(argc, argv, [&](runtime::Node& node) -> int {
     if (o.games < 1 || o.games > 1000) throw runtime::StartupError("--games must be 1..1000");
     if (o.first != "human" && o.first != "robot" && o.first != "alternate")
       throw runtime::StartupError("--first must be human, robot or alternate");
-    if (sim && o.opponent == "human")
+    if (program.sim() && o.opponent == "human")
       throw runtime::StartupError("--opponent human is a real one: not with --sim");
     std::unique_ptr<Opponent> opponent;  // null: a real human (--opponent human)
     try {
@@ -626,40 +848,39 @@ int main(int argc, char** argv) {
     if (!scene.board || !scene.x_supply)
       throw runtime::StartupError(o.scene_path + ": the scene has no board or no x_supply");
 
-    std::optional<SimStack> stack;
-    if (sim) {
-      SimStackOptions options;
-      options.bin_dir = own_bin_dir();
-      options.config_path = cli.config_path();
-      options.run_dir =
-          o.run_dir.empty() ? "/tmp/ardop-tictactoe-" + std::to_string(getpid()) : o.run_dir;
-      options.fast = fast;
-      options.camera = true;
-      options.camera_rate_hz = o.camera_rate_hz;
-      options.scene = o.scene_path;
-      options.seed = o.seed;
-      options.record_path = o.record;
-      options.snapshot_dir = o.snapshot_dir;
-      try {
-        stack.emplace(options);
-      } catch (const StackError& e) {
-        throw runtime::StartupError(e.what());
-      }
-      ARDOP_LOG_INFO("simulated stack started, logs in %s", options.run_dir.c_str());
-    }
-    Session session(node, stack ? &*stack : nullptr);
+    SimStackOptions options;
+    options.camera = true;
+    options.camera_rate_hz = o.camera_rate_hz;
+    options.scene = o.scene_path;
+    options.seed = o.seed;
+    const std::unique_ptr<SimStack> stack = program.start_stack(options);
+    Session session(node, stack.get());
     BoardWatch watch;
     session.on_detections([&](const detections_t& d) { watch.on_detections(d); });
     std::string why;
-    const std::vector<std::string> processes =
-        stack ? stack->process_names()
-              : std::vector<std::string>{"ardop-controller", "ardop-motion", "ardop-vision"};
-    if (!session.wait_for_processes(processes, 120.0, &why) || !session.arm(20.0, &why)) {
+    if (!wait_and_arm(session, stack.get(), {"ardop-controller", "ardop-motion", "ardop-vision"},
+                      120.0, 20.0, &why)) {
       if (node.stopping()) return 0;
-      ARDOP_LOG_ERROR("the stack is not ready: %s", why.c_str());
+      ARDOP_LOG_ERROR("%s", why.c_str());
       return 1;
     }
-    Robot robot(session, scene, watch, o.plan_around_map, opponent ? 0.0 : kHandOverWait_s);
+    const vision::VisionConfig vision_config =
+        vision::load_vision_config(vision::default_vision_config_path(cli.config_path()));
+    Robot robot(session, scene, watch, !o.ignore_map, opponent ? 0.0 : kHandOverWait_s,
+                vision_config.self_filter.padding_m);
+    {
+      // The contact allowed around the resting arm must not cover the X in the hand.
+      const ArmSide supply_arm =
+          scene.x_supply->arm == scene::Arm::kLeft ? ArmSide::kLeft : ArmSide::kRight;
+      if (robot.rest_box(supply_arm).contains(scene.x_supply->position)) {
+        ARDOP_LOG_ERROR(
+            "x_supply lies where the resting arm's self-filter remnants are "
+            "allowed to be touched: move it away from the arm's rest");
+        return 1;
+      }
+    }
+    MoveWatch watch_moves(session);
+    robot.after_each_move([&](const std::string& what) { watch_moves.after(what); });
     if (!robot.look_at_board(&why) || !robot.rest(false, &why)) {
       if (node.stopping()) return 0;
       ARDOP_LOG_ERROR("%s", why.c_str());
@@ -673,7 +894,8 @@ int main(int argc, char** argv) {
       const Mark first = o.first == "robot"       ? Mark::kX
                          : o.first == "alternate" ? (g % 2 ? Mark::kO : Mark::kX)
                                                   : Mark::kO;
-      const GameResult result = play(session, robot, human, opponent.get(), scene, first);
+      const GameResult result =
+          play(session, robot, human, watch_moves, opponent.get(), scene, first);
       if (node.stopping()) break;
       const GameLoop& game = result.loop;
       const char* verdict = "error";
@@ -690,6 +912,10 @@ int main(int argc, char** argv) {
                   opponent ? opponent->name().c_str() : "human",
                   first == Mark::kO ? "human" : "robot", describe(game, first).c_str(), verdict);
       if (!result.error.empty()) std::printf("  error: %s\n", result.error.c_str());
+      if (opponent) {
+        std::printf("  tokens on the board moved at most %.1f mm during the robot's moves\n",
+                    result.disturbed_m * 1e3);
+      }
       const std::string grid = game.board().to_grid();
       std::printf("  board (row 0 nearest the robot first, col 0 on its right first):\n");
       for (size_t start = 0; start < grid.size();) {

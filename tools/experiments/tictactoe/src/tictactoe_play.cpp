@@ -6,6 +6,8 @@
 #include <cmath>
 #include <cstdio>
 
+#include "ardop/experiments/experiment_logic.hpp"
+
 namespace ardop::experiments::tictactoe {
 
 std::optional<Board> board_from_codes(const std::array<int8_t, kCellCount>& codes) {
@@ -236,6 +238,111 @@ HeadAim aim_head_at(const motion::HeadKinematics& head, const Eigen::Vector3d& t
     }
   }
   return best;
+}
+
+std::optional<Eigen::Vector3d> handed_over_x(const detections_t& detections,
+                                             const Eigen::Vector3d& expected_m, double radius_m) {
+  std::optional<Eigen::Vector3d> best;
+  double best_distance = radius_m;
+  const int n = std::min<int>(
+      detections.num_detections,
+      static_cast<int>(std::min(
+          {detections.class_name.size(), detections.position.size(), detections.cell.size()})));
+  for (int i = 0; i < n; ++i) {
+    if (detections.class_name[i] != "token_x" || detections.cell[i] >= 0) continue;
+    const Eigen::Vector3d p(detections.position[i][0], detections.position[i][1],
+                            detections.position[i][2]);
+    if (!p.allFinite()) continue;
+    const double distance = (p - expected_m).norm();
+    if (distance <= best_distance) {
+      best_distance = distance;
+      best = p;
+    }
+  }
+  return best;
+}
+
+double grasp_open_gap(double side_m, double clearance_m) {
+  return std::sqrt(2.0) * side_m + 2.0 * clearance_m;
+}
+
+std::vector<Eigen::Vector3d> approach_candidates(const Eigen::Vector3d& down,
+                                                 const std::vector<double>& tilts_rad,
+                                                 int azimuths) {
+  const Eigen::Vector3d axis = down.normalized();
+  // Two directions perpendicular to the axis.
+  const Eigen::Vector3d any =
+      std::fabs(axis.x()) < 0.9 ? Eigen::Vector3d::UnitX() : Eigen::Vector3d::UnitY();
+  const Eigen::Vector3d u = axis.cross(any).normalized(), v = axis.cross(u);
+  std::vector<Eigen::Vector3d> out{axis};
+  for (double tilt : tilts_rad) {
+    if (!(tilt > 0)) continue;
+    for (int k = 0; k < azimuths; ++k) {
+      const double phi = 2.0 * M_PI * k / azimuths;
+      out.push_back(
+          (std::cos(tilt) * axis + std::sin(tilt) * (std::cos(phi) * u + std::sin(phi) * v))
+              .normalized());
+    }
+  }
+  return out;
+}
+
+double tilted_fingers_drop(const GripperDescription& gripper, double gap_m, double tilt_rad) {
+  const double across = 0.5 * gripper.finger_width;
+  const double along = 0.5 * gap_m + gripper.finger_thickness;
+  return std::hypot(across, along) * std::sin(std::fabs(tilt_rad));
+}
+
+Box arm_rest_box(const motion::ArmKinematics& arm, const motion::JointVector& q, double tip_m,
+                 double grow_m, double floor_z) {
+  motion::ArmFrames frames;
+  arm.frames(q, frames);
+  Eigen::AlignedBox3d bounds;
+  for (const Eigen::Isometry3d& frame : frames.base_from_frame) bounds.extend(frame.translation());
+  const Eigen::Isometry3d& hand = frames.base_from_frame.back();
+  bounds.extend(hand.translation() + tip_m * hand.linear().col(2));
+  Box box{bounds.min() - Eigen::Vector3d::Constant(grow_m),
+          bounds.max() + Eigen::Vector3d::Constant(grow_m)};
+  box.min_m.z() = std::max(box.min_m.z(), floor_z);
+  box.max_m.z() = std::max(box.max_m.z(), box.min_m.z());
+  return box;
+}
+
+std::string score_tokens(const sim_ground_truth_t& truth, const scene::Board& board,
+                         double token_thickness_m, const Eigen::Vector3d& supply_m,
+                         const std::vector<std::pair<std::string, int>>& on_board) {
+  for (size_t k = 0; k < on_board.size(); ++k) {
+    const auto& [name, cell] = on_board[k];
+    const bool robots_x = k + 1 == on_board.size();
+    const std::optional<Eigen::Isometry3d> pose = object_pose(truth, name);
+    std::string problem = "token " + name + " is not in the ground truth";
+    if (pose) {
+      const Eigen::Vector3d position = pose->translation();
+      problem = check_placement(board, token_thickness_m, cell, position,
+                                Eigen::Quaterniond(pose->linear()));
+      if (!problem.empty() && robots_x && (position - supply_m).norm() < 0.01)
+        problem = "failed grasp: the X token is still at x_supply";
+    }
+    if (!problem.empty()) {
+      return (robots_x ? "misplaced X (true pose): "
+                       : "the arm disturbed " + name + " (true pose): ") +
+             problem;
+    }
+  }
+  return "";
+}
+
+std::optional<Displacement> largest_displacement(const sim_ground_truth_t& before,
+                                                 const sim_ground_truth_t& after,
+                                                 const std::vector<std::string>& names) {
+  std::optional<Displacement> largest;
+  for (const std::string& name : names) {
+    const auto a = object_pose(before, name), b = object_pose(after, name);
+    if (!a || !b) continue;
+    const double d = (b->translation() - a->translation()).norm();
+    if (!largest || d > largest->distance_m) largest = Displacement{name, d};
+  }
+  return largest;
 }
 
 }  // namespace ardop::experiments::tictactoe

@@ -109,6 +109,11 @@ class Session {
   // them; empty if it was seen in fewer than min_hits of them.
   std::optional<Sighting> observe(const std::string& class_name, int frames, int min_hits,
                                   double timeout_s, std::string* why);
+  // The same with `pick` choosing the position in each frame (nullopt: not
+  // seen in that frame); `what` names the object in *why.
+  using DetectionPick = std::function<std::optional<Eigen::Vector3d>(const detections_t&)>;
+  std::optional<Sighting> observe(const DetectionPick& pick, const std::string& what, int frames,
+                                  int min_hits, double timeout_s, std::string* why);
   int64_t detections_received() const { return detections_received_; }
   const std::optional<detections_t>& last_detections() const { return detections_; }
   // Called for every ARDOP_DETECTIONS message (after the session's own bookkeeping).

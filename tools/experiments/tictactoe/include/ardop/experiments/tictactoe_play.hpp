@@ -13,6 +13,11 @@
 //    must not be, a token gone, two moves at once, an X misplaced).
 //  - aim_head_at: the pan and tilt that put a point (the board's centre) on
 //    the camera's optical axis, within the head's joint limits.
+//  - The X token the human hands over, found among vision's token_x
+//    detections (handed_over_x), and the finger gaps that fit it.
+//  - The scorer's helpers on SIM_GROUND_TRUTH (simulation only, never for
+//    acting): where each token on the board is (score_tokens) and which one a
+//    move of the arm pushed (largest_displacement).
 #pragma once
 
 #include <Eigen/Geometry>
@@ -20,10 +25,14 @@
 #include <cstdint>
 #include <optional>
 #include <string>
+#include <utility>
+#include <vector>
 
+#include "ardop/detections_t.hpp"
 #include "ardop/experiments/tictactoe.hpp"
 #include "ardop/motion/kinematics.hpp"
 #include "ardop/scene/scene.hpp"
+#include "ardop/sim_ground_truth_t.hpp"
 
 namespace ardop::experiments::tictactoe {
 
@@ -146,5 +155,75 @@ struct HeadAim {
   double error_rad = 0;
 };
 HeadAim aim_head_at(const motion::HeadKinematics& head, const Eigen::Vector3d& target);
+
+// The X token the human holds out, in one frame of ardop-vision: the token_x
+// detection that lies on no board cell (cell -1: the X tokens already played
+// lie in their cells) nearest to `expected_m` (where the human holds it, the
+// scene's x_supply) and within radius_m of it; its position is the centre of
+// the token's visible top (detections_t). nullopt when there is none.
+std::optional<Eigen::Vector3d> handed_over_x(const detections_t& detections,
+                                             const Eigen::Vector3d& expected_m, double radius_m);
+
+// m between the finger pads open around a square token of side_m turned any
+// way about the vertical: its diagonal with clearance_m on each side. Also the
+// gap that lets it go: the fingers hold a turned square by its corners, up to
+// its diagonal apart, and let go only when opened past where they hold it.
+double grasp_open_gap(double side_m, double clearance_m);
+
+// Approach directions (unit gripper z axes) for taking or laying a token,
+// most vertical first: `down` itself, then tilted from it by each angle of
+// tilts_rad (in order) towards `azimuths` directions evenly around it. The
+// hand always moves vertically onto the token; only the gripper tilts, and
+// only as far as the arm needs (the straight-down approach is not reached
+// everywhere: docs/workspace.md).
+std::vector<Eigen::Vector3d> approach_candidates(const Eigen::Vector3d& down,
+                                                 const std::vector<double>& tilts_rad,
+                                                 int azimuths);
+
+// m, how far the lowest point of the open fingers lies below their tips'
+// centre when the gripper is tilted tilt_rad from vertical: the corners of
+// the fingers' footprint (finger_width across, gap_m + 2 finger_thickness
+// along the opening) dip by their distance from the axis times sin(tilt).
+// A tilted release is made this much higher so the fingers stay as far over
+// the sheet as a vertical one.
+double tilted_fingers_drop(const GripperDescription& gripper, double gap_m, double tilt_rad);
+
+// The box around the serving arm at its rest where the arm may touch map
+// voxels: ardop-vision's self-filter leaves voxels of the arm itself there
+// (seen from the head, the arm that rests between moves hides them from the
+// rays that would clear them), and ardop-motion then refuses the rest as a
+// start, and goals whose upper arm or forearm pass near it. The bounding box
+// of the arm's frame origins at `q` (shoulder to the end-effector frame) and
+// of the point tip_m beyond the end-effector frame along its z (the
+// fingertips), grown by grow_m each way, and cut at floor_z: the caller keeps
+// the floor over everything the game puts on the table (the board, its
+// tokens), so those are always avoided.
+struct Box {
+  Eigen::Vector3d min_m = Eigen::Vector3d::Zero();  // m, base frame
+  Eigen::Vector3d max_m = Eigen::Vector3d::Zero();  // m
+  bool contains(const Eigen::Vector3d& p) const {
+    return (p.array() >= min_m.array()).all() && (p.array() <= max_m.array()).all();
+  }
+};
+Box arm_rest_box(const motion::ArmKinematics& arm, const motion::JointVector& q, double tip_m,
+                 double grow_m, double floor_z);
+
+// The scorer, on the true poses: "" when every token of `on_board` (name,
+// cell) lies in its cell (check_placement); else the first problem. The last
+// entry is the robot's X just placed: an X still within 1 cm of `supply_m` is
+// a failed grasp; any other token out of its cell was disturbed by the arm.
+std::string score_tokens(const sim_ground_truth_t& truth, const scene::Board& board,
+                         double token_thickness_m, const Eigen::Vector3d& supply_m,
+                         const std::vector<std::pair<std::string, int>>& on_board);
+
+// Which of `names` moved farthest between two ground truths (m); names that
+// either message lacks are skipped; nullopt when none is in both.
+struct Displacement {
+  std::string name;
+  double distance_m = 0.0;
+};
+std::optional<Displacement> largest_displacement(const sim_ground_truth_t& before,
+                                                 const sim_ground_truth_t& after,
+                                                 const std::vector<std::string>& names);
 
 }  // namespace ardop::experiments::tictactoe
