@@ -196,25 +196,44 @@ class Robot {
     return watch_.trusted;
   }
 
-  bool look_at_board(std::string* why) {
-    return look_at(scene_.board->to_base({0, 0}), "the board", why);
+  // The head on the game: the middle of the box spanning the board's
+  // corners and x_supply, so one view holds the whole board and the X in the
+  // human's hand (no head motion between reading the board and finding the X).
+  bool look_at_game(std::string* why) {
+    const scene::Board& board = *scene_.board;
+    Eigen::AlignedBox3d span(scene_.x_supply->position);
+    for (double sx : {-0.5, 0.5}) {
+      for (double sy : {-0.5, 0.5}) {
+        span.extend(board.to_base(Eigen::Vector2d(sx * board.size.x(), sy * board.size.y())));
+      }
+    }
+    return look_at(span.center(), "the board and x_supply", why);
   }
 
   // The X token the human holds out, as vision sees it: the centre of the
-  // token (vision gives its visible top), looked for around x_supply with the
-  // head turned there; the head is back on the board after.
+  // token (vision gives its visible top), looked for around x_supply in the
+  // game view, else with the head turned to x_supply (and back after).
   std::optional<Eigen::Vector3d> find_handed_x(std::string* why) {
     const Eigen::Vector3d expected = scene_.x_supply->position;
-    if (!look_at(expected, "x_supply", why)) return std::nullopt;
-    const int64_t after = session_.now_utime();
-    const auto seen = session_.observe(
-        [&](const detections_t& d) -> std::optional<Eigen::Vector3d> {
-          if (d.utime < after) return std::nullopt;  // a frame of the head on its way
-          return handed_over_x(d, expected, kSupplySearch_m);
-        },
-        "X token within " + std::to_string(static_cast<int>(kSupplySearch_m * 100)) +
-            " cm of x_supply",
-        kLookFrames, kLookHits, kLookTimeout_s, why);
+    auto observe = [&](std::string* reason) {
+      const int64_t after = session_.now_utime();
+      return session_.observe(
+          [&](const detections_t& d) -> std::optional<Eigen::Vector3d> {
+            if (d.utime < after) return std::nullopt;  // a frame from before the X was there
+            return handed_over_x(d, expected, kSupplySearch_m);
+          },
+          "X token within " + std::to_string(static_cast<int>(kSupplySearch_m * 100)) +
+              " cm of x_supply",
+          kLookFrames, kLookHits, kLookTimeout_s, reason);
+    };
+    auto seen = observe(why);
+    if (!seen && !session_.node().stopping()) {
+      ARDOP_LOG_INFO("the handed-over X: not in the game view (%s); looking at x_supply",
+                     why->c_str());
+      if (!look_at(expected, "x_supply", why)) return std::nullopt;
+      seen = observe(why);
+      if (!look_at_game(why)) return std::nullopt;
+    }
     if (!seen) {
       *why = "the handed-over X: " + *why;
       return std::nullopt;
@@ -223,7 +242,6 @@ class Robot {
         seen->position_m - Eigen::Vector3d(0, 0, 0.5 * scene_.tokens.thickness);
     ARDOP_LOG_INFO("vision: the handed-over X at (%.3f, %.3f, %.3f) (%d frames, spread %.1f mm)",
                    centre.x(), centre.y(), centre.z(), seen->count, seen->spread_m * 1e3);
-    if (!look_at_board(why)) return std::nullopt;
     return centre;
   }
 
@@ -881,7 +899,7 @@ int main(int argc, char** argv) {
     }
     MoveWatch watch_moves(session);
     robot.after_each_move([&](const std::string& what) { watch_moves.after(what); });
-    if (!robot.look_at_board(&why) || !robot.rest(false, &why)) {
+    if (!robot.look_at_game(&why) || !robot.rest(false, &why)) {
       if (node.stopping()) return 0;
       ARDOP_LOG_ERROR("%s", why.c_str());
       return 1;
