@@ -19,6 +19,31 @@ std::string number_text(double value) {
 
 }  // namespace
 
+std::string lockstep_controller_config(const std::string& yaml_text) {
+  std::string out;
+  bool fresh_seen = false, timeout_seen = false;
+  size_t start = 0;
+  while (start < yaml_text.size()) {
+    size_t end = yaml_text.find('\n', start);
+    if (end == std::string::npos) end = yaml_text.size();
+    std::string line = yaml_text.substr(start, end - start);
+    auto replace = [&](const std::string& key, double value, bool* seen) {
+      if (line.rfind(key + ":", 0) != 0) return;
+      const size_t comment = line.find('#');
+      line = key + ": " + number_text(value) + "  # lock-step (experiment_logic.hpp)" +
+             (comment == std::string::npos ? "" : "; was " + line.substr(comment + 1));
+      *seen = true;
+    };
+    replace("status_fresh", kLockstepStatusFresh_s, &fresh_seen);
+    replace("reply_timeout", kLockstepReplyTimeout_s, &timeout_seen);
+    out += line + "\n";
+    start = end + 1;
+  }
+  if (!fresh_seen) throw std::invalid_argument("controller config: no status_fresh key");
+  if (!timeout_seen) throw std::invalid_argument("controller config: no reply_timeout key");
+  return out;
+}
+
 const char* pty_placeholder() {
   return kPtyPlaceholder;
 }
@@ -76,6 +101,8 @@ std::vector<ProcessCommand> sim_stack_commands(const SimStackOptions& o) {
     std::vector<std::string> argv{o.bin_dir + "/ardop-controller", "--port", kPtyPlaceholder,
                                   "--no-realtime"};
     common(argv);
+    if (!o.controller_config_path.empty())
+      argv.insert(argv.end(), {"--controller-config", o.controller_config_path});
     commands.push_back({"ardop-controller", argv, log_of("ardop-controller")});
   }
   if (o.motion) {

@@ -905,16 +905,33 @@ int main(int argc, char** argv) {
       return 1;
     }
     SimulatedHuman human(session, scene, static_cast<uint64_t>(o.seed) * 7919 + 1);
-    int won = 0, drawn = 0, lost = 0, errors = 0;
+    int won = 0, drawn = 0, lost = 0, errors = 0, played = 0;
     const auto wall_start = std::chrono::steady_clock::now();
     const int64_t sim_start = session.now_utime();
     for (int g = 1; g <= o.games && !node.stopping(); ++g) {
       const Mark first = o.first == "robot"       ? Mark::kX
                          : o.first == "alternate" ? (g % 2 ? Mark::kO : Mark::kX)
                                                   : Mark::kO;
+      // A game that ended in a controller fault left it disarmed, the arm and
+      // the head limp: clear the fault (a disarm clears what has gone), arm
+      // again, back to the rest and the game view; if that fails, stop.
+      const auto& status = session.controller_status();
+      if (status && (!status->armed || status->faults != 0)) {
+        ARDOP_LOG_WARN("before game %d: the controller is %s (faults 0x%x: %s): re-arming", g,
+                       status->armed ? "armed" : "not armed", static_cast<unsigned>(status->faults),
+                       status->fault_text.c_str());
+        session.disarm();
+        if (!session.pause(1.0, &why) || !session.arm(20.0, &why) ||
+            !(robot.rest(true, &why) || robot.rest(false, &why)) || !robot.look_at_game(&why)) {
+          if (node.stopping()) break;
+          ARDOP_LOG_ERROR("cannot recover for game %d: %s", g, why.c_str());
+          break;
+        }
+      }
       const GameResult result =
           play(session, robot, human, watch_moves, opponent.get(), scene, first);
       if (node.stopping()) break;
+      ++played;
       const GameLoop& game = result.loop;
       const char* verdict = "error";
       if (!result.error.empty()) {
@@ -946,6 +963,11 @@ int main(int argc, char** argv) {
       session.pause(0.5, &why);
     }
     if (node.stopping()) return 0;
+    if (played < o.games) {
+      std::printf("%d games not played (the stack could not recover): counted as errors\n",
+                  o.games - played);
+      errors += o.games - played;
+    }
     const double wall_s =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
     ARDOP_LOG_INFO("%d games in %.1f s of robot time, %.1f s wall", o.games,
