@@ -214,12 +214,15 @@ TEST(SimStack, ALockstepControllerGetsGenerousLinkTimingsAndKeepsTheRest) {
       "reply_timeout: 0.02            # s\n"
       "reconnect_interval: 0.5        # s\n";
   const std::string out = lockstep_controller_config(yaml);
-  EXPECT_NE(out.find("status_fresh: 2  # lock-step"), std::string::npos) << out;
-  EXPECT_NE(out.find("reply_timeout: 0.1  # lock-step"), std::string::npos) << out;
-  EXPECT_NE(out.find("was  s"), std::string::npos) << out;  // the old comment kept
+  EXPECT_NE(out.find("status_fresh: 2  # s, lock-step (experiment_logic.hpp); was 0.1\n"),
+            std::string::npos)
+      << out;
+  EXPECT_NE(out.find("reply_timeout: 0.1  # s, lock-step (experiment_logic.hpp); was 0.02\n"),
+            std::string::npos)
+      << out;
   EXPECT_NE(out.find("rate_hz: 100\n"), std::string::npos);
   EXPECT_NE(out.find("reconnect_interval: 0.5        # s\n"), std::string::npos);
-  EXPECT_EQ(out.find("0.02"), std::string::npos);
+  EXPECT_EQ(out.find("reply_timeout: 0.02"), std::string::npos);
   EXPECT_THROW(lockstep_controller_config("rate_hz: 100\nreply_timeout: 0.02\n"),
                std::invalid_argument);
   EXPECT_THROW(lockstep_controller_config("status_fresh: 0.1\n"), std::invalid_argument);

@@ -29,9 +29,13 @@ std::string lockstep_controller_config(const std::string& yaml_text) {
     std::string line = yaml_text.substr(start, end - start);
     auto replace = [&](const std::string& key, double value, bool* seen) {
       if (line.rfind(key + ":", 0) != 0) return;
-      const size_t comment = line.find('#');
-      line = key + ": " + number_text(value) + "  # lock-step (experiment_logic.hpp)" +
-             (comment == std::string::npos ? "" : "; was " + line.substr(comment + 1));
+      const size_t colon = line.find(':'), comment = line.find('#');
+      std::string was = line.substr(
+          colon + 1, comment == std::string::npos ? std::string::npos : comment - colon - 1);
+      was.erase(0, was.find_first_not_of(' '));
+      was.erase(was.find_last_not_of(' ') + 1);
+      line =
+          key + ": " + number_text(value) + "  # s, lock-step (experiment_logic.hpp); was " + was;
       *seen = true;
     };
     replace("status_fresh", kLockstepStatusFresh_s, &fresh_seen);
