@@ -65,19 +65,26 @@ constexpr double kTokenInsideTips_m = 0.005;
 // then clear the sheet and the 3 mm tokens next to it; a 2 g card falls flat
 // from there.
 constexpr double kReleaseHeight_m = 0.012;
-// Pre-grasp and lift: this far back along the approach, clear of the token
-// the human holds and of the tokens on the board.
-constexpr double kApproachDistance_m = 0.06;
 // Every arrival over the supply or a cell and every departure is a vertical
-// line between the token and kApproachDistance_m over it; the moves between
+// line between the token and this far straight over it; the moves between
 // those points are planned around vision's map (the tokens on the board are
 // in it), so they need no extra height (which costs a slow line each way).
+// Over a cell: clear of the tokens on the board. Over the X in the hand: the
+// 6 cm fingers' tips 3.5 cm over the card, and lower than over a cell because
+// near x_supply the arm's reach is short (a higher pre-grasp put the upper
+// arm into the shoulder bar).
+constexpr double kCellApproach_m = 0.06;
+constexpr double kSupplyApproach_m = 0.04;
 // Where the straight-down approach is out of reach (near the edge of the
 // arm's reach, a token held off x_supply), the gripper tilts: these angles
 // from vertical, in kApproachAzimuths directions each, in order. The arm's
 // table reach was studied with approaches within 45 degrees (docs/workspace.md).
-constexpr double kApproachTilts_rad[] = {0.25, 0.5, 0.75};
-constexpr int kApproachAzimuths = 8;
+// A card held up in the air is taken with at most 0.5 rad: at 0.75 rad (43
+// degrees) the fingers squeezed it askew and it fell (1 error in 20 games); a
+// card laid on the sheet lets go at any of them.
+constexpr double kCellTilts_rad[] = {0.25, 0.5, 0.75};
+constexpr double kSupplyTilts_rad[] = {0.15, 0.25, 0.35, 0.5};
+constexpr int kApproachAzimuths = 12;
 // m between each finger and the card's corners: the fingers open around its
 // diagonal (vision does not give its turn), and open as far to let it go (a
 // turned card is held by its corners, up to its diagonal apart: the fingers
@@ -287,16 +294,19 @@ class Robot {
     const AllowedBox at_cell = cell_box("the sheet in " + in_cell, token_at);
 
     if (!gripper(open_gap, why)) return false;
-    const auto take = plan_descent([&](const Eigen::Vector3d& a) { return hold(x_at, a); },
-                                   supply.approach, {}, {at_supply}, "over the X token", why);
+    const auto take =
+        plan_descent([&](const Eigen::Vector3d& a) { return hold(x_at, a); }, supply.approach,
+                     kSupplyApproach_m, {std::begin(kSupplyTilts_rad), std::end(kSupplyTilts_rad)},
+                     {}, {at_supply}, "over the X token", why);
     if (!take || !descend(*take, {at_supply}, "the X token", why)) return false;
     if ((hand_over_wait_s_ > 0 && !session_.pause(hand_over_wait_s_, why)) || !gripper(0.0, why) ||
         !session_.pause(0.3, why) ||
         !line_to(take->above, {at_supply}, "lifting the X token", why)) {
       return false;
     }
-    const auto lay = plan_descent(release_for, -Eigen::Vector3d::UnitZ(), {at_supply}, {at_cell},
-                                  "over " + in_cell, why);
+    const auto lay = plan_descent(release_for, -Eigen::Vector3d::UnitZ(), kCellApproach_m,
+                                  {std::begin(kCellTilts_rad), std::end(kCellTilts_rad)},
+                                  {at_supply}, {at_cell}, "over " + in_cell, why);
     return lay && descend(*lay, {at_cell}, in_cell, why) && gripper(open_gap, why) &&
            session_.pause(0.3, why) && line_to(lay->above, {at_cell}, "up from " + in_cell, why) &&
            rest(true, why);
@@ -443,26 +453,26 @@ class Robot {
 
   // A vertical descent onto a token: the gripper's approach `approach`, the
   // frame 6 origin `bottom` where it takes or lets go of the token, `above`
-  // kApproachDistance_m straight over it, and the planned reach to `above`.
+  // straight over it, and the planned reach to `above`.
   struct Descent {
     Eigen::Vector3d approach, bottom, above;
     plan_response_t reach;
   };
 
   // Plans the whole descent before anything moves: for each approach of
-  // approach_candidates (straight down first, then tilted by kApproachTilts_rad),
-  // the reach to `above`, then the straight line down to `bottom_of(approach)`
-  // (planned from the reach's end). The first approach whose both parts plan
-  // wins; else the straight-down approach's reason.
+  // approach_candidates (straight down first, then tilted by `tilts`), the
+  // reach to `above` (approach_m over the bottom), then the straight line down
+  // to `bottom_of(approach)` (planned from the reach's end). The first
+  // approach whose both parts plan wins; else the straight-down approach's reason.
   std::optional<Descent> plan_descent(
       const std::function<Eigen::Vector3d(const Eigen::Vector3d&)>& bottom_of,
-      const Eigen::Vector3d& down, const std::vector<AllowedBox>& reach_allowed,
-      const std::vector<AllowedBox>& line_allowed, const std::string& what, std::string* why) {
-    const std::vector<double> tilts(std::begin(kApproachTilts_rad), std::end(kApproachTilts_rad));
+      const Eigen::Vector3d& down, double approach_m, const std::vector<double>& tilts,
+      const std::vector<AllowedBox>& reach_allowed, const std::vector<AllowedBox>& line_allowed,
+      const std::string& what, std::string* why) {
     std::string first_reason;
     for (const Eigen::Vector3d& approach : approach_candidates(down, tilts, kApproachAzimuths)) {
       Descent d{approach, bottom_of(approach), Eigen::Vector3d::Zero(), {}};
-      d.above = d.bottom + kApproachDistance_m * Eigen::Vector3d::UnitZ();
+      d.above = d.bottom + approach_m * Eigen::Vector3d::UnitZ();
       std::string reason = "nothing planned";
       if (plan_to(reach_request(d.above, approach, reach_allowed), &d.reach, &reason)) {
         // The line down keeps the roll the reach chose (from its end joints).

@@ -322,6 +322,12 @@ std::string score_tokens(const sim_ground_truth_t& truth, const scene::Board& bo
                                 Eigen::Quaterniond(pose->linear()));
       if (!problem.empty() && robots_x && (position - supply_m).norm() < 0.01)
         problem = "failed grasp: the X token is still at x_supply";
+      if (!problem.empty()) {
+        char at[64];
+        std::snprintf(at, sizeof at, " (it lies at (%.3f, %.3f, %.3f) m)", position.x(),
+                      position.y(), position.z());
+        problem += at;
+      }
     }
     if (!problem.empty()) {
       return (robots_x ? "misplaced X (true pose): "
