@@ -70,11 +70,11 @@ constexpr double kReleaseHeight_m = 0.012;
 // those points are planned around vision's map (the tokens on the board are
 // in it), so they need no extra height (which costs a slow line each way).
 // Over a cell: clear of the tokens on the board. Over the X in the hand: the
-// 6 cm fingers' tips 3.5 cm over the card, and lower than over a cell because
-// near x_supply the arm's reach is short (a higher pre-grasp put the upper
-// arm into the shoulder bar).
+// gripper's collision capsule (its round end 3.5 cm beyond the fingertips)
+// clear of the card's voxels by the planner's margin (at 4 cm it was not, and
+// every grasp was refused).
 constexpr double kCellApproach_m = 0.06;
-constexpr double kSupplyApproach_m = 0.04;
+constexpr double kSupplyApproach_m = 0.06;
 // Where the straight-down approach is out of reach (near the edge of the
 // arm's reach, a token held off x_supply), the gripper tilts: these angles
 // from vertical, in kApproachAzimuths directions each, in order. The arm's
