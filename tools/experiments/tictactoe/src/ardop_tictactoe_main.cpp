@@ -105,6 +105,9 @@ constexpr double kPlanBudget_s = 3.0;  // s of planning per request (the default
 // The handed-over X is looked for this far around x_supply (a hand holds it
 // roughly there), in kLookFrames frames of which kLookHits must show it.
 constexpr double kSupplySearch_m = 0.08;
+// x_supply within this of the board (m, across the table) is kept in the
+// head's one view of the game (the default scene's is 4 cm off the board).
+constexpr double kSupplyNearBoard_m = 0.15;
 constexpr int kLookFrames = 4;
 constexpr int kLookHits = 2;
 constexpr double kLookTimeout_s = 10.0;
@@ -206,15 +209,23 @@ class Robot {
   // The head on the game: the middle of the box spanning the board's
   // corners and x_supply, so one view holds the whole board and the X in the
   // human's hand (no head motion between reading the board and finding the X).
+  // A supply farther than kSupplyNearBoard_m from the board's rectangle is
+  // left out: the head then looks at the board alone (the whole board must be
+  // in view) and turns to the supply to find the X.
   bool look_at_game(std::string* why) {
     const scene::Board& board = *scene_.board;
-    Eigen::AlignedBox3d span(scene_.x_supply->position);
+    Eigen::AlignedBox3d span;
     for (double sx : {-0.5, 0.5}) {
       for (double sy : {-0.5, 0.5}) {
         span.extend(board.to_base(Eigen::Vector2d(sx * board.size.x(), sy * board.size.y())));
       }
     }
-    return look_at(span.center(), "the board and x_supply", why);
+    const Eigen::Vector3d supply = scene_.x_supply->position;
+    Eigen::AlignedBox2d sheet(span.min().head<2>(), span.max().head<2>());
+    const bool near =
+        sheet.exteriorDistance(Eigen::Vector2d(supply.head<2>())) <= kSupplyNearBoard_m;
+    if (near) span.extend(supply);
+    return look_at(span.center(), near ? "the board and x_supply" : "the board", why);
   }
 
   // The X token the human holds out, as vision sees it: the centre of the
