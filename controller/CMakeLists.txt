@@ -2,6 +2,7 @@
 #   ardop_controller     the pure core (step(), limits, state machine), no I/O
 #   ardop_serial_link    serial transports (libserialport, termios) and the protocol session
 #   ardop-controller     the process
+#   ardop_controller_config  the controller.yaml loader (also the log replay's)
 #   ardop_controller_harness  child processes and status for its test and benchmark
 add_library(ardop_controller STATIC core/src/controller.cpp)
 target_include_directories(ardop_controller PUBLIC core/include)
@@ -15,9 +16,14 @@ target_include_directories(ardop_serial_link PUBLIC serial/include)
 target_link_libraries(ardop_serial_link PUBLIC ardop_controller ardop_protocol ardop_runtime
   Threads::Threads PRIVATE PkgConfig::LIBSERIALPORT)
 
-add_executable(ardop-controller process/ardop_controller_main.cpp process/controller_params.cpp)
-target_link_libraries(ardop-controller PRIVATE ardop_serial_link ardop_runtime ardop_fw_limits
-  yaml-cpp)
+# The config/controller.yaml loader, shared with the log replay of the core (tools/replay).
+add_library(ardop_controller_config STATIC process/controller_params.cpp)
+target_include_directories(ardop_controller_config PUBLIC process)
+target_link_libraries(ardop_controller_config PUBLIC ardop_controller ardop_runtime PRIVATE yaml-cpp)
+
+add_executable(ardop-controller process/ardop_controller_main.cpp)
+target_link_libraries(ardop-controller PRIVATE ardop_controller_config ardop_serial_link
+  ardop_runtime ardop_fw_limits)
 
 # Set-up shared by the controller's bus test and its benchmark (not deployed).
 add_library(ardop_controller_harness STATIC testing/src/harness.cpp)

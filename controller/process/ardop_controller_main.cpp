@@ -15,6 +15,10 @@
 // Inputs: ARDOP_TRAJECTORY, ARDOP_JOINT_TARGET, ARDOP_ARM, ARDOP_ESTOP. Bad
 // input is rejected, counted in the status and logged (at most once a second
 // per kind); nothing moves because of it. On shutdown the servos are disarmed.
+// With --trace it also publishes ARDOP_CONTROLLER_TRACE (controller_trace_t):
+// every serial frame sent and received, every tick and every input taken, in
+// its own order and on its clock (for debugging and for the log replay of the
+// core, ardop-replay --core controller); ~300 small messages/s at 100 Hz.
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -24,6 +28,7 @@
 #include "ardop/controller/board_link.hpp"
 #include "ardop/controller/controller.hpp"
 #include "ardop/controller_status_t.hpp"
+#include "ardop/controller_trace_t.hpp"
 #include "ardop/estop_t.hpp"
 #include "ardop/joint_state_t.hpp"
 #include "ardop/joint_target_t.hpp"
@@ -43,6 +48,7 @@ using runtime::StartupError;
 namespace channels = runtime::channels;
 
 constexpr const char* kJointCommandChannel = "ARDOP_JOINT_COMMAND";
+constexpr const char* kTraceChannel = "ARDOP_CONTROLLER_TRACE";
 constexpr double kStatusPeriod_s = 0.1;
 
 // A joint_state_t encoded into a buffer allocated once: publishing it every
@@ -68,6 +74,68 @@ class JointStatePublisher {
   lcm::LCM& lcm_;
   std::string channel_;
   joint_state_t msg_;
+  std::vector<uint8_t> buffer_;
+};
+
+// --trace: controller_trace_t events, numbered, encoded into buffers
+// allocated once (an input event's channel name may allocate; ticks and
+// frames do not). Disabled: every call returns at once.
+class Trace {
+ public:
+  Trace(lcm::LCM& lcm, bool enabled) : lcm_(lcm), enabled_(enabled) {
+    msg_.payload.reserve(ARDOP_MAX_PAYLOAD);
+    msg_.input_channel.reserve(32);
+    buffer_.resize(256);
+  }
+  bool enabled() const { return enabled_; }
+  void tick(int64_t now_utime, bool link_up) {
+    if (!enabled_) return;
+    start(controller_trace_t::EVENT_TICK, now_utime);
+    msg_.link_up = link_up;
+    publish();
+  }
+  void frame(bool sent, const ardop_frame_t& frame, int64_t now_utime) {
+    if (!enabled_) return;
+    start(sent ? controller_trace_t::EVENT_FRAME_SENT : controller_trace_t::EVENT_FRAME_RECEIVED,
+          now_utime);
+    msg_.frame_type = frame.type;
+    msg_.frame_seq = frame.seq;
+    msg_.payload.assign(frame.payload, frame.payload + frame.len);
+    msg_.payload_size = static_cast<int16_t>(frame.len);
+    publish();
+  }
+  void input(const char* channel, int64_t msg_utime, int64_t now_utime) {
+    if (!enabled_) return;
+    start(controller_trace_t::EVENT_INPUT, now_utime);
+    msg_.input_channel = channel;
+    msg_.input_utime = msg_utime;
+    publish();
+  }
+  void shutdown(int64_t now_utime) {
+    if (!enabled_) return;
+    start(controller_trace_t::EVENT_SHUTDOWN, now_utime);
+    publish();
+  }
+
+ private:
+  void start(int8_t event, int64_t now_utime) {
+    msg_.utime = now_utime;
+    msg_.sequence = sequence_++;
+    msg_.event = event;
+    msg_.link_up = false;
+    msg_.frame_type = msg_.frame_seq = msg_.payload_size = 0;
+    msg_.payload.clear();
+    msg_.input_channel.clear();
+    msg_.input_utime = 0;
+  }
+  void publish() {
+    const int size = msg_.encode(buffer_.data(), 0, static_cast<int>(buffer_.size()));
+    if (size > 0) lcm_.publish(kTraceChannel, buffer_.data(), static_cast<unsigned>(size));
+  }
+  lcm::LCM& lcm_;
+  bool enabled_;
+  controller_trace_t msg_{};
+  int64_t sequence_ = 0;
   std::vector<uint8_t> buffer_;
 };
 
@@ -103,6 +171,7 @@ int main(int argc, char** argv) {
   double rate_hz = 0.0;
   bool no_realtime = false;
   bool any_firmware = false;
+  bool trace_serial = false;
   cli.add_option("--port", &port,
                  "serial port of the servo board; auto: /dev/ardop-servo, else the Mega by USB "
                  "VID:PID");
@@ -113,6 +182,8 @@ int main(int argc, char** argv) {
   cli.add_flag("--no-realtime", &no_realtime, "do not ask for SCHED_FIFO and mlockall");
   cli.add_flag("--any-firmware", &any_firmware,
                "accept a firmware whose build id differs from this tree's (logged)");
+  cli.add_flag("--trace", &trace_serial,
+               "publish every serial frame, tick and input taken on ARDOP_CONTROLLER_TRACE");
   return runtime::run_process(cli, argc, argv, [&](Node& node) {
     Transport transport;
     if (!parse_transport(transport_text, &transport)) {
@@ -149,11 +220,20 @@ int main(int argc, char** argv) {
       }
     });
 
+    Trace trace(node.lcm(), trace_serial);
+    if (trace.enabled()) {
+      link.set_frame_observer([&trace](bool sent, const ardop_frame_t& frame, int64_t now) {
+        trace.frame(sent, frame, now);
+      });
+      ARDOP_LOG_INFO("tracing serial frames, ticks and inputs on %s", kTraceChannel);
+    }
+
     ThrottledLog trajectory_log, target_log, nack_log, slow_tick_log;
     int64_t pending_target_utime = 0;  // accepted target not yet on the wire
     double target_to_wire_s = 0.0;
     node.subscribe<joint_trajectory_t>(channels::kTrajectory, [&](const joint_trajectory_t& msg) {
       const int64_t now = runtime::now_utime();
+      trace.input(channels::kTrajectory, msg.utime, now);
       const InputResult result = controller.submit_trajectory(msg, now);
       if (result == InputResult::kAccepted) {
         ARDOP_LOG_INFO(
@@ -166,6 +246,7 @@ int main(int argc, char** argv) {
     });
     node.subscribe<joint_target_t>(channels::kJointTarget, [&](const joint_target_t& msg) {
       const int64_t now = runtime::now_utime();
+      trace.input(channels::kJointTarget, msg.utime, now);
       if (controller.submit_target(msg, now) == InputResult::kAccepted) {
         if (pending_target_utime == 0) pending_target_utime = msg.utime;
       } else {
@@ -173,13 +254,17 @@ int main(int argc, char** argv) {
       }
     });
     node.subscribe<arm_request_t>(channels::kArm, [&](const arm_request_t& msg) {
-      const ArmResult result = controller.request_arm(msg.arm, runtime::now_utime());
+      const int64_t now = runtime::now_utime();
+      trace.input(channels::kArm, msg.utime, now);
+      const ArmResult result = controller.request_arm(msg.arm, now);
       ARDOP_LOG_INFO("%s request from '%s': %s", msg.arm ? "arm" : "disarm", msg.source.c_str(),
                      to_string(result));
     });
     node.subscribe<estop_t>(channels::kEstop, [&](const estop_t& msg) {
       const bool was = controller.state().estop_engaged;
-      controller.estop(msg.engaged, runtime::now_utime(), msg.source + ": " + msg.reason);
+      const int64_t now = runtime::now_utime();
+      trace.input(channels::kEstop, msg.utime, now);
+      controller.estop(msg.engaged, now, msg.source + ": " + msg.reason);
       if (was != msg.engaged) {
         ARDOP_LOG_WARN("e-stop %s by '%s': %s", msg.engaged ? "ENGAGED" : "released",
                        msg.source.c_str(), msg.reason.c_str());
@@ -287,6 +372,7 @@ int main(int argc, char** argv) {
         controller.note_nack(nack_text);
         nack_log.warn(now, nack_text.c_str());
       }
+      trace.tick(now, link.feedback().link_up);
       const int64_t read_ns = runtime::monotonic_ns();
       controller.step(link.feedback(), now, command);
       const int64_t step_ns = runtime::monotonic_ns();
@@ -346,6 +432,7 @@ int main(int argc, char** argv) {
     if (link.feedback().link_up) {
       command.armed = false;
       const int64_t now = runtime::now_utime();
+      trace.shutdown(now);
       link.send(command, now);
       link.wait_replies(0.05, now);
       ARDOP_LOG_INFO("servos disarmed");

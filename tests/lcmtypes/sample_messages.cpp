@@ -116,6 +116,19 @@ void fill_sample(ardop::detections_t* msg) {
     for (int j = 0; j < 3; ++j) msg->board_corners[i][j] = 0.1 * i - 0.01 * j;
 }
 
+void fill_sample(ardop::controller_trace_t* msg) {
+  msg->utime = kSampleUtime + 40;
+  msg->sequence = 1234;
+  msg->event = ardop::controller_trace_t::EVENT_FRAME_SENT;
+  msg->link_up = 1;
+  msg->frame_type = 0x02;
+  msg->frame_seq = 200;
+  msg->payload = {0x10, 0x0b, 0x00, 0xff};
+  msg->payload_size = static_cast<int16_t>(msg->payload.size());
+  msg->input_channel = "ARDOP_TRAJECTORY";
+  msg->input_utime = kSampleUtime + 39;
+}
+
 void fill_sample(ardop::estop_t* msg) {
   msg->utime = kSampleUtime + 4;
   msg->engaged = 1;

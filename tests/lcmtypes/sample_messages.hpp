@@ -19,6 +19,7 @@ namespace ardop::testing {
 void fill_sample(ardop::arm_request_t* msg);
 void fill_sample(ardop::camera_info_t* msg);
 void fill_sample(ardop::controller_status_t* msg);
+void fill_sample(ardop::controller_trace_t* msg);
 void fill_sample(ardop::detections_t* msg);
 void fill_sample(ardop::estop_t* msg);
 void fill_sample(ardop::heartbeat_t* msg);

@@ -90,6 +90,7 @@ bool BoardLink::write_frame(ardop_frame_t& frame, int64_t now_utime) {
   }
   stats_.last_write_end_mono_ns = runtime::monotonic_ns();
   ++stats_.frames_sent;
+  if (observer_) observer_(true, frame, now_utime);
   // Remember it; a full table drops the oldest (counted as unanswered).
   Pending* slot = nullptr;
   for (Pending& p : pending_) {
@@ -216,6 +217,7 @@ void BoardLink::consume(const uint8_t* bytes, long count, int64_t now_utime,
     ardop_frame_t frame;
     const ardop_decode_result_t result = ardop_decoder_push(&decoder_, bytes[i], &frame);
     if (result == ARDOP_DECODE_FRAME) {
+      if (observer_) observer_(false, frame, now_utime);
       handle(frame, now_utime, arrival_mono_ns);
       if (!port_) return;
     } else if (result != ARDOP_DECODE_PENDING) {

@@ -94,6 +94,12 @@ class BoardLink {
   bool set_reader_priority(int priority) { return reader_.set_fifo_priority(priority); }
   // Closes the port (tests, shutdown): the board's watchdog takes over.
   void close_port();
+  // Called with every frame written (sent = true, after the write) and every
+  // frame decoded from the board (before it is handled), with the now_utime
+  // of the call that wrote or read it: ardop-controller's --trace. Empty: none.
+  using FrameObserver =
+      std::function<void(bool sent, const ardop_frame_t& frame, int64_t now_utime)>;
+  void set_frame_observer(FrameObserver observer) { observer_ = std::move(observer); }
 
  private:
   struct Pending {
@@ -116,6 +122,7 @@ class BoardLink {
 
   BoardLinkOptions options_;
   EventLog log_;
+  FrameObserver observer_;
   std::unique_ptr<SerialPort> port_;
   SerialReader reader_;
   SerialReader::Chunk chunk_;  // read_available()'s buffer
