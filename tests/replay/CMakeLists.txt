@@ -9,7 +9,8 @@ endif()
 
 # The client that drives the sessions tests/data/record_{vision,controller}_session.sh record.
 add_executable(replay_session_driver replay_session_driver.cpp)
-target_link_libraries(replay_session_driver PRIVATE ardop_experiment ardop_vision ardop_runtime)
+target_link_libraries(replay_session_driver PRIVATE ardop_experiment ardop_vision ardop_scene
+  ardop_tictactoe_play ardop_kinematics ardop_runtime)
 set_target_properties(replay_session_driver PROPERTIES RUNTIME_OUTPUT_DIRECTORY
   ${CMAKE_BINARY_DIR}/tests)
 

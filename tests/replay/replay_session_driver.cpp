@@ -2,7 +2,8 @@
 // replay tests replay (tests/data/record_*_session.sh run it next to
 // ardop-sim --fast, ardop-controller and ardop-vision on an isolated bus).
 //   --scenario vision: arm, point the head at the table (vision.yaml's
-//     table_view), wait for --frames detections after it settled;
+//     table_view, or with --aim-board SCENE at the centre of the scene's
+//     Tic-Tac-Toe board), wait for --frames detections after it settled;
 //   --scenario controller: arm, move the head by joint target, run a
 //     two-joint trajectory on the left arm, send one trajectory the
 //     controller must reject (out of limits), engage the e-stop (hold, then
@@ -11,7 +12,10 @@
 #include <cstdio>
 
 #include "ardop/experiments/session.hpp"
+#include "ardop/experiments/tictactoe_play.hpp"
+#include "ardop/motion/kinematics.hpp"
 #include "ardop/runtime/node.hpp"
+#include "ardop/scene/scene.hpp"
 #include "ardop/vision/vision_config.hpp"
 
 using namespace ardop;
@@ -48,6 +52,9 @@ int main(int argc, char** argv) {
   int frames = 4;
   cli.add_option("--scenario", &scenario, "vision or controller");
   cli.add_option("--frames", &frames, "vision: detections to wait for once the head settled");
+  std::string board_scene;
+  cli.add_option("--aim-board", &board_scene,
+                 "vision: SCENE whose board centre the head looks at (default: table_view)");
   return run_process(cli, argc, argv, [&](Node& node) {
     Session session(node, nullptr);
     std::string why;
@@ -65,8 +72,16 @@ int main(int argc, char** argv) {
     if (scenario == "vision") {
       const vision::VisionConfig config =
           vision::load_vision_config(vision::default_vision_config_path(cli.config_path()));
-      if (!session.point_head(config.table_view.pan_rad, config.table_view.tilt_rad, 20, &why) ||
-          !session.pause(0.3, &why)) {
+      double pan = config.table_view.pan_rad, tilt = config.table_view.tilt_rad;
+      if (!board_scene.empty()) {
+        const scene::Scene scene = scene::load_scene(board_scene);
+        if (!scene.board) throw StartupError(board_scene + ": no board to aim at");
+        const tictactoe::HeadAim aim = tictactoe::aim_head_at(motion::HeadKinematics(node.robot()),
+                                                              scene.board->to_base({0, 0}));
+        pan = aim.pan_rad;
+        tilt = aim.tilt_rad;
+      }
+      if (!session.point_head(pan, tilt, 20, &why) || !session.pause(0.3, &why)) {
         return failed("head");
       }
       const int64_t settled = session.now_utime();

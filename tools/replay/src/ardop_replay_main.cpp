@@ -93,6 +93,12 @@ int replay_core(const runtime::CommandLine& cli, const CoreOptions& o,
           "(lowest agreement %.4f)\n",
           stats.inputs_fed, stats.clock_from_sim ? "SIM_CLOCK" : "logger's", stats.frames_mapped,
           stats.maps_compared, stats.worst_map_agreement);
+      std::string classes;
+      for (const auto& [name, count] : stats.detections_by_class) {
+        classes += (classes.empty() ? "" : ", ") + name + " " + std::to_string(count);
+      }
+      std::printf("vision: detections %s; board found in %zu frames\n",
+                  classes.empty() ? "none" : classes.c_str(), stats.board_frames);
     } else if (o.core == "controller") {
       const std::string config_path =
           o.controller_config.empty()

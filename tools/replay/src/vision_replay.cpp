@@ -246,6 +246,8 @@ VisionReplayStats replay_vision(const std::vector<Event>& log, const RobotDescri
     detections_t detections;
     if (!service.process(clock_utime, &detections)) continue;
     ++stats.frames_mapped;
+    for (const std::string& name : detections.class_name) ++stats.detections_by_class[name];
+    stats.board_frames += detections.board_found ? 1 : 0;
     const size_t k = replayed_detections++;
     if (k < recorded_detections.size()) {
       detections_t recorded;

@@ -13,6 +13,7 @@
 
 #include <octomap/OcTree.h>
 
+#include <map>
 #include <optional>
 #include <string>
 #include <vector>
@@ -49,6 +50,8 @@ struct VisionReplayStats {
   size_t maps_compared = 0;          // recorded ARDOP_OCTOMAP messages compared
   double worst_map_agreement = 1.0;  // lowest occupied-voxel agreement seen
   bool clock_from_sim = false;       // the clock was the log's SIM_CLOCK
+  std::map<std::string, size_t> detections_by_class;  // replayed detections per class
+  size_t board_frames = 0;                            // replayed frames with the board found
 };
 
 // Occupied voxels of two maps of the same resolution, at the finest level.
