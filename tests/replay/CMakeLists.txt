@@ -29,3 +29,9 @@ endif()
 add_executable(tamper_log tamper_log.cpp)
 target_link_libraries(tamper_log PRIVATE ardop_runtime ardop_lcmtypes ardop_protocol)
 set_target_properties(tamper_log PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+
+# The adapters' logic on inputs made in the test (no logs, no bus).
+ardop_gtest(test_controller_replay LABEL replay SOURCES test_controller_replay.cpp
+  LIBS ardop_replay_controller)
+ardop_gtest(test_vision_replay LABEL replay SOURCES test_vision_replay.cpp
+  LIBS ardop_replay_vision)

@@ -123,6 +123,10 @@ int replay_core(const runtime::CommandLine& cli, const CoreOptions& o,
           "largest pulse difference %d half-us\n",
           stats.trace_events, stats.ticks, stats.inputs, stats.frames_compared,
           stats.max_pulse_error_half_us);
+      for (const auto& [channel, count] : stats.inputs_not_taken) {
+        std::printf("controller: %zu logged %s message(s) never taken by the controller\n", count,
+                    channel.c_str());
+      }
     } else {
       std::fprintf(stderr, "ardop-replay: --core: vision or controller, not '%s'\n",
                    o.core.c_str());

@@ -361,11 +361,7 @@ ControllerReplayStats replay_controller(const std::vector<Event>& log,
   }
   for (const auto& [channel, events] : inputs) {
     const size_t used = input_cursor[channel];
-    if (used < events.size()) {
-      // Inputs logged after the controller stopped, or never taken: shown, not a failure.
-      std::fprintf(stderr, "replay: %zu of %zu %s messages were not taken by the controller\n",
-                   events.size() - used, events.size(), channel.c_str());
-    }
+    if (used < events.size()) stats.inputs_not_taken[channel] = events.size() - used;
   }
   report->counts(kArmFrames, recorded_arm, replayed_arm);
   report->counts(kTargetFrames, recorded_targets, replayed_targets);

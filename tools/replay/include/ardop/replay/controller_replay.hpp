@@ -14,6 +14,7 @@
 // compared); a pulse tolerance can be allowed. Pure: no bus, no port.
 #pragma once
 
+#include <map>
 #include <string>
 #include <vector>
 
@@ -39,6 +40,9 @@ struct ControllerReplayStats {
   size_t inputs = 0;           // input messages given to the core
   size_t frames_compared = 0;  // ARM and SET_TARGETS frames compared
   int max_pulse_error_half_us = 0;
+  // Logged input messages the controller never took, per channel (sent after
+  // it stopped, or before it started): shown, not a difference.
+  std::map<std::string, size_t> inputs_not_taken;
 };
 
 ControllerReplayStats replay_controller(const std::vector<Event>& log,
