@@ -204,7 +204,6 @@ int main(int argc, char** argv) {
     const std::vector<replay::Event> log = read_log(path);
     const replay::Schedule schedule = replay::make_schedule(log, inputs, outputs);
     if (schedule.inputs.empty()) throw runtime::StartupError(path + ": no message on the inputs");
-    const int64_t log_start_us = log.front().log_utime;  // log times are from the log's start
     size_t expected_total = 0;
     for (const auto& [channel, events] : schedule.outputs) expected_total += events.size();
     std::printf("%s: %zu inputs, %zu recorded outputs; tolerances: %s\n", path.c_str(),
@@ -222,50 +221,15 @@ int main(int argc, char** argv) {
     }
     node.set_state(heartbeat_t::STATE_RUNNING, "replaying " + path);
 
-    std::map<std::string, size_t> compared, differing;
-    bool first_reported = false;
-    int failures = 0;
-    auto report = [&](const std::string& line) {
-      if (!first_reported) {
-        std::printf("first difference: %s\n", line.c_str());
-        first_reported = true;
-      }
-      ++failures;
-    };
+    replay::Report report(log.front().log_utime, stdout);  // log times from the log's start
+    std::map<std::string, size_t> compared;
     // Compares every answer that arrived and has a recorded counterpart.
     auto compare_new = [&] {
       for (auto& [channel, messages] : received) {
         const auto& recorded = schedule.outputs.count(channel) != 0 ? schedule.outputs.at(channel)
                                                                     : std::vector<replay::Event>{};
         for (size_t& i = compared[channel]; i < messages.size() && i < recorded.size(); ++i) {
-          const replay::Event& old = recorded[i];
-          char where[160];
-          std::snprintf(where, sizeof where, "%s message %zu (log time %.3f s)", channel.c_str(),
-                        i + 1, (old.log_utime - log_start_us) * 1e-6);
-          spy::DecodedMessage a, b;
-          const auto sa = spy::decode_message(schema, old.data.data(), old.data.size(), &a);
-          const auto sb = spy::decode_message(schema, messages[i].data(), messages[i].size(), &b);
-          if (sa != spy::DecodeStatus::kOk || sb != spy::DecodeStatus::kOk) {
-            ++differing[channel];
-            report(std::string(where) + ": cannot decode (recorded: " + spy::to_string(sa) +
-                   ", replayed: " + spy::to_string(sb) + ")");
-            continue;
-          }
-          if (a.type != b.type) {
-            ++differing[channel];
-            report(std::string(where) + ": type " + a.type->full_name + " became " +
-                   b.type->full_name);
-            continue;
-          }
-          if (const auto d = replay::first_difference(a.value, b.value, tolerances)) {
-            ++differing[channel];
-            char tolerance[48] = "";
-            if (d->tolerance > 0)
-              std::snprintf(tolerance, sizeof tolerance, " (tolerance %g)", d->tolerance);
-            report(std::string(where) + ", " + a.type->full_name + " field " +
-                   (d->field.empty() ? "(whole)" : d->field) + ": recorded " + d->recorded +
-                   ", replayed " + d->replayed + tolerance);
-          }
+          report.compare(schema, channel, i, recorded[i], messages[i], tolerances);
         }
       }
     };
@@ -290,16 +254,13 @@ int main(int argc, char** argv) {
       if (!answered()) {
         for (const auto& [channel, count] : step.outputs_done) {
           if (received[channel].size() >= count) continue;
-          const replay::Event& missing = schedule.outputs.at(channel)[received[channel].size()];
-          char line[200];
-          std::snprintf(line, sizeof line,
-                        "%s message %zu (log time %.3f s): no answer within %.1f s of input %zu "
-                        "(%s)",
-                        channel.c_str(), received[channel].size() + 1,
-                        (missing.log_utime - log_start_us) * 1e-6, timeout_s, step.input + 1,
-                        input.channel.c_str());
-          report(line);
-          ++differing[channel];
+          const size_t index = received[channel].size();
+          char line[120];
+          std::snprintf(line, sizeof line, ": no answer within %.1f s of input %zu (%s)", timeout_s,
+                        step.input + 1, input.channel.c_str());
+          report.difference(
+              channel,
+              report.where(channel, index, schedule.outputs.at(channel)[index].log_utime) + line);
           break;
         }
         break;  // the process under test is stuck or dead: later answers mean nothing
@@ -316,15 +277,12 @@ int main(int argc, char** argv) {
       const size_t recorded =
           schedule.outputs.count(channel) ? schedule.outputs.at(channel).size() : 0;
       if (messages.size() > recorded) {
-        report(channel + ": " + std::to_string(messages.size()) + " messages published, " +
-               std::to_string(recorded) + " recorded");
+        report.failure(channel + ": " + std::to_string(messages.size()) + " messages published, " +
+                       std::to_string(recorded) + " recorded");
       }
-      std::printf("%s: %zu recorded, %zu replayed, %zu differ\n", channel.c_str(), recorded,
-                  messages.size(), differing[channel]);
+      report.counts(channel, recorded, messages.size());
     }
-    std::printf("replay: %s\n", failures == 0
-                                    ? "all outputs agree with the log"
-                                    : (std::to_string(failures) + " difference(s)").c_str());
-    return failures == 0 ? 0 : 1;
+    report.summary(stdout);
+    return report.failures() == 0 ? 0 : 1;
   });
 }
