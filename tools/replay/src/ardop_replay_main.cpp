@@ -60,6 +60,7 @@ struct CoreOptions {
   double min_map_agreement = 1.0;
   int pulse_tolerance = 0;
   bool any_firmware = false;
+  std::string clock = "auto";
 };
 
 // --core: the replay of one process's library core, without a bus.
@@ -81,6 +82,15 @@ int replay_core(const runtime::CommandLine& cli, const CoreOptions& o,
         options.detection_tolerances = replay::Tolerances::parse(tolerance_text, default_abs);
       }
       options.min_map_agreement = o.min_map_agreement;
+      if (o.clock == "sim") {
+        options.clock = replay::VisionReplayOptions::Clock::kSim;
+      } else if (o.clock == "log") {
+        options.clock = replay::VisionReplayOptions::Clock::kLog;
+      } else if (o.clock != "auto") {
+        std::fprintf(stderr, "ardop-replay: --clock: auto, sim or log, not '%s'\n",
+                     o.clock.c_str());
+        return 2;
+      }
       std::printf("%s: ardop-vision core (%s); detections: %s; map: occupied voxels agree >= %g\n",
                   path.c_str(), config_path.c_str(),
                   options.detection_tolerances.describe().c_str(), options.min_map_agreement);
@@ -169,6 +179,9 @@ int main(int argc, char** argv) {
   cli.add_option("--map-agreement", &core.min_map_agreement,
                  "--core vision: occupied-voxel agreement each map needs (1: the same voxels)",
                  runtime::NumberRange{0.0, 1.0});
+  cli.add_option("--clock", &core.clock,
+                 "--core vision: the clock ardop-vision ran on: sim (SIM_CLOCK: --sim-time), log "
+                 "(the logger's timestamps: wall clock) or auto (sim if the log has SIM_CLOCK)");
   cli.add_option("--controller-config", &core.controller_config,
                  "--core controller: tunables (default: controller.yaml next to --config)");
   cli.add_option("--pulse-tolerance", &core.pulse_tolerance,

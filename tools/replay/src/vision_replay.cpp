@@ -109,7 +109,9 @@ VisionReplayStats replay_vision(const std::vector<Event>& log, const RobotDescri
   std::multimap<int64_t, const Event*> recorded_maps;  // by octomap_t.utime
   size_t recorded_map_count = 0;
   for (const Event& event : log) {
-    if (event.channel == channels::kSimClock) stats.clock_from_sim = true;
+    if (event.channel == channels::kSimClock && options.clock != VisionReplayOptions::Clock::kLog) {
+      stats.clock_from_sim = true;
+    }
     if (event.channel == channels::kDetections) recorded_detections.push_back(&event);
     if (event.channel == channels::kOctomap) {
       octomap_t msg;
@@ -121,6 +123,9 @@ VisionReplayStats replay_vision(const std::vector<Event>& log, const RobotDescri
       }
       ++recorded_map_count;
     }
+  }
+  if (options.clock == VisionReplayOptions::Clock::kSim && !stats.clock_from_sim) {
+    report->failure("the log has no SIM_CLOCK to run the replay on");
   }
   if (recorded_detections.empty()) report->failure("the log has no ARDOP_DETECTIONS to compare");
   if (recorded_maps.empty()) report->failure("the log has no ARDOP_OCTOMAP to compare");
@@ -201,7 +206,7 @@ VisionReplayStats replay_vision(const std::vector<Event>& log, const RobotDescri
     std::string why;
     if (event.channel == channels::kSimClock) {
       sim_clock_t msg{};
-      if (decode(event, &msg)) {
+      if (stats.clock_from_sim && decode(event, &msg)) {
         clock_utime = msg.utime;
         have_clock = true;
       }

@@ -42,6 +42,9 @@ struct VisionReplayOptions {
   Tolerances detection_tolerances = Tolerances::parse(kDetectionTolerances, 0.0);
   // Occupied-voxel agreement |A and B| / |A or B| a replayed map needs (1: the same voxels).
   double min_map_agreement = 1.0;
+  // The clock ardop-vision ran on: kAuto = SIM_CLOCK when the log has it
+  // (ardop-vision --sim-time), else the logger's timestamps (wall clock).
+  enum class Clock { kAuto, kSim, kLog } clock = Clock::kAuto;
 };
 
 struct VisionReplayStats {
