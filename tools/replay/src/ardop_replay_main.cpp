@@ -1,27 +1,44 @@
-// ardop-replay LOG: the log-replay regression check of one process. It reads
-// a recorded LCM log (lcm::LogFile), sends the messages of the --inputs
-// channels to the bus in the log's order, waits after each for the answers
-// the log recorded after it on the --outputs channels, and compares every
-// answer field by field (decoded from the message catalogue) with the recorded
-// one, within --tolerance. It prints the channel, log time, message number and
-// field of the first difference with both values, the number of differing
-// messages per channel, and exits 0 only if everything agreed.
+// ardop-replay LOG: the log-replay regression check of one process.
 //
-// Run it on an isolated bus (tools/netns-run) with a fresh instance of the
-// process under test; it refuses to send motion commands (ARDOP_TRAJECTORY,
+// Bus mode (default): it reads a recorded LCM log (lcm::LogFile), sends the
+// messages of the --inputs channels to the bus in the log's order, waits
+// after each for the answers the log recorded after it on the --outputs
+// channels, and compares every answer field by field (decoded from the
+// message catalogue) with the recorded one, within --tolerance. Run it on an
+// isolated bus (tools/netns-run) with a fresh instance of the process under
+// test; it refuses to send motion commands (ARDOP_TRAJECTORY,
 // ARDOP_JOINT_TARGET, ARDOP_ARM) unless --allow-motion-commands is given.
 //
 //   ardop-replay tests/data/motion_session.lcm
 //     --inputs ARDOP_JOINT_STATE,ARDOP_IK_REQUEST,ARDOP_PLAN_REQUEST
 //     --outputs ARDOP_IK_RESPONSE,ARDOP_PLAN_RESPONSE --tolerance utime=ignore
+//
+// Core mode (--core vision|controller): no bus at all; the log's inputs are
+// given to that process's library core in this process, in the log's order
+// and on its clock (vision_replay.hpp, controller_replay.hpp), and its
+// outputs compared with the log's: ardop-vision's detections and map,
+// ardop-controller's serial frames (from a log recorded with --trace).
+//
+//   ardop-replay tests/data/vision_session.lcm --core vision
+//   ardop-replay tests/data/controller_session.lcm --core controller
+//
+// Either way it prints the channel, log time, message number and field of
+// the first difference with both values, the number of differing messages
+// per channel, and exits 0 only if everything agreed (1: differences; core
+// mode: 2 when the log or a configuration cannot be read).
 #include <cstdio>
 #include <lcm/lcm-cpp.hpp>
 #include <map>
 #include <set>
 
 #include "ardop/replay/compare.hpp"
+#include "ardop/replay/controller_replay.hpp"
+#include "ardop/replay/report.hpp"
+#include "ardop/replay/vision_replay.hpp"
 #include "ardop/runtime/node.hpp"
 #include "ardop/spy/catalogue.hpp"
+#include "ardop_limits.h"
+#include "controller_params.hpp"
 
 namespace {
 
@@ -29,14 +46,108 @@ using namespace ardop;
 using ardop::runtime::Node;
 
 std::vector<replay::Event> read_log(const std::string& path) {
-  lcm::LogFile log(path, "r");
-  if (!log.good()) throw runtime::StartupError(path + ": cannot open the LCM log");
-  std::vector<replay::Event> events;
-  for (const lcm::LogEvent* e = log.readNextEvent(); e != nullptr; e = log.readNextEvent()) {
-    const auto* bytes = static_cast<const uint8_t*>(e->data);
-    events.push_back({e->channel, e->timestamp, std::vector<uint8_t>(bytes, bytes + e->datalen)});
+  try {
+    return replay::read_log(path);
+  } catch (const std::runtime_error& e) {
+    throw runtime::StartupError(e.what());
   }
-  return events;
+}
+
+struct CoreOptions {
+  std::string core;
+  std::string vision_config;
+  std::string controller_config;
+  double min_map_agreement = 1.0;
+  int pulse_tolerance = 0;
+  bool any_firmware = false;
+  std::string clock = "auto";
+};
+
+// --core: the replay of one process's library core, without a bus.
+int replay_core(const runtime::CommandLine& cli, const CoreOptions& o,
+                const std::string& tolerance_text, double default_abs) {
+  try {
+    const std::string path = cli.positional()[0];
+    const std::vector<replay::Event> log = replay::read_log(path);
+    if (log.empty()) throw std::runtime_error(path + ": the log is empty");
+    const RobotDescription robot = load_robot_description(cli.config_path());
+    replay::Report report(log.front().log_utime, stdout);
+    if (o.core == "vision") {
+      const std::string config_path = o.vision_config.empty()
+                                          ? vision::default_vision_config_path(cli.config_path())
+                                          : o.vision_config;
+      const vision::VisionConfig config = vision::load_vision_config(config_path);
+      replay::VisionReplayOptions options;
+      if (!tolerance_text.empty() || default_abs != 0) {
+        options.detection_tolerances = replay::Tolerances::parse(tolerance_text, default_abs);
+      }
+      options.min_map_agreement = o.min_map_agreement;
+      if (o.clock == "sim") {
+        options.clock = replay::VisionReplayOptions::Clock::kSim;
+      } else if (o.clock == "log") {
+        options.clock = replay::VisionReplayOptions::Clock::kLog;
+      } else if (o.clock != "auto") {
+        std::fprintf(stderr, "ardop-replay: --clock: auto, sim or log, not '%s'\n",
+                     o.clock.c_str());
+        return 2;
+      }
+      std::printf("%s: ardop-vision core (%s); detections: %s; map: occupied voxels agree >= %g\n",
+                  path.c_str(), config_path.c_str(),
+                  options.detection_tolerances.describe().c_str(), options.min_map_agreement);
+      const size_t slash = config_path.find_last_of('/');
+      const replay::VisionReplayStats stats = replay::replay_vision(
+          log, robot, config, slash == std::string::npos ? "." : config_path.substr(0, slash),
+          options, &report);
+      std::printf(
+          "vision: %zu inputs fed on the %s clock, %zu frames mapped, %zu maps compared "
+          "(lowest agreement %.4f)\n",
+          stats.inputs_fed, stats.clock_from_sim ? "SIM_CLOCK" : "logger's", stats.frames_mapped,
+          stats.maps_compared, stats.worst_map_agreement);
+      std::string classes;
+      for (const auto& [name, count] : stats.detections_by_class) {
+        classes += (classes.empty() ? "" : ", ") + name + " " + std::to_string(count);
+      }
+      std::printf("vision: detections %s; board found in %zu frames\n",
+                  classes.empty() ? "none" : classes.c_str(), stats.board_frames);
+    } else if (o.core == "controller") {
+      const std::string config_path =
+          o.controller_config.empty()
+              ? controller::default_controller_config_path(robot.source_path)
+              : o.controller_config;
+      const controller::ControllerConfig config = controller::load_controller_config(config_path);
+      replay::ControllerReplayOptions options;
+      options.params = config.params;
+      options.reply_timeout_s = config.reply_timeout_s;
+      options.expected_build_id = ARDOP_LIMITS_BUILD_ID;
+      options.check_build_id = !o.any_firmware;
+      options.pulse_tolerance_half_us = o.pulse_tolerance;
+      std::printf("%s: ardop-controller core (%s); frames: ARM exact, SET_TARGETS %s\n",
+                  path.c_str(), config_path.c_str(),
+                  o.pulse_tolerance == 0
+                      ? "byte-exact"
+                      : ("within " + std::to_string(o.pulse_tolerance) + " half-us").c_str());
+      const replay::ControllerReplayStats stats =
+          replay::replay_controller(log, robot, options, &report);
+      std::printf(
+          "controller: %zu trace events, %zu ticks, %zu inputs, %zu frames compared, "
+          "largest pulse difference %d half-us\n",
+          stats.trace_events, stats.ticks, stats.inputs, stats.frames_compared,
+          stats.max_pulse_error_half_us);
+      for (const auto& [channel, count] : stats.inputs_not_taken) {
+        std::printf("controller: %zu logged %s message(s) never taken by the controller\n", count,
+                    channel.c_str());
+      }
+    } else {
+      std::fprintf(stderr, "ardop-replay: --core: vision or controller, not '%s'\n",
+                   o.core.c_str());
+      return 2;
+    }
+    report.summary(stdout);
+    return report.failures() == 0 ? 0 : 1;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "ardop-replay: error: %s\n", e.what());
+    return 2;
+  }
 }
 
 }  // namespace
@@ -59,6 +170,32 @@ int main(int argc, char** argv) {
   cli.add_option("--settle", &settle_s, "s to wait for unexpected extra answers at the end");
   cli.add_flag("--allow-motion-commands", &allow_motion,
                "also send ARDOP_TRAJECTORY, ARDOP_JOINT_TARGET and ARDOP_ARM");
+  CoreOptions core;
+  cli.add_option("--core", &core.core,
+                 "vision or controller: replay that process's library core here, no bus "
+                 "(--inputs/--outputs are then fixed)");
+  cli.add_option("--vision-config", &core.vision_config,
+                 "--core vision: vision settings (default: vision.yaml next to --config)");
+  cli.add_option("--map-agreement", &core.min_map_agreement,
+                 "--core vision: occupied-voxel agreement each map needs (1: the same voxels)",
+                 runtime::NumberRange{0.0, 1.0});
+  cli.add_option("--clock", &core.clock,
+                 "--core vision: the clock ardop-vision ran on: sim (SIM_CLOCK: --sim-time), log "
+                 "(the logger's timestamps: wall clock) or auto (sim if the log has SIM_CLOCK)");
+  cli.add_option("--controller-config", &core.controller_config,
+                 "--core controller: tunables (default: controller.yaml next to --config)");
+  cli.add_option("--pulse-tolerance", &core.pulse_tolerance,
+                 "--core controller: half-us per SET_TARGETS channel (0: byte-exact)");
+  cli.add_flag("--any-firmware", &core.any_firmware,
+               "--core controller: as ardop-controller --any-firmware");
+  // The core replays touch no bus: they parse and run here, without a Node.
+  for (int i = 1; i < argc; ++i) {
+    const std::string arg = argv[i];
+    if (arg == "--core" || arg.rfind("--core=", 0) == 0) {
+      if (const auto exit_code = cli.parse(argc, argv)) return *exit_code;
+      return replay_core(cli, core, tolerance_text, default_abs);
+    }
+  }
   return runtime::run_process(cli, argc, argv, [&](Node& node) {
     const auto inputs = ardop::runtime::split_list(inputs_text),
                outputs = ardop::runtime::split_list(outputs_text);
@@ -80,7 +217,6 @@ int main(int argc, char** argv) {
     const std::vector<replay::Event> log = read_log(path);
     const replay::Schedule schedule = replay::make_schedule(log, inputs, outputs);
     if (schedule.inputs.empty()) throw runtime::StartupError(path + ": no message on the inputs");
-    const int64_t log_start_us = log.front().log_utime;  // log times are from the log's start
     size_t expected_total = 0;
     for (const auto& [channel, events] : schedule.outputs) expected_total += events.size();
     std::printf("%s: %zu inputs, %zu recorded outputs; tolerances: %s\n", path.c_str(),
@@ -98,50 +234,15 @@ int main(int argc, char** argv) {
     }
     node.set_state(heartbeat_t::STATE_RUNNING, "replaying " + path);
 
-    std::map<std::string, size_t> compared, differing;
-    bool first_reported = false;
-    int failures = 0;
-    auto report = [&](const std::string& line) {
-      if (!first_reported) {
-        std::printf("first difference: %s\n", line.c_str());
-        first_reported = true;
-      }
-      ++failures;
-    };
+    replay::Report report(log.front().log_utime, stdout);  // log times from the log's start
+    std::map<std::string, size_t> compared;
     // Compares every answer that arrived and has a recorded counterpart.
     auto compare_new = [&] {
       for (auto& [channel, messages] : received) {
         const auto& recorded = schedule.outputs.count(channel) != 0 ? schedule.outputs.at(channel)
                                                                     : std::vector<replay::Event>{};
         for (size_t& i = compared[channel]; i < messages.size() && i < recorded.size(); ++i) {
-          const replay::Event& old = recorded[i];
-          char where[160];
-          std::snprintf(where, sizeof where, "%s message %zu (log time %.3f s)", channel.c_str(),
-                        i + 1, (old.log_utime - log_start_us) * 1e-6);
-          spy::DecodedMessage a, b;
-          const auto sa = spy::decode_message(schema, old.data.data(), old.data.size(), &a);
-          const auto sb = spy::decode_message(schema, messages[i].data(), messages[i].size(), &b);
-          if (sa != spy::DecodeStatus::kOk || sb != spy::DecodeStatus::kOk) {
-            ++differing[channel];
-            report(std::string(where) + ": cannot decode (recorded: " + spy::to_string(sa) +
-                   ", replayed: " + spy::to_string(sb) + ")");
-            continue;
-          }
-          if (a.type != b.type) {
-            ++differing[channel];
-            report(std::string(where) + ": type " + a.type->full_name + " became " +
-                   b.type->full_name);
-            continue;
-          }
-          if (const auto d = replay::first_difference(a.value, b.value, tolerances)) {
-            ++differing[channel];
-            char tolerance[48] = "";
-            if (d->tolerance > 0)
-              std::snprintf(tolerance, sizeof tolerance, " (tolerance %g)", d->tolerance);
-            report(std::string(where) + ", " + a.type->full_name + " field " +
-                   (d->field.empty() ? "(whole)" : d->field) + ": recorded " + d->recorded +
-                   ", replayed " + d->replayed + tolerance);
-          }
+          report.compare(schema, channel, i, recorded[i], messages[i], tolerances);
         }
       }
     };
@@ -166,16 +267,13 @@ int main(int argc, char** argv) {
       if (!answered()) {
         for (const auto& [channel, count] : step.outputs_done) {
           if (received[channel].size() >= count) continue;
-          const replay::Event& missing = schedule.outputs.at(channel)[received[channel].size()];
-          char line[200];
-          std::snprintf(line, sizeof line,
-                        "%s message %zu (log time %.3f s): no answer within %.1f s of input %zu "
-                        "(%s)",
-                        channel.c_str(), received[channel].size() + 1,
-                        (missing.log_utime - log_start_us) * 1e-6, timeout_s, step.input + 1,
-                        input.channel.c_str());
-          report(line);
-          ++differing[channel];
+          const size_t index = received[channel].size();
+          char line[120];
+          std::snprintf(line, sizeof line, ": no answer within %.1f s of input %zu (%s)", timeout_s,
+                        step.input + 1, input.channel.c_str());
+          report.difference(
+              channel,
+              report.where(channel, index, schedule.outputs.at(channel)[index].log_utime) + line);
           break;
         }
         break;  // the process under test is stuck or dead: later answers mean nothing
@@ -192,15 +290,12 @@ int main(int argc, char** argv) {
       const size_t recorded =
           schedule.outputs.count(channel) ? schedule.outputs.at(channel).size() : 0;
       if (messages.size() > recorded) {
-        report(channel + ": " + std::to_string(messages.size()) + " messages published, " +
-               std::to_string(recorded) + " recorded");
+        report.failure(channel + ": " + std::to_string(messages.size()) + " messages published, " +
+                       std::to_string(recorded) + " recorded");
       }
-      std::printf("%s: %zu recorded, %zu replayed, %zu differ\n", channel.c_str(), recorded,
-                  messages.size(), differing[channel]);
+      report.counts(channel, recorded, messages.size());
     }
-    std::printf("replay: %s\n", failures == 0
-                                    ? "all outputs agree with the log"
-                                    : (std::to_string(failures) + " difference(s)").c_str());
-    return failures == 0 ? 0 : 1;
+    report.summary(stdout);
+    return report.failures() == 0 ? 0 : 1;
   });
 }
