@@ -215,6 +215,12 @@ class RealtimeStack : public ::testing::Test {
     };
     const auto end = Clock::now() + std::chrono::duration<double>(timeout_s);
     while (Clock::now() < end && !held()) {
+      // A serial-link fault (the simulator starved on a loaded machine) is
+      // latched: a disarm request clears it once the link is back.
+      if (seen_.statuses > 0 && seen_.status.mode == ardop::controller_status_t::MODE_FAULT) {
+        arm(false);
+        spin_for(0.2);
+      }
       arm(true);
       spin_until(0.5, held);
     }
