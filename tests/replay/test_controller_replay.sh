@@ -31,8 +31,9 @@ replay() {
 code=0; replay "$log" || code=$?
 [ $code -eq 0 ] || fail "the recorded session does not replay: exit $code"
 grep -q "^SET_TARGETS frames: \([1-9][0-9][0-9][0-9]*\) recorded, \1 replayed, 0 differ$" "$tmp/replay.out" || fail "SET_TARGETS frames"
-# Armed twice and disarmed twice (the e-stop's disarm, then the last one).
-grep -q "^ARM frames: 4 recorded, 4 replayed, 0 differ$" "$tmp/replay.out" || fail "ARM frames"
+# Armed twice and disarmed twice (the e-stop's disarm, then the last one): at
+# least 4 ARM frames (more when an ARM was sent again after a late reply).
+grep -q "^ARM frames: \([4-9]\|[1-9][0-9]\) recorded, \1 replayed, 0 differ$" "$tmp/replay.out" || fail "ARM frames"
 grep -q "largest pulse difference 0 half-us$" "$tmp/replay.out" || fail "pulses not identical"
 grep -q "^replay: all outputs agree with the log$" "$tmp/replay.out" || fail "no summary line"
 echo "ok: $(grep "^controller:" "$tmp/replay.out")"
