@@ -305,9 +305,13 @@ std::optional<Sighting> Session::observe(const DetectionPick& pick, const std::s
                                          std::string* why) {
   std::vector<Eigen::Vector3d> positions;
   int seen = 0;
+  // Only frames captured from now on: in real time, detections of frames taken
+  // while the head was still on its way arrive after it has settled.
+  const int64_t since_utime = now_utime();
   auto previous = detections_fn_;
   detections_fn_ = [&](const detections_t& d) {
     if (previous) previous(d);
+    if (d.utime < since_utime) return;
     ++seen;
     if (const auto p = pick(d)) positions.push_back(*p);
   };
