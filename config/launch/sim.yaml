@@ -9,7 +9,10 @@ processes:
   - name: sim
     binary: ardop-sim
     # The pick-and-place scene (section 3.2), so ardop-pick-place runs against this stack.
-    args: [--pty-link, "${run_dir}/servo.pty", --scene, "${source_dir}/config/scenes/pick_and_place.yaml"]
+    # --compress (lossless PNG depth, JPEG colour: ~3 MB/s instead of ~46 MB/s raw at
+    # 30 Hz): raw, ardop-vision's socket overflowed while it mapped a frame (1 cm map)
+    # and lost colour frames, so frames went without detections.
+    args: [--pty-link, "${run_dir}/servo.pty", --scene, "${source_dir}/config/scenes/pick_and_place.yaml", --compress]
     restart: never          # the world: without it nothing else means anything
     ready: "file:${run_dir}/servo.pty"
   - name: controller

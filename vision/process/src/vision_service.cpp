@@ -119,8 +119,9 @@ std::string VisionService::on_depth(const image_t& msg) {
 
 std::string VisionService::on_rgb(const image_t& msg) {
   if (std::string why = check_image(msg, false); !why.empty()) return reject("rgb: " + why);
-  rgb_ = msg;
-  have_rgb_ = true;
+  constexpr size_t kRecentRgbFrames = 8;  // 0.27 s at 30 Hz
+  recent_rgb_.push_back(msg);
+  if (recent_rgb_.size() > kRecentRgbFrames) recent_rgb_.pop_front();
   return "";
 }
 
@@ -187,13 +188,25 @@ bool VisionService::process(int64_t now_utime, detections_t* out) {
   // Colour of the same time (registered): within half a frame period.
   detections_.detections.clear();
   detections_.board = BoardState{};
-  if (have_rgb_ && std::llabs(rgb_.utime - depth_msg.utime) <= 17'000) {
+  image_t* colour = nullptr;  // non-const: cv::Mat wraps its bytes (then clones)
+  for (image_t& candidate : recent_rgb_) {
+    if (std::llabs(candidate.utime - depth_msg.utime) <= 17'000 &&
+        (!colour || std::llabs(candidate.utime - depth_msg.utime) <
+                        std::llabs(colour->utime - depth_msg.utime)))
+      colour = &candidate;
+  }
+  if (!colour && !recent_rgb_.empty()) reject("rgb: no colour frame of the depth's time");
+  if (colour) {
+    image_t& colour_msg = *colour;
     cv::Mat rgb;
-    if (rgb_.compression == image_t::COMPRESSION_NONE) {
-      rgb = cv::Mat(rgb_.height, rgb_.width, CV_8UC3, rgb_.data.data(), rgb_.row_stride).clone();
-      if (rgb_.pixel_format == image_t::FORMAT_BGR8) cv::cvtColor(rgb, rgb, cv::COLOR_BGR2RGB);
+    if (colour_msg.compression == image_t::COMPRESSION_NONE) {
+      rgb = cv::Mat(colour_msg.height, colour_msg.width, CV_8UC3, colour_msg.data.data(),
+                    colour_msg.row_stride)
+                .clone();
+      if (colour_msg.pixel_format == image_t::FORMAT_BGR8)
+        cv::cvtColor(rgb, rgb, cv::COLOR_BGR2RGB);
     } else {
-      rgb = cv::imdecode(rgb_.data, cv::IMREAD_COLOR);  // BGR
+      rgb = cv::imdecode(colour_msg.data, cv::IMREAD_COLOR);  // BGR
       if (!rgb.empty()) cv::cvtColor(rgb, rgb, cv::COLOR_BGR2RGB);
     }
     if (rgb.cols == view.width && rgb.rows == view.height) {

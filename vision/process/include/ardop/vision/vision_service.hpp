@@ -11,6 +11,7 @@
 #pragma once
 
 #include <cstdint>
+#include <deque>
 #include <map>
 #include <memory>
 #include <optional>
@@ -82,8 +83,9 @@ class VisionService {
 
   std::optional<image_t> pending_depth_;
   int64_t pending_since_utime_ = 0;
-  image_t rgb_;  // newest colour image
-  bool have_rgb_ = false;
+  // The newest colour images, oldest first: a depth frame waits for its joint
+  // state and its map update, and colour frames after it arrive meanwhile at 30 Hz.
+  std::deque<image_t> recent_rgb_;
   int64_t last_depth_utime_ = INT64_MIN;
   std::vector<uint8_t> decoded_depth_, decoded_rgb_;
   FramePoints points_;
