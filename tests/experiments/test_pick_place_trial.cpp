@@ -24,15 +24,7 @@ const RobotDescription& robot() {
   return r;
 }
 TrialGeometry geometry() {
-  const scene::Scene& s = default_scene();
-  TrialGeometry g{};
-  g.table_top_z_m = s.table->top_z;
-  g.ball_radius_m = s.ball->radius;
-  g.cup_radius_m = s.cup->radius;
-  g.cup_height_m = s.cup->height;
-  g.ball_home = s.ball->center.head<2>();
-  g.cup_home = s.cup->base_center.head<2>();
-  return g;
+  return geometry_of(default_scene());
 }
 
 TEST(ParsePoint, TakesTwoOrThreeNumbersAndRejectsTheRest) {

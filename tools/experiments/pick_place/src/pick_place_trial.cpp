@@ -190,4 +190,15 @@ HeadAim aim_head(const RobotDescription& robot, const Eigen::Vector3d& target) {
   return best;
 }
 
+TrialGeometry geometry_of(const scene::Scene& scene) {
+  TrialGeometry g{};
+  g.table_top_z_m = scene.table->top_z;
+  g.ball_radius_m = scene.ball->radius;
+  g.cup_radius_m = scene.cup->radius;
+  g.cup_height_m = scene.cup->height;
+  g.ball_home = scene.ball->center.head<2>();
+  g.cup_home = scene.cup->base_center.head<2>();
+  return g;
+}
+
 }  // namespace ardop::experiments::pick_place

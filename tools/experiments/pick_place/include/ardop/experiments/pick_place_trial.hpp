@@ -20,6 +20,7 @@
 #include <string>
 
 #include "ardop/experiments/pick_place.hpp"
+#include "ardop/scene/scene.hpp"
 
 namespace ardop::experiments::pick_place {
 
@@ -42,6 +43,9 @@ struct TrialGeometry {
   Eigen::Vector2d cup_home;   // m, the scene's cup on the table
   double random_half_side_m = 0.06;  // m, placements drawn within this of home in x and y
 };
+
+// The trial geometry of a scene with a table, a ball and a cup.
+TrialGeometry geometry_of(const scene::Scene& scene);
 
 // A placement from --ball x,y[,z] and --cup x,y[,z]: without z the ball rests
 // on the table (centre one radius above the top) and the cup stands on it.
