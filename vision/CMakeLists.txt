@@ -31,9 +31,10 @@ ardop_bench(vision_obstacle SOURCES bench/bench_obstacle.cpp
   LIBS ardop_experiment ardop_vision ardop_scene ardop_kinematics)
 add_dependencies(bench_vision_obstacle ardop-sim ardop-controller ardop-motion ardop-vision)
 
-add_library(ardop_vision_service process/src/vision_service.cpp)
+add_library(ardop_vision_service process/src/vision_service.cpp process/src/frame_inbox.cpp
+  process/src/vision_runner.cpp)
 target_include_directories(ardop_vision_service PUBLIC process/include)
-target_link_libraries(ardop_vision_service PUBLIC ardop_vision ardop_lcmtypes)
+target_link_libraries(ardop_vision_service PUBLIC ardop_vision ardop_lcmtypes Threads::Threads)
 
 add_executable(ardop-vision process/ardop_vision_main.cpp)
 target_link_libraries(ardop-vision PRIVATE ardop_vision_service ardop_runtime)

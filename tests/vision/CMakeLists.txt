@@ -4,6 +4,8 @@ ardop_gtest(test_vision_camera LABEL vision SOURCES test_camera.cpp LIBS ardop_v
 ardop_gtest(test_vision_fast_mapper LABEL vision SOURCES test_fast_mapper.cpp LIBS ardop_vision_synthetic)
 ardop_gtest(test_vision_detectors LABEL vision SOURCES test_detectors.cpp LIBS ardop_vision_synthetic)
 ardop_gtest(test_vision_service LABEL vision SOURCES test_vision_service.cpp LIBS ardop_vision_service ardop_vision_synthetic)
+ardop_gtest(test_vision_frame_inbox LABEL vision SOURCES test_frame_inbox.cpp LIBS ardop_vision_service)
+ardop_gtest(test_vision_runner LABEL vision SOURCES test_vision_runner.cpp LIBS ardop_vision_service ardop_vision_synthetic)
 ardop_gtest(test_vision_scene_colours LABEL vision SOURCES test_scene_colours.cpp LIBS ardop_vision ardop_scene)
 
 # ardop-vision on the simulator's camera (lock-step): the probe is the client
@@ -38,3 +40,16 @@ endforeach()
 ardop_script_test(test_vision_obstacle_to_plan LABEL vision TIMEOUT 300
   COMMAND ${CMAKE_SOURCE_DIR}/tools/netns-run ${CMAKE_BINARY_DIR}/bench/bin/bench_vision_obstacle
     --fast --trials 2 --limit-ms 200)
+
+# ardop-vision on the simulator's raw 30 Hz camera in real time (no --fast, no
+# --compress: ~46 MB/s, as the robot's ardop-kinect sends): the receive thread
+# keeps the colour frames of the depth frames it maps (see the probe's header
+# and docs/performance.md, vision, for the bounds and the old behaviour).
+add_executable(vision_realtime_probe vision_realtime_probe.cpp)
+target_link_libraries(vision_realtime_probe PRIVATE ardop_vision ardop_runtime ardop_lcmtypes
+  ardop_experiment)
+set_target_properties(vision_realtime_probe PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+add_dependencies(vision_realtime_probe ardop-sim ardop-controller ardop-vision)
+ardop_script_test(test_vision_realtime_30hz LABEL vision TIMEOUT 240
+  COMMAND ${CMAKE_SOURCE_DIR}/tools/netns-run ${CMAKE_BINARY_DIR}/tests/vision_realtime_probe
+    --sim --scene ${CMAKE_SOURCE_DIR}/config/scenes/pick_and_place.yaml --seconds 6)

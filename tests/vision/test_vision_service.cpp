@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <sstream>
@@ -11,62 +12,12 @@
 #include "../vision_dnn/tiny_yolo.hpp"
 #include "ardop/vision/synthetic.hpp"
 #include "ardop/vision/vision_service.hpp"
+#include "vision_messages.hpp"
 
 using namespace ardop;
 using namespace ardop::vision;
 
-namespace {
-const RobotDescription& robot() {
-  static const RobotDescription r = load_robot_description(ARDOP_ROBOT_DESCRIPTION);
-  return r;
-}
-VisionConfig config() {
-  VisionConfig c = load_vision_config(ARDOP_SOURCE_DIR "/config/vision.yaml");
-  c.map.resolution_m = 0.02;  // keeps the test quick
-  return c;
-}
-joint_state_t joint_state(int64_t utime, double tilt) {
-  joint_state_t msg;
-  msg.utime = utime;
-  for (const JointDescription& j : robot().joints) {
-    msg.name.push_back(j.name);
-    msg.position.push_back(j.name == "head_tilt" ? tilt : 0.0);
-    msg.velocity.push_back(0);
-    msg.effort.push_back(0);
-  }
-  msg.num_joints = static_cast<int32_t>(msg.name.size());
-  return msg;
-}
-struct Frames {
-  image_t depth, rgb;
-};
-Frames frames(int64_t utime, double tilt) {
-  synthetic::Scene scene = synthetic::table_scene();
-  scene.add_sphere("ball", {0.6, 0.1, synthetic::kTableTopZ + 0.03}, 0.03,
-                   synthetic::colours::kBall);
-  const Intrinsics k = Intrinsics::from(robot().camera);
-  const motion::HeadKinematics head(robot());
-  synthetic::Frame f;
-  synthetic::render(scene, k, head.base_from_camera_optical(0, tilt), {}, &f);
-  Frames out;
-  out.depth.utime = out.rgb.utime = utime;
-  out.depth.sequence = out.rgb.sequence = 7;
-  out.depth.frame = out.rgb.frame = "kinect_optical";
-  out.depth.width = out.rgb.width = f.width;
-  out.depth.height = out.rgb.height = f.height;
-  out.depth.compression = out.rgb.compression = image_t::COMPRESSION_NONE;
-  out.depth.pixel_format = image_t::FORMAT_DEPTH_U16_MM;
-  out.depth.row_stride = 2 * f.width;
-  out.depth.data.resize(2 * f.depth_mm.size());
-  std::memcpy(out.depth.data.data(), f.depth_mm.data(), out.depth.data.size());
-  out.depth.size = static_cast<int32_t>(out.depth.data.size());
-  out.rgb.pixel_format = image_t::FORMAT_RGB8;
-  out.rgb.row_stride = 3 * f.width;
-  out.rgb.data = f.rgb;
-  out.rgb.size = static_cast<int32_t>(out.rgb.data.size());
-  return out;
-}
-}  // namespace
+using namespace ardop::vision::testing;
 
 TEST(VisionService, MapsAFrameAndLocatesTheBallOnceTheJointStateAfterItArrives) {
   VisionService service(robot(), config());
@@ -231,4 +182,51 @@ TEST(VisionService, ALearnedModelThatDoesNotLoadIsAConfigErrorNamingTheFile) {
   } catch (const std::exception& e) {
     EXPECT_NE(std::string(e.what()).find("missing"), std::string::npos) << e.what();
   }
+}
+
+// The camera sends a frame's depth before its colour: the depth frame waits
+// for the colour frame of its time (like for its joint state) instead of
+// being mapped without detections.
+TEST(VisionService, WaitsForTheColourFrameOfTheDepthsTime) {
+  VisionService service(robot(), config());
+  const double tilt = -0.78;
+  const Frames before = frames(980'000, tilt), now = frames(1'013'000, tilt);
+  ASSERT_EQ(service.on_rgb(before.rgb), "");  // the colour stream runs
+  ASSERT_EQ(service.on_joint_state(joint_state(1'000'000, tilt)), "");
+  ASSERT_EQ(service.on_joint_state(joint_state(1'020'000, tilt)), "");
+  ASSERT_EQ(service.on_depth(now.depth), "");
+  detections_t out;
+  EXPECT_FALSE(service.process(1'021'000, &out));  // its colour frame is still on the way
+  EXPECT_TRUE(service.has_pending());
+  ASSERT_EQ(service.on_rgb(now.rgb), "");
+  ASSERT_TRUE(service.process(1'026'000, &out));
+  EXPECT_EQ(out.utime, 1'013'000);
+  EXPECT_GE(std::count(out.class_name.begin(), out.class_name.end(), "ball"), 1);
+  EXPECT_EQ(service.rejections().count("rgb: no colour frame of the depth's time"), 0u);
+}
+
+// A colour frame that never comes: the next one shows it was lost (counted
+// miss, mapped without detections), or max_wait ends the wait.
+TEST(VisionService, MapsWithoutColourOnceALaterColourFrameOrMaxWaitShowsItsLost) {
+  VisionService service(robot(), config());
+  const double tilt = -0.78;
+  ASSERT_EQ(service.on_joint_state(joint_state(1'000'000, tilt)), "");
+  ASSERT_EQ(service.on_joint_state(joint_state(1'050'000, tilt)), "");
+  ASSERT_EQ(service.on_joint_state(joint_state(1'100'000, tilt)), "");
+  ASSERT_EQ(service.on_rgb(frames(990'000, tilt).rgb), "");
+  ASSERT_EQ(service.on_depth(frames(1'023'000, tilt).depth), "");
+  detections_t out;
+  EXPECT_FALSE(service.process(1'030'000, &out));
+  ASSERT_EQ(service.on_rgb(frames(1'056'000, tilt).rgb), "");  // the next frame's colour
+  ASSERT_TRUE(service.process(1'060'000, &out));
+  EXPECT_EQ(out.num_detections, 0);
+  EXPECT_EQ(service.rejections().at("rgb: no colour frame of the depth's time"), 1);
+  // No colour frame after it at all: mapped once max_wait (0.2 s) is over.
+  ASSERT_EQ(service.on_depth(frames(1'089'000, tilt).depth), "");
+  EXPECT_FALSE(service.process(1'090'000, &out));
+  EXPECT_FALSE(service.process(1'090'000 + 150'000, &out));
+  ASSERT_TRUE(service.process(1'090'000 + 250'000, &out));
+  EXPECT_EQ(out.utime, 1'089'000);
+  EXPECT_EQ(service.rejections().at("rgb: no colour frame of the depth's time"), 2);
+  EXPECT_EQ(service.frames_mapped(), 2);
 }

@@ -3,12 +3,15 @@
 // publish_period and on change, at most every min_change_interval) and
 // ARDOP_DETECTIONS (one per mapped frame). SIGUSR1 writes the map to the
 // --bt file (octovis opens it), as does a clean exit. All logic lives in
-// VisionService; this file wires it to the bus, the clock and the timers.
+// VisionService; VisionRunner maps on its own thread (in lock-step on this
+// one) while this thread drains the socket. This file wires them to the bus,
+// the clock and the timers.
 #include <atomic>
 #include <csignal>
 #include <filesystem>
 
 #include "ardop/runtime/node.hpp"
+#include "ardop/vision/vision_runner.hpp"
 #include "ardop/vision/vision_service.hpp"
 
 using namespace ardop;
@@ -44,57 +47,72 @@ int main(int argc, char** argv) {
     ARDOP_LOG_INFO("vision settings from %s; map %.3f m, range %.2f m", vision_config_path.c_str(),
                    config.map.resolution_m, config.map.max_range_m);
     std::signal(SIGUSR1, on_usr1);
-    auto log_rejection = [](const char* channel, const std::string& why) {
-      if (!why.empty()) ARDOP_LOG_WARN("%s rejected: %s", channel, why.c_str());
+    // The bus thread (node.spin) only queues messages and publishes; frames
+    // are mapped on the runner's worker, or on this thread in lock-step.
+    vision::VisionRunner runner(&service, config.map);
+    RuntimeClock& clock = node.clock();
+    auto lockstep = [&clock] {
+      return clock.lockstep() || (clock.simulated() && !clock.has_time());
     };
-    node.subscribe<joint_state_t>(channels::kJointState, [&](const joint_state_t& msg) {
-      const std::string why = service.on_joint_state(msg);
-      if (!why.empty()) ARDOP_LOG_DEBUG("joint state ignored: %s", why.c_str());
+    node.subscribe_raw(channels::kJointState, [&](const lcm::ReceiveBuffer& b, const std::string&) {
+      joint_state_t msg;
+      if (msg.decode(b.data, 0, b.data_size) != static_cast<int>(b.data_size)) return false;
+      runner.inbox().put_joint_state(std::move(msg));
+      return true;
     });
-    node.subscribe<image_t>(channels::kKinectDepth, [&](const image_t& msg) {
-      log_rejection(channels::kKinectDepth, service.on_depth(msg));
-    });
-    node.subscribe<image_t>(channels::kKinectRgb, [&](const image_t& msg) {
-      log_rejection(channels::kKinectRgb, service.on_rgb(msg));
+    node.subscribe_raw(channels::kKinectDepth,
+                       [&](const lcm::ReceiveBuffer& b, const std::string&) {
+                         image_t msg;
+                         if (msg.decode(b.data, 0, b.data_size) != static_cast<int>(b.data_size))
+                           return false;
+                         runner.inbox().put_depth(std::move(msg));
+                         return true;
+                       });
+    node.subscribe_raw(channels::kKinectRgb, [&](const lcm::ReceiveBuffer& b, const std::string&) {
+      image_t msg;
+      if (msg.decode(b.data, 0, b.data_size) != static_cast<int>(b.data_size)) return false;
+      runner.inbox().put_colour(std::move(msg));
+      return true;
     });
     node.subscribe<camera_info_t>(channels::kKinectInfo, [&](const camera_info_t& msg) {
-      log_rejection(channels::kKinectInfo, service.on_camera_info(msg));
+      runner.inbox().put_camera_info(msg);
     });
-    // Publication times on the runtime clock (simulated time under --sim-time).
-    auto clock_s = [] { return 1e-6 * static_cast<double>(now_utime()); };
-    double last_map_publish_s = -1e18;
-    auto publish_map = [&] {
-      node.publish(channels::kOctomap, service.map_message(now_utime()));
-      last_map_publish_s = clock_s();
-    };
+    runner.start_worker([] { return now_utime(); }, lockstep);
+    // Every 5 ms (replay's kVisionTimerPeriod_s): in lock-step the step runs
+    // here, before this process's SIM_SYNC; then whatever is ready is published.
     node.every(0.005, [&] {
-      detections_t detections;
-      if (service.process(now_utime(), &detections)) {
+      if (lockstep()) runner.step(now_utime(), true);
+      vision::RunnerOutputs out = runner.take_outputs();
+      for (const std::string& warning : out.warnings) ARDOP_LOG_WARN("%s", warning.c_str());
+      for (const detections_t& detections : out.detections)
         node.publish(channels::kDetections, detections);
-      }
-      const double now_s = clock_s();
-      if (service.frames_mapped() > 0 &&
-          ((now_s - last_map_publish_s >= config.map.min_change_interval_s &&
-            service.take_map_changes() > 0) ||
-           now_s - last_map_publish_s >= config.map.publish_period_s)) {
-        publish_map();
+      for (const octomap_t& map : out.maps) node.publish(channels::kOctomap, map);
+      if (out.bt_written) {
+        if (out.bt_written->second) {
+          ARDOP_LOG_INFO("map written to %s", out.bt_written->first.c_str());
+        } else {
+          ARDOP_LOG_ERROR("cannot write the map to %s", out.bt_written->first.c_str());
+        }
       }
       if (g_write_bt.exchange(false)) {
         if (bt_path.empty()) {
           ARDOP_LOG_WARN("SIGUSR1: no --bt file given, map not written");
-        } else if (service.write_bt(bt_path)) {
-          ARDOP_LOG_INFO("map written to %s", bt_path.c_str());
         } else {
-          ARDOP_LOG_ERROR("cannot write the map to %s", bt_path.c_str());
+          runner.request_bt(bt_path);
         }
       }
     });
     node.every(1.0, [&] {
       // Rejected frames are dropped and counted; the process keeps running.
-      node.set_state(heartbeat_t::STATE_RUNNING, service.status_text());
+      node.set_state(heartbeat_t::STATE_RUNNING, runner.status_text());
     });
     const int code = node.spin();
-    if (!bt_path.empty() && service.write_bt(bt_path))
+    runner.stop_worker();
+    // The stop line: what was mapped, dropped while mapping, rejected, and
+    // what the socket lost (none, unless the bus thread itself starved).
+    ARDOP_LOG_INFO("stopped: %s; %lld datagrams lost by the socket", runner.status_text().c_str(),
+                   static_cast<long long>(node.kernel_drops()));
+    if (!bt_path.empty() && runner.write_bt(bt_path))
       ARDOP_LOG_INFO("map written to %s", bt_path.c_str());
     return code;
   });

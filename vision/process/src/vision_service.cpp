@@ -11,6 +11,10 @@
 
 namespace ardop::vision {
 namespace {
+// us, a colour frame within this of a depth frame shows the same instant
+// (half a frame period at the Kinect's 30 Hz).
+constexpr int64_t kSameTime_us = 17'000;
+
 int bytes_per_pixel(int8_t format) {
   switch (format) {
     case image_t::FORMAT_GRAY8:
@@ -110,7 +114,7 @@ std::string VisionService::check_image(const image_t& msg, bool depth) const {
 std::string VisionService::on_depth(const image_t& msg) {
   if (std::string why = check_image(msg, true); !why.empty()) return reject("depth: " + why);
   if (msg.utime <= last_depth_utime_) return reject("depth: older than the last frame");
-  if (pending_depth_) reject("depth: replaced before its joint state arrived");
+  if (pending_depth_) reject("depth: replaced while waiting for its joint state or colour");
   pending_depth_ = msg;
   pending_since_utime_ = 0;
   last_depth_utime_ = msg.utime;
@@ -144,6 +148,14 @@ bool VisionService::process(int64_t now_utime, detections_t* out) {
   if (lookup != JointLookup::kOk) {
     reject(std::string("depth: ") + to_string(lookup));
     pending_depth_.reset();
+    return false;
+  }
+  // Colour of the same time (registered): within half a frame period. The
+  // camera sends the depth first, so its colour frame may still be on the way.
+  const image_t* colour = colour_of(depth_msg.utime);
+  if (!colour && !recent_rgb_.empty() &&
+      recent_rgb_.back().utime <= depth_msg.utime + kSameTime_us &&
+      now_utime - pending_since_utime_ <= config_.self_filter.max_wait_s * 1e6) {
     return false;
   }
   // Decode (or view) the depth.
@@ -185,23 +197,16 @@ bool VisionService::process(int64_t now_utime, detections_t* out) {
   map_changes_ += stats.state_changes;
   ++frames_mapped_;
   newest_map_utime_ = depth_msg.utime;
-  // Colour of the same time (registered): within half a frame period.
   detections_.detections.clear();
   detections_.board = BoardState{};
-  image_t* colour = nullptr;  // non-const: cv::Mat wraps its bytes (then clones)
-  for (image_t& candidate : recent_rgb_) {
-    if (std::llabs(candidate.utime - depth_msg.utime) <= 17'000 &&
-        (!colour || std::llabs(candidate.utime - depth_msg.utime) <
-                        std::llabs(colour->utime - depth_msg.utime)))
-      colour = &candidate;
-  }
   if (!colour && !recent_rgb_.empty()) reject("rgb: no colour frame of the depth's time");
   if (colour) {
-    image_t& colour_msg = *colour;
+    const image_t& colour_msg = *colour;
     cv::Mat rgb;
     if (colour_msg.compression == image_t::COMPRESSION_NONE) {
-      rgb = cv::Mat(colour_msg.height, colour_msg.width, CV_8UC3, colour_msg.data.data(),
-                    colour_msg.row_stride)
+      // cv::Mat only wraps the bytes (then clones), it does not write them.
+      rgb = cv::Mat(colour_msg.height, colour_msg.width, CV_8UC3,
+                    const_cast<uint8_t*>(colour_msg.data.data()), colour_msg.row_stride)
                 .clone();
       if (colour_msg.pixel_format == image_t::FORMAT_BGR8)
         cv::cvtColor(rgb, rgb, cv::COLOR_BGR2RGB);
@@ -227,6 +232,21 @@ bool VisionService::process(int64_t now_utime, detections_t* out) {
   *out = to_message(detections_, depth_msg.utime, depth_msg.sequence);
   pending_depth_.reset();
   return true;
+}
+
+const image_t* VisionService::colour_of(int64_t depth_utime) const {
+  const image_t* colour = nullptr;
+  for (const image_t& candidate : recent_rgb_) {
+    if (std::llabs(candidate.utime - depth_utime) <= kSameTime_us &&
+        (!colour ||
+         std::llabs(candidate.utime - depth_utime) < std::llabs(colour->utime - depth_utime)))
+      colour = &candidate;
+  }
+  return colour;
+}
+
+void VisionService::set_dropped(const std::string& what, int64_t total) {
+  if (total > 0) dropped_[what] = total;
 }
 
 size_t VisionService::take_map_changes() {
@@ -261,6 +281,7 @@ bool VisionService::write_bt(const std::string& path) const {
 std::string VisionService::status_text() const {
   std::ostringstream s;
   s << frames_mapped_ << " frames mapped";
+  for (const auto& [what, n] : dropped_) s << ", " << n << " " << what;
   int64_t total = 0;
   for (const auto& [reason, n] : rejections_) total += n;
   if (total) s << ", " << total << " rejected";

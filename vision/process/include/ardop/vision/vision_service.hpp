@@ -4,10 +4,13 @@
 //
 // Per depth frame: validate it (size, format, compression, truncation, all
 // zero, not newer than the last accepted one: each rejection counted by
-// reason and the frame dropped), wait for the joint state after its utime,
-// interpolate the head and arms at that time, deproject (eq. 18), remove the
-// robot (self-filter), update the OctoMap (FastMapper), run the detectors on
-// the colour image of the same time and emit one detections_t.
+// reason and the frame dropped), wait for the joint state after its utime
+// and for the colour frame of its time (the camera sends depth first; a lost
+// colour frame is known once a later one arrives), interpolate the head and
+// arms at that time, deproject (eq. 18), remove the robot (self-filter),
+// update the OctoMap (FastMapper), run the detectors on the colour image of
+// the same time and emit one detections_t. Single-threaded: ardop-vision's
+// VisionRunner (vision_runner.hpp) owns the threads around it.
 #pragma once
 
 #include <cstdint>
@@ -48,9 +51,17 @@ class VisionService {
   std::string on_camera_info(const camera_info_t& msg);
 
   // Processes the pending depth frame if its joint state has arrived (or it
-  // waited longer than max_wait, then it is rejected). now_utime: wall clock.
-  // True and *out filled when a frame was mapped.
+  // waited longer than max_wait, then it is rejected) and its colour frame
+  // has arrived or cannot come any more (a later one arrived, or it waited
+  // max_wait: then it is mapped without detections, counted as a miss).
+  // now_utime: the runtime clock. True and *out filled when a frame was mapped.
   bool process(int64_t now_utime, detections_t* out);
+  // A depth frame is accepted and waits for its joint state or colour frame.
+  bool has_pending() const { return pending_depth_.has_value(); }
+  // Messages the caller lost before they reached the service (e.g. depth
+  // frames dropped while a frame was mapped), by what: shown in status_text()
+  // as ", N <what>" after the frames mapped. total: the count since start.
+  void set_dropped(const std::string& what, int64_t total);
 
   // The map as a message (binary OcTree).
   octomap_t map_message(int64_t utime) const;
@@ -67,6 +78,8 @@ class VisionService {
  private:
   std::string reject(const std::string& reason);
   std::string check_image(const image_t& msg, bool depth) const;
+  // The kept colour frame nearest depth_utime within half a frame period, or null.
+  const image_t* colour_of(int64_t depth_utime) const;
 
   const RobotDescription& robot_;
   VisionConfig config_;
@@ -94,6 +107,7 @@ class VisionService {
   int64_t frames_mapped_ = 0;
   int64_t newest_map_utime_ = 0;
   std::map<std::string, int64_t> rejections_;
+  std::map<std::string, int64_t> dropped_;
 };
 
 // detections_t from a DetectionResult.
