@@ -99,7 +99,12 @@ detection:
            hsv_min: [0, 0, 200], hsv_max: [179, 40, 255]}                       # white A3 sheet, section 3.3
   token_o: {radius: 0.035, hsv_min: [0, 150, 60], hsv_max: [1, 255, 255]}       # red discs (H 0; the ball is H 2-4), section 3.3
   token_x: {side: 0.03,   hsv_min: [113, 150, 60], hsv_max: [117, 255, 255]}    # blue squares (H 115: between the cup and the strip), section 3.3
-  strip:  {hsv_min: [118, 150, 25], hsv_max: [123, 255, 255]}                   # navy card strip, section 3.1
+  # The strip of section 3.1 is card (the paper gives no size; 2 mm is the
+  # thickness of config/scenes/localization.yaml's strip and of the bench's):
+  # its side faces towards the camera have its colour, so the outline's near
+  # edges are the card's bottom edges; the corners are corrected by this
+  # thickness (0 for paper). Measured 4.5 mm too wide at 0.8 m uncorrected.
+  strip:  {thickness: 0.002, hsv_min: [118, 150, 25], hsv_max: [123, 255, 255]} # navy card strip, section 3.1
   # Further colour classes by name, reported as class "blob:<name>".
   blobs:
     - {name: yellow, hsv_min: [22, 150, 80], hsv_max: [35, 255, 255]}

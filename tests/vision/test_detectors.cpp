@@ -3,6 +3,8 @@
 // empty table gives no detections.
 #include <gtest/gtest.h>
 
+#include <random>
+
 #include "detect_helpers.hpp"
 
 using namespace ardop;
@@ -110,4 +112,97 @@ TEST(Detectors, PartlyHiddenBallIsStillFoundAndABoardCutByTheImageEdgeIsIncomple
   EXPECT_LT((balls[0]->position - ball).norm(), 0.01);
   EXPECT_TRUE(r.result.board.found);
   EXPECT_FALSE(r.result.board.complete);
+}
+
+// The strip of section 3.1 is 2 mm card: the side face towards the camera has
+// its colour, so the outline's near edge is the card's bottom edge. At 0.8 m
+// (a flat view) the uncorrected corners made it 4.5 mm too wide (bench_vision);
+// corrected by the configured thickness it is within 2.5 mm (goal 4 mm).
+TEST(Detectors, AFarThickStripIsMeasuredWithItsThicknessCorrected) {
+  Fixture f;
+  ASSERT_DOUBLE_EQ(config().detection.strip_thickness_m, 0.002);
+  f.cam = f.head.base_from_camera_optical(0, -0.6);
+  const double length = 0.25, width = 0.05;
+  for (const double yaw : {0.0, 0.4, 1.2}) {
+    synthetic::Scene scene = synthetic::table_scene();
+    scene.add_box("strip", {0.80, 0.02, synthetic::kTableTopZ + 0.001}, {width, length, 0.002},
+                  synthetic::colours::kStrip, yaw);
+    Rendered r;
+    render_and_detect(scene, f.k, f.cam, {true, 0.0015, 9}, f.detector, &r);
+    const auto strips = of_class(r.result, "strip");
+    ASSERT_EQ(strips.size(), 1u) << "yaw " << yaw;
+    EXPECT_NEAR(strips[0]->size.x(), length, 0.0025) << "yaw " << yaw;
+    EXPECT_NEAR(strips[0]->size.y(), width, 0.0025) << "yaw " << yaw;
+  }
+}
+
+namespace {
+// The image of a 3D point (base frame) through the camera.
+cv::Point2f image_of(const Intrinsics& k, const Eigen::Isometry3d& cam, const Eigen::Vector3d& p) {
+  const Eigen::Vector2d uv = project_optical(k, cam.inverse() * p);
+  return cv::Point2f(static_cast<float>(uv.x()), static_cast<float>(uv.y()));
+}
+// Where the image lines a->b and c->d meet.
+cv::Point2f meet(cv::Point2f a, cv::Point2f b, cv::Point2f c, cv::Point2f d) {
+  const cv::Point2f r = b - a, s = d - c;
+  const float t = ((c - a).x * s.y - (c - a).y * s.x) / (r.x * s.y - r.y * s.x);
+  return a + t * r;
+}
+}  // namespace
+
+// card_corners inverts the outline of a thick card exactly: the outline is
+// built here from the card's 3D edges (the bottom edge of each side face the
+// camera sees, the top edge of the others), seeded random poses over the view.
+TEST(CardCorners, RecoversTheTopCornersOfAThickCardFromItsOutline) {
+  Fixture f;
+  const Eigen::Vector3d up = Eigen::Vector3d::UnitZ(), eye = f.cam.translation();
+  const double thickness = 0.002, top_z = synthetic::kTableTopZ + thickness;
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> ux(0.35, 0.85), uy(-0.3, 0.3), uyaw(-3.1, 3.1);
+  double worst_corrected_m = 0, worst_uncorrected_m = 0;
+  for (int trial = 0; trial < 50; ++trial) {
+    const Eigen::Vector3d centre(ux(rng), uy(rng), top_z);
+    const double yaw = uyaw(rng), hl = 0.125, hw = 0.025;
+    const Eigen::Vector3d along(std::cos(yaw), std::sin(yaw), 0), across(-along.y(), along.x(), 0);
+    std::array<Eigen::Vector3d, 4> top = {
+        centre - hl * along - hw * across, centre + hl * along - hw * across,
+        centre + hl * along + hw * across, centre - hl * along + hw * across};
+    // Image line of each side i (top[i] -> top[i+1]): the top edge, or the
+    // bottom edge when its side face is seen.
+    std::array<std::pair<cv::Point2f, cv::Point2f>, 4> side;
+    for (int i = 0; i < 4; ++i) {
+      const Eigen::Vector3d a = top[i], b = top[(i + 1) % 4], middle = 0.5 * (a + b);
+      const bool seen = (middle - centre).dot(eye - middle) > 0;
+      const Eigen::Vector3d drop =
+          seen ? Eigen::Vector3d(-thickness * up) : Eigen::Vector3d::Zero();
+      side[i] = {image_of(f.k, f.cam, a + drop), image_of(f.k, f.cam, b + drop)};
+    }
+    std::array<cv::Point2f, 4> outline;
+    for (int i = 0; i < 4; ++i) {
+      const auto& h = side[(i + 3) % 4];
+      outline[i] = meet(h.first, h.second, side[i].first, side[i].second);
+    }
+    std::array<Eigen::Vector3d, 4> corrected, uncorrected;
+    ASSERT_TRUE(card_corners(f.k, f.cam, outline, centre, up, thickness, &corrected));
+    ASSERT_TRUE(card_corners(f.k, f.cam, outline, centre, up, 0.0, &uncorrected));
+    for (int i = 0; i < 4; ++i) {
+      worst_corrected_m = std::max(worst_corrected_m, (corrected[i] - top[i]).norm());
+      worst_uncorrected_m = std::max(worst_uncorrected_m, (uncorrected[i] - top[i]).norm());
+    }
+  }
+  EXPECT_LT(worst_corrected_m, 5e-5);    // float pixel coordinates: ~0.01 mm
+  EXPECT_GT(worst_uncorrected_m, 1e-3);  // the side face's bias the correction removes
+}
+
+TEST(CardCorners, RefusesACornerWhoseRayIsParallelToThePlane) {
+  Fixture f;
+  // The plane through the camera spanned by its optical axis and image rows:
+  // the ray of every pixel on the middle row (v = cy) lies in it.
+  const Eigen::Vector3d normal = f.cam.linear() * Eigen::Vector3d::UnitY();
+  const float cy = static_cast<float>(f.k.cy);
+  const std::array<cv::Point2f, 4> outline = {cv::Point2f(300, cy), cv::Point2f(340, cy),
+                                              cv::Point2f(340, cy + 20), cv::Point2f(300, cy + 20)};
+  std::array<Eigen::Vector3d, 4> corners;
+  EXPECT_FALSE(card_corners(f.k, f.cam, outline, f.cam.translation(), normal, 0.0, &corners));
+  EXPECT_FALSE(card_corners(f.k, f.cam, outline, f.cam.translation(), normal, 0.002, &corners));
 }

@@ -161,6 +161,22 @@ MapFigures bench_map(const RobotDescription& robot, const VisionConfig& config, 
   return figures;
 }
 
+// One flat JSON object, also echoed on stdout; 0 if written.
+int write_figures(const std::map<std::string, double>& figures, const std::string& out_path) {
+  std::ofstream out(out_path);
+  out << "{\n";
+  size_t i = 0;
+  for (const auto& [key, value] : figures) {
+    char line[160];
+    std::snprintf(line, sizeof line, "  \"%s\": %.6g%s\n", key.c_str(), value,
+                  ++i < figures.size() ? "," : "");
+    out << line;
+    std::fputs(line, stdout);
+  }
+  out << "}\n";
+  return out ? 0 : 1;
+}
+
 // --profile-map RES: only our map pipeline on 10 frames at RES m (no OctoMap
 // reference, no detectors), for valgrind --tool=callgrind or perf.
 int profile_map(const RobotDescription& robot, const VisionConfig& config, double resolution) {
@@ -180,7 +196,10 @@ int profile_map(const RobotDescription& robot, const VisionConfig& config, doubl
 int main(int argc, char** argv) {
   std::string out_path = "build/bench/vision.json";
   double profile_resolution = 0;
-  for (int i = 1; i + 1 < argc; ++i) {
+  bool only_detect = false;  // --only-detect: the detection figures alone (no map runs)
+  for (int i = 1; i < argc; ++i) {
+    if (std::strcmp(argv[i], "--only-detect") == 0) only_detect = true;
+    if (i + 1 >= argc) continue;
     if (std::strcmp(argv[i], "--out") == 0) out_path = argv[i + 1];
     if (std::strcmp(argv[i], "--profile-map") == 0) profile_resolution = std::atof(argv[i + 1]);
   }
@@ -188,6 +207,10 @@ int main(int argc, char** argv) {
   const VisionConfig config = load_vision_config(ARDOP_SOURCE_DIR "/config/vision.yaml");
   if (profile_resolution > 0) return profile_map(robot, config, profile_resolution);
   std::map<std::string, double> figures;
+  if (only_detect) {
+    bench_detection(robot, config, &figures);
+    return write_figures(figures, out_path);
+  }
   const MapFigures m2 = bench_map(robot, config, 0.02, 10, true);
   const MapFigures m1 = bench_map(robot, config, 0.01, 10, false);
   figures["map_points_per_frame"] = static_cast<double>(m2.points);
@@ -208,16 +231,5 @@ int main(int argc, char** argv) {
   figures["map_agreement_1cm"] = m1.agreement;
   figures["map_agreement_vs_undiscretized_2cm"] = m2.agreement_exact;
   bench_detection(robot, config, &figures);
-  std::ofstream out(out_path);
-  out << "{\n";
-  size_t i = 0;
-  for (const auto& [key, value] : figures) {
-    char line[160];
-    std::snprintf(line, sizeof line, "  \"%s\": %.6g%s\n", key.c_str(), value,
-                  ++i < figures.size() ? "," : "");
-    out << line;
-    std::fputs(line, stdout);
-  }
-  out << "}\n";
-  return out ? 0 : 1;
+  return write_figures(figures, out_path);
 }

@@ -212,8 +212,66 @@ Eigen::Matrix3d Detector::covariance(const Blob& blob, const Eigen::Isometry3d& 
   return surface_covariance(z, divisor, noise_, camera_, base_from_optical);
 }
 
+bool card_corners(const Intrinsics& camera, const Eigen::Isometry3d& base_from_optical,
+                  const std::array<cv::Point2f, 4>& outline, const Eigen::Vector3d& top_point,
+                  const Eigen::Vector3d& up_normal, double thickness_m,
+                  std::array<Eigen::Vector3d, 4>* corners) {
+  const Eigen::Vector3d eye = base_from_optical.translation();
+  const Eigen::Vector3d& n = up_normal;
+  // The pixel's ray met with the plane `lowered_m` below the top face.
+  auto on_plane = [&](const cv::Point2f& px, double lowered_m, Eigen::Vector3d* out) {
+    const Eigen::Vector3d ray = base_from_optical.linear() * pixel_ray(camera, px.x, px.y);
+    const double denominator = ray.dot(n);
+    if (std::fabs(denominator) < 1e-9) return false;
+    const Eigen::Vector3d plane = top_point - lowered_m * n;
+    *out = eye + ray * ((plane - eye).dot(n) / denominator);
+    return true;
+  };
+  std::array<Eigen::Vector3d, 4> top;
+  for (int i = 0; i < 4; ++i)
+    if (!on_plane(outline[i], 0.0, &top[i])) return false;
+  if (thickness_m <= 0) {
+    *corners = top;
+    return true;
+  }
+  const Eigen::Vector3d centre = 0.25 * (top[0] + top[1] + top[2] + top[3]);
+  // Side i runs from outline corner i to i + 1: a point and a direction of
+  // its line on the top face.
+  std::array<Eigen::Vector3d, 4> point, direction;
+  for (int i = 0; i < 4; ++i) {
+    const int j = (i + 1) % 4;
+    const Eigen::Vector3d middle = 0.5 * (top[i] + top[j]);
+    Eigen::Vector3d outward = n.cross(top[j] - top[i]);
+    if (outward.dot(middle - centre) < 0) outward = -outward;
+    const bool face_seen = outward.dot(eye - middle) > 0;
+    Eigen::Vector3d a = top[i], b = top[j];
+    if (face_seen) {
+      if (!on_plane(outline[i], thickness_m, &a) || !on_plane(outline[j], thickness_m, &b))
+        return false;
+      a += thickness_m * n;
+      b += thickness_m * n;
+    }
+    point[i] = a;
+    direction[i] = b - a;
+  }
+  // Corner i: sides i - 1 and i meet (both lie in the top face's plane).
+  for (int i = 0; i < 4; ++i) {
+    const int h = (i + 3) % 4;
+    Eigen::Matrix<double, 3, 2> m;
+    m << direction[h], -direction[i];
+    const Eigen::Matrix2d normal_matrix = m.transpose() * m;
+    if (std::fabs(normal_matrix.determinant()) <
+        1e-12 * direction[h].squaredNorm() * direction[i].squaredNorm())
+      return false;
+    const Eigen::Vector2d st = normal_matrix.ldlt().solve(m.transpose() * (point[i] - point[h]));
+    (*corners)[i] = point[h] + st.x() * direction[h];
+  }
+  return true;
+}
+
 bool Detector::rectangle(const Blob& blob, const Eigen::Isometry3d& base_from_optical,
-                         std::array<Eigen::Vector3d, 4>* corners, Eigen::Vector3d* normal) const {
+                         double thickness_m, std::array<Eigen::Vector3d, 4>* corners,
+                         Eigen::Vector3d* normal) const {
   if (blob.points.size() < 20) return false;
   // Plane of the sheet: centroid and the direction of least spread.
   const Eigen::Vector3d c = mean(blob.points);
@@ -225,14 +283,8 @@ bool Detector::rectangle(const Blob& blob, const Eigen::Isometry3d& base_from_op
   *normal = n;
   cv::Point2f px[4];
   if (!quadrilateral(blob.contour, px)) return false;
-  const Eigen::Vector3d camera = base_from_optical.translation();
-  for (int i = 0; i < 4; ++i) {
-    const Eigen::Vector3d ray = base_from_optical.linear() * pixel_ray(camera_, px[i].x, px[i].y);
-    const double denominator = ray.dot(n);
-    if (std::fabs(denominator) < 1e-9) return false;
-    (*corners)[i] = camera + ray * ((c - camera).dot(n) / denominator);
-  }
-  return true;
+  return card_corners(camera_, base_from_optical, {px[0], px[1], px[2], px[3]}, c, n, thickness_m,
+                      corners);
 }
 
 void Detector::detect(const cv::Mat& rgb, const DepthView& depth,
@@ -309,7 +361,7 @@ void Detector::detect(const cv::Mat& rgb, const DepthView& depth,
   if (largest != sheets.end()) {
     std::array<Eigen::Vector3d, 4> c;
     Eigen::Vector3d n;
-    if (rectangle(*largest, base_from_optical, &c, &n)) {
+    if (rectangle(*largest, base_from_optical, 0.0, &c, &n)) {
       BoardState& board = out->board;
       board.found = true;
       const cv::Rect& box = largest->box;
@@ -365,7 +417,7 @@ void Detector::detect(const cv::Mat& rgb, const DepthView& depth,
   for (const Blob& b : blobs(hsv, config_.strip, depth, base_from_optical, min_area)) {
     std::array<Eigen::Vector3d, 4> c;
     Eigen::Vector3d n;
-    if (!rectangle(b, base_from_optical, &c, &n)) continue;
+    if (!rectangle(b, base_from_optical, config_.strip_thickness_m, &c, &n)) continue;
     Detection d = base("strip", b);
     d.position = 0.25 * (c[0] + c[1] + c[2] + c[3]);
     const double a = (c[1] - c[0]).norm(), e = (c[2] - c[1]).norm();

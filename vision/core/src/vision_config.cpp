@@ -190,6 +190,7 @@ VisionConfig parse_vision_config(const std::string& yaml_text, const std::string
     }
     {
       Reader r = d.sub("strip");
+      det.strip_thickness_m = r.number("thickness", 0, 0.05);
       det.strip = r.hsv();
     }
     YAML::Node blobs = d.get("blobs");

@@ -10,7 +10,8 @@
 //   card of the same hue, e.g. a Tic-Tac-Toe token, and is not reported)
 //   token_o, token_x, blob:<name>   centroid of the visible surface
 //   board    plane fitted to the sheet, image corners intersected with it: the centre
-//   strip, strip_corner   the same for the strip: its centre and its four corners
+//   strip, strip_corner   the same for the strip: its centre and its four corners,
+//            corrected for the card's thickness (card_corners)
 // Covariance: Kinect depth noise sigma_z = k z^2 and a lateral pixel sigma, in
 // the optical frame, rotated into the base frame and divided by the number of
 // pixels averaged. Pure: images in, detections out.
@@ -55,6 +56,21 @@ struct DetectionResult {
   BoardState board;
 };
 
+// The top corners of a rectangular card of thickness_m lying flat, from the
+// four image corners of its colour outline (in order around it, sub-pixel).
+// The top face is the plane through top_point with the unit normal
+// up_normal (pointing to the side the camera is on). A side face the camera
+// sees (it lies outside that side) has the card's colour, so on that side the
+// outline is the face's bottom edge: that line is intersected with the plane
+// thickness_m lower and moved up by it, the others with the top plane, and
+// adjacent lines are intersected. thickness_m 0: the outline corners on the
+// top plane. False if a corner's ray is parallel to the plane or two
+// adjacent sides are parallel.
+bool card_corners(const Intrinsics& camera, const Eigen::Isometry3d& base_from_optical,
+                  const std::array<cv::Point2f, 4>& outline, const Eigen::Vector3d& top_point,
+                  const Eigen::Vector3d& up_normal, double thickness_m,
+                  std::array<Eigen::Vector3d, 4>* corners);
+
 class Detector {
  public:
   Detector(const DetectionConfig& config, const DepthNoiseConfig& noise, const Intrinsics& camera);
@@ -74,7 +90,8 @@ class Detector {
                           const Eigen::Isometry3d& base_from_optical, double min_area) const;
   Eigen::Matrix3d covariance(const Blob& blob, const Eigen::Isometry3d& base_from_optical,
                              double divisor) const;
-  bool rectangle(const Blob& blob, const Eigen::Isometry3d& base_from_optical,
+  // thickness_m: of the card (card_corners), 0 for a sheet.
+  bool rectangle(const Blob& blob, const Eigen::Isometry3d& base_from_optical, double thickness_m,
                  std::array<Eigen::Vector3d, 4>* corners, Eigen::Vector3d* normal) const;
 
   DetectionConfig config_;

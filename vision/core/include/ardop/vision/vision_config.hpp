@@ -78,6 +78,7 @@ struct DetectionConfig {
   HsvRange token_o;
   double token_x_side_m = 0.03;
   HsvRange token_x;
+  double strip_thickness_m = 0.002;  // the card: its side face has the strip's colour
   HsvRange strip;
   std::vector<NamedColour> blobs;
   YoloConfig yolo;
