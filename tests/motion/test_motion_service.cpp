@@ -274,5 +274,53 @@ TEST(MotionService, UnreadableOctomapsAreRefusedAndKeepTheOldMap) {
   EXPECT_FALSE(service.has_octomap());
 }
 
+// A map of `count` voxels in a row along x (voxel centres, in the left arm's workspace).
+octomap_t row_of_voxels(int count) {
+  octomap::OcTree tree(0.02);
+  for (int i = 0; i < count; ++i)
+    tree.updateNode(octomap::point3d(0.31 + 0.02 * i, 0.41, -0.79), true);
+  std::stringstream wire;
+  tree.writeBinaryConst(wire);
+  const std::string bytes = wire.str();
+  octomap_t map{};
+  map.frame = "base";
+  map.resolution = 0.02;
+  map.binary = true;
+  map.data.assign(bytes.begin(), bytes.end());
+  map.size = static_cast<int32_t>(map.data.size());
+  return map;
+}
+
+TEST(MotionService, MapGridsAreBuiltOnlyForAPlanThatAvoidsObstacles) {
+  MotionService service(robot(), body());
+  std::string error;
+  ASSERT_TRUE(service.on_octomap(row_of_voxels(3), error)) << error;
+  ASSERT_TRUE(service.on_octomap(row_of_voxels(5), error)) << error;
+  EXPECT_EQ(service.octomaps_received(), 2u);
+  EXPECT_EQ(service.octomaps_built(), 0u);  // read and checked, not built
+  EXPECT_TRUE(service.has_octomap());
+  EXPECT_EQ(service.octomap_voxels(), 5u);
+
+  const JointVector q0 = start_configuration();
+  plan_request_t r = request_from(q0);
+  r.goal_type = plan_request_t::GOAL_JOINTS;
+  for (int i = 0; i < kArmJointCount; ++i) r.joint_goal[i] = q0[i] + 0.1;
+  bool execute = false;
+  r.avoid_obstacles = false;
+  ASSERT_EQ(service.answer_plan(r, kUtime, execute).error_code, plan_response_t::OK);
+  EXPECT_EQ(service.octomaps_built(), 0u);
+  r.avoid_obstacles = true;
+  ASSERT_EQ(service.answer_plan(r, kUtime, execute).error_code, plan_response_t::OK);
+  EXPECT_EQ(service.octomaps_built(), 1u);  // only the latest map
+  EXPECT_EQ(service.octomap_voxels(), 5u);  // now counted by the built grids
+  ASSERT_EQ(service.answer_plan(r, kUtime, execute).error_code, plan_response_t::OK);
+  EXPECT_EQ(service.octomaps_built(), 1u);  // nothing new: not built again
+  // A refused map keeps the built one.
+  octomap_t bad = row_of_voxels(2);
+  bad.frame = "camera";
+  EXPECT_FALSE(service.on_octomap(bad, error));
+  EXPECT_EQ(service.octomap_voxels(), 5u);
+}
+
 }  // namespace
 }  // namespace ardop::motion

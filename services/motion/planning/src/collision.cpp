@@ -202,9 +202,8 @@ Eigen::AlignedBox3d workspace_bounds(const RobotDescription& robot, const RobotB
   return box;
 }
 
-std::shared_ptr<ObstacleMap> ObstacleMap::from_octree(const octomap::OcTree& tree,
-                                                      const Eigen::AlignedBox3d* crop,
-                                                      size_t max_cells) {
+std::vector<Eigen::Vector3d> ObstacleMap::occupied_centres(const octomap::OcTree& tree,
+                                                           const Eigen::AlignedBox3d* crop) {
   const double resolution = tree.getResolution();
   std::vector<Eigen::Vector3d> centres;
   for (auto it = tree.begin_leafs(); it != tree.end_leafs(); ++it) {
@@ -225,7 +224,13 @@ std::shared_ptr<ObstacleMap> ObstacleMap::from_octree(const octomap::OcTree& tre
       }
     }
   }
-  return from_voxels(centres, resolution, max_cells);
+  return centres;
+}
+
+std::shared_ptr<ObstacleMap> ObstacleMap::from_octree(const octomap::OcTree& tree,
+                                                      const Eigen::AlignedBox3d* crop,
+                                                      size_t max_cells) {
+  return from_voxels(occupied_centres(tree, crop), tree.getResolution(), max_cells);
 }
 
 std::shared_ptr<ObstacleMap> ObstacleMap::from_voxels(const std::vector<Eigen::Vector3d>& centres,

@@ -190,11 +190,25 @@ bool MotionService::on_octomap(const octomap_t& msg, std::string& error) {
   }
   // Voxels beyond every arm's reach (the floor far away, walls) cannot matter.
   const Eigen::AlignedBox3d crop = workspace_bounds(robot_, body_, kWorkspaceExtraM);
-  planner_.set_obstacles(ObstacleMap::from_octree(*tree, &crop));
+  auto pending = std::make_unique<PendingMap>();
+  pending->centres = ObstacleMap::occupied_centres(*tree, &crop);
+  pending->resolution_m = tree->getResolution();
+  pending_map_ = std::move(pending);
+  ++octomaps_received_;
   return true;
 }
 
+void MotionService::build_pending_map() {
+  if (!pending_map_) return;
+  // Taken first: a map whose grids cannot be built (too large) throws once,
+  // and the plan that needed it is refused with the reason.
+  const std::unique_ptr<PendingMap> map = std::move(pending_map_);
+  planner_.set_obstacles(ObstacleMap::from_voxels(map->centres, map->resolution_m));
+  ++octomaps_built_;
+}
+
 size_t MotionService::octomap_voxels() const {
+  if (pending_map_) return pending_map_->centres.size();
   return planner_.obstacles() ? planner_.obstacles()->occupied_count() : 0;
 }
 
@@ -412,6 +426,7 @@ bool MotionService::plan_goal(const plan_request_t& request, ArmSide side, const
 plan_response_t MotionService::answer_plan(const plan_request_t& request, int64_t utime,
                                            bool& publish_trajectory) {
   publish_trajectory = false;
+  if (request.avoid_obstacles) build_pending_map();
   plan_response_t response{};
   response.utime = utime;
   response.request_id = request.request_id;

@@ -122,6 +122,11 @@ class ObstacleMap {
   static std::shared_ptr<ObstacleMap> from_octree(const octomap::OcTree& tree,
                                                   const Eigen::AlignedBox3d* crop = nullptr,
                                                   size_t max_cells = 8'000'000);
+  // The centres (m) of the tree's occupied voxels at its resolution, coarser
+  // leaves expanded, those outside `crop` (if given) left out: what
+  // from_octree builds from. Cheap next to building the grids.
+  static std::vector<Eigen::Vector3d> occupied_centres(const octomap::OcTree& tree,
+                                                       const Eigen::AlignedBox3d* crop = nullptr);
   // Directly from voxel centres (m) of the given resolution (snapped to one grid).
   static std::shared_ptr<ObstacleMap> from_voxels(const std::vector<Eigen::Vector3d>& centres,
                                                   double resolution_m,

@@ -37,7 +37,8 @@ class MotionService {
                 MotionServiceParams params = {});
 
   void on_joint_state(const joint_state_t& msg);
-  // Replaces the obstacles; false (and the reason) if the map cannot be read.
+  // Replaces the obstacles (built at the next plan); false (and the reason)
+  // if the map cannot be read, and the previous map stays.
   bool on_octomap(const octomap_t& msg, std::string& error);
 
   // utime: microseconds, the time of the answer (and of its trajectory).
@@ -48,8 +49,12 @@ class MotionService {
                               bool& publish_trajectory);
 
   bool has_joint_state() const { return has_joint_state_; }
-  bool has_octomap() const { return planner_.obstacles() != nullptr; }
+  bool has_octomap() const { return pending_map_ || planner_.obstacles() != nullptr; }
+  // Occupied voxels of the latest map, in the workspace.
   size_t octomap_voxels() const;
+  // Maps received (and read) and maps whose grids were built for a plan.
+  size_t octomaps_received() const { return octomaps_received_; }
+  size_t octomaps_built() const { return octomaps_built_; }
   // Plans whose spline never verified, timed stopping at every waypoint instead.
   size_t stop_and_go_count() const { return planner_.stop_and_go_count(); }
 
@@ -69,6 +74,15 @@ class MotionService {
                  const RobotState& state, const PlanOptions& options, PlanOutput& out,
                  PlanResult& result, plan_response_t& response);
 
+  // Builds the grids of the map received since the last plan, if any.
+  void build_pending_map();
+
+  // The latest map's voxel centres (m) in the workspace, not yet built.
+  struct PendingMap {
+    std::vector<Eigen::Vector3d> centres;
+    double resolution_m = 0.0;
+  };
+
   RobotDescription robot_;
   MotionServiceParams params_;
   ArmKinematics left_, right_;
@@ -78,6 +92,8 @@ class MotionService {
   bool has_joint_state_ = false;
   std::vector<double> positions_;  // rad, indexed like robot_.joints
   std::vector<bool> known_;        // a position has been received for the joint
+  std::unique_ptr<PendingMap> pending_map_;
+  size_t octomaps_received_ = 0, octomaps_built_ = 0;
 };
 
 }  // namespace ardop::motion
