@@ -56,11 +56,12 @@ TEST(Placement, WithoutZTheObjectsRestOnTheTable) {
   EXPECT_DOUBLE_EQ(s.cup_rim_m.z(), g.table_top_z_m + g.cup_height_m);
 }
 
-TEST(RandomPlacements, AreReachableWithinTheSquareAndRepeatPerSeed) {
+TEST(RandomPlacements, AreReachableOnTheirArmsHalvesClearOfTheStandAndRepeatPerSeed) {
   const TrialGeometry g = geometry();
   const PickPlacePlanner planner(robot());
   RandomPlacements a(g, 42), b(g, 42), c(g, 43);
-  for (int i = 0; i < 10; ++i) {
+  Eigen::AlignedBox2d balls, cups;  // the region the draws cover
+  for (int i = 0; i < 30; ++i) {
     const auto pa = a.next(planner), pb = b.next(planner), pc = c.next(planner);
     ASSERT_TRUE(pa && pb && pc);
     EXPECT_EQ(pa->ball_m, pb->ball_m);
@@ -69,9 +70,19 @@ TEST(RandomPlacements, AreReachableWithinTheSquareAndRepeatPerSeed) {
       EXPECT_NE(pa->ball_m, pc->ball_m);
     }
     EXPECT_TRUE(planner.plan(planner_scene(g, pa->ball_m, pa->cup_base_m)).plan);
-    EXPECT_LE((pa->ball_m.head<2>() - g.ball_home).cwiseAbs().maxCoeff(), g.random_half_side_m);
-    EXPECT_LE((pa->cup_base_m.head<2>() - g.cup_home).cwiseAbs().maxCoeff(), g.random_half_side_m);
+    const Eigen::Vector2d ball = pa->ball_m.head<2>(), cup = pa->cup_base_m.head<2>();
+    EXPECT_GT(ball.y(), 0.0);
+    EXPECT_LT(cup.y(), 0.0);
+    EXPECT_TRUE(g.table_top.contains(ball) && g.table_top.contains(cup));
+    EXPECT_FALSE(g.stand_footprint.exteriorDistance(ball) < g.ball_radius_m);
+    EXPECT_FALSE(g.stand_footprint.exteriorDistance(cup) < g.cup_radius_m);
+    balls.extend(ball);
+    cups.extend(cup);
   }
+  // Not a small square around the scene's placement: the draws spread over
+  // the reachable band (docs/workspace.md: about 25 cm each way).
+  EXPECT_GT(balls.sizes().minCoeff(), 0.12);
+  EXPECT_GT(cups.sizes().minCoeff(), 0.12);
 }
 
 TEST(Scoring, BallInCupOnlyInsideItsRadiusBetweenBaseAndRim) {

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <limits>
 
 #include "ardop/motion/kinematics.hpp"
 
@@ -67,12 +68,35 @@ Scene planner_scene(const TrialGeometry& g, const Eigen::Vector3d& ball_m,
 RandomPlacements::RandomPlacements(const TrialGeometry& geometry, uint32_t seed)
     : geometry_(geometry), rng_(seed) {}
 
+namespace {
+
+// Distance (m) from a point to a box in the plane (0 inside, infinite to an empty box).
+double distance_to(const Eigen::AlignedBox2d& box, const Eigen::Vector2d& p) {
+  if (box.isEmpty()) return std::numeric_limits<double>::infinity();
+  return (p - p.cwiseMax(box.min()).cwiseMin(box.max())).norm();
+}
+
+}  // namespace
+
 std::optional<Placement> RandomPlacements::next(const PickPlacePlanner& planner, int max_draws) {
-  std::uniform_real_distribution<double> u(-geometry_.random_half_side_m,
-                                           geometry_.random_half_side_m);
+  const Eigen::AlignedBox2d& top = geometry_.table_top;
+  // Each object wholly on its arm's half of the top.
+  auto draw_on_half = [&](double radius, bool left) {
+    std::uniform_real_distribution<double> x(top.min().x() + radius, top.max().x() - radius);
+    std::uniform_real_distribution<double> y(left ? radius : top.min().y() + radius,
+                                             left ? top.max().y() - radius : -radius);
+    const double px = x(rng_);
+    return Eigen::Vector2d(px, y(rng_));
+  };
+  const double ball_r = geometry_.ball_radius_m, cup_r = geometry_.cup_radius_m;
   for (int draw = 0; draw < max_draws; ++draw) {
-    const Eigen::Vector2d ball = geometry_.ball_home + Eigen::Vector2d(u(rng_), u(rng_));
-    const Eigen::Vector2d cup = geometry_.cup_home + Eigen::Vector2d(u(rng_), u(rng_));
+    const Eigen::Vector2d ball = draw_on_half(ball_r, true);
+    const Eigen::Vector2d cup = draw_on_half(cup_r, false);
+    if (distance_to(geometry_.stand_footprint, ball) < ball_r + kFootprintGap_m ||
+        distance_to(geometry_.stand_footprint, cup) < cup_r + kFootprintGap_m ||
+        (ball - cup).norm() < ball_r + cup_r + kFootprintGap_m) {
+      continue;
+    }
     const Placement p =
         placement_from(geometry_, {ball.x(), ball.y(), 0}, false, {cup.x(), cup.y(), 0}, false);
     if (planner.plan(planner_scene(geometry_, p.ball_m, p.cup_base_m)).plan) return p;
@@ -198,6 +222,13 @@ TrialGeometry geometry_of(const scene::Scene& scene) {
   g.cup_height_m = scene.cup->height;
   g.ball_home = scene.ball->center.head<2>();
   g.cup_home = scene.cup->base_center.head<2>();
+  const Eigen::Vector2d half_top = 0.5 * scene.table->size;
+  g.table_top = Eigen::AlignedBox2d(scene.table->center - half_top, scene.table->center + half_top);
+  if (scene.handover) {  // else empty: nothing to keep clear of
+    const Eigen::Vector2d half_stand = 0.5 * scene.handover->size;
+    g.stand_footprint = Eigen::AlignedBox2d(scene.handover->center - half_stand,
+                                            scene.handover->center + half_stand);
+  }
   return g;
 }
 

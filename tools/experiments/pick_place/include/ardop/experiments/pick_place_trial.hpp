@@ -39,9 +39,10 @@ struct TrialGeometry {
   double ball_radius_m;
   double cup_radius_m;
   double cup_height_m;
-  Eigen::Vector2d ball_home;  // m, the scene's ball on the table: centre of the random square
-  Eigen::Vector2d cup_home;   // m, the scene's cup on the table
-  double random_half_side_m = 0.06;  // m, placements drawn within this of home in x and y
+  Eigen::Vector2d ball_home;            // m, the scene's ball on the table
+  Eigen::Vector2d cup_home;             // m, the scene's cup on the table
+  Eigen::AlignedBox2d table_top;        // m, x y extent of the table's top face
+  Eigen::AlignedBox2d stand_footprint;  // m, x y of the handover stand's column
 };
 
 // The trial geometry of a scene with a table, a ball and a cup.
@@ -56,12 +57,17 @@ Placement placement_from(const TrialGeometry& g, const Eigen::Vector3d& ball, bo
 Scene planner_scene(const TrialGeometry& g, const Eigen::Vector3d& ball_m,
                     const Eigen::Vector3d& cup_base_m);
 
-// Draws placements uniformly within random_half_side_m of the homes until the
-// planner plans one (at most max_draws; empty then). Deterministic per seed.
+// Draws placements until the planner plans one (at most max_draws; empty
+// then), deterministic per seed: the ball uniformly on the left arm's half of
+// the table (y > 0), the cup on the right arm's (y < 0), each wholly on the
+// top and kFootprintGap_m clear of the stand and of each other. The planner
+// keeps those both arms reach, so the trials cover every reachable placement,
+// not a square around the scene's.
 class RandomPlacements {
  public:
+  static constexpr double kFootprintGap_m = 0.01;
   RandomPlacements(const TrialGeometry& geometry, uint32_t seed);
-  std::optional<Placement> next(const PickPlacePlanner& planner, int max_draws = 200);
+  std::optional<Placement> next(const PickPlacePlanner& planner, int max_draws = 5000);
 
  private:
   TrialGeometry geometry_;
