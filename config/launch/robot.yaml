@@ -5,7 +5,9 @@ description: Controller on the real servo board, Kinect driver, vision and motio
 processes:
   - name: controller
     binary: ardop-controller
-    args: [--port, /dev/ardop-servo]
+    # --trace: the recorded log replays through the controller core (ardop-replay
+    # LOG --core controller), so a session on the robot can be re-run offline.
+    args: [--port, /dev/ardop-servo, --trace]
     # Never restarted blindly: an operator restarts it and it comes back disarmed.
     restart: manual
     ready: heartbeat

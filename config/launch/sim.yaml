@@ -17,7 +17,9 @@ processes:
     ready: "file:${run_dir}/servo.pty"
   - name: controller
     binary: ardop-controller
-    args: [--port, "@file:${run_dir}/servo.pty"]   # the pty path the simulator wrote
+    # --trace: every serial frame, tick and input on ARDOP_CONTROLLER_TRACE, so the
+    # recorded log replays through the controller core (ardop-replay LOG --core controller).
+    args: [--port, "@file:${run_dir}/servo.pty", --trace]   # the pty path the simulator wrote
     # Never restarted blindly: an operator restarts it and it comes back disarmed.
     restart: manual
     ready: heartbeat

@@ -65,17 +65,43 @@ void expect_approach(const Approach& a, const std::string& what, double table_z)
   EXPECT_LT(a.at.approach.z(), 0) << what << ": approaches come from above";
 }
 
-// Straight down reachable at the point and its pre-pose, checked directly with the IK.
+// The first IK solution (nearest the seed) clear of the arm and the body, as
+// ardop-motion checks a goal; false if there is none.
+bool first_free(ArmSide arm, const motion::IkSolutions& solutions, motion::JointVector* q) {
+  const motion::CollisionChecker checker(robot(), motion::robot_body(robot()), arm);
+  for (int k = 0; k < solutions.count; ++k) {
+    if (checker.valid(solutions.q[k], PlanParams{}.body_margin_m)) {
+      *q = solutions.q[k];
+      return true;
+    }
+  }
+  return false;
+}
+
+// Straight down reachable at the point and its pre-pose, checked directly with
+// the IK and the collision model.
 bool straight_down_reachable(ArmSide arm, const Eigen::Vector3d& point) {
   const ArmKinematics kinematics(robot(), arm);
   const motion::AnalyticIk ik(kinematics);
   const motion::JointVector seed = (kinematics.lower_limits() + kinematics.upper_limits()) / 2;
   const Eigen::Vector3d down(0, 0, -1);
   motion::IkSolutions at, before;
+  motion::JointVector q_at, q_before;
   if (ik.solve_approach_all(point, down, seed, at) != motion::IkResult::kOk) return false;
+  if (!first_free(arm, at, &q_at)) return false;
   const Eigen::Vector3d pre = point - PlanParams{}.approach_distance_m * down;
-  if (ik.solve_approach_all(pre, down, at.q[0], before) != motion::IkResult::kOk) return false;
-  return (before.q[0] - at.q[0]).cwiseAbs().maxCoeff() <= PlanParams{}.max_branch_jump_rad;
+  if (ik.solve_approach_all(pre, down, q_at, before) != motion::IkResult::kOk) return false;
+  if (!first_free(arm, before, &q_before)) return false;
+  return (q_before - q_at).cwiseAbs().maxCoeff() <= PlanParams{}.max_branch_jump_rad;
+}
+
+// Every pose of a plan keeps ardop-motion's margin from the arm and the body.
+void expect_clear_of_body(const Approach& a, const std::string& what) {
+  const motion::CollisionChecker checker(robot(), motion::robot_body(robot()), a.at.arm);
+  for (const ArmPose* pose : {&a.at, &a.before}) {
+    EXPECT_TRUE(checker.valid(pose->q, PlanParams{}.body_margin_m))
+        << what << ": " << motion::describe(checker.explain(pose->q, PlanParams{}.body_margin_m));
+  }
 }
 
 TEST(PickPlace, HandoverIsReachedByBothArmsFromTheirOwnSides) {
@@ -83,6 +109,8 @@ TEST(PickPlace, HandoverIsReachedByBothArmsFromTheirOwnSides) {
   const Handover& h = *planner().handover();
   expect_approach(h.left, "handover left", kTableTopZ_m);
   expect_approach(h.right, "handover right", kTableTopZ_m);
+  expect_clear_of_body(h.left, "handover left");
+  expect_clear_of_body(h.right, "handover right");
   EXPECT_LT((h.left.at.position_m - h.position_m).norm(), 1e-12);
   EXPECT_LT((h.right.at.position_m - h.position_m).norm(), 1e-12);
   EXPECT_LT(h.left.at.approach.y(), 0);  // the left arm comes in from +y
@@ -101,11 +129,21 @@ TEST(PickPlace, DefaultScenePlacementIsPlanned) {
 }
 
 TEST(PickPlace, DefaultScenesHandoverStandIsReachedByBothArms) {
+  // With the scene's level approaches, as ardop-pick-place takes it.
+  const scene::HandoverStand& stand = *default_scene().handover;
+  const Eigen::Vector3d point = default_scene().handover_point();
   std::string why;
-  const auto h = planner().handover_at(default_scene().handover_point(), &why);
-  ASSERT_TRUE(h) << why;
-  expect_approach(h->left, "stand left", kTableTopZ_m);
-  expect_approach(h->right, "stand right", kTableTopZ_m);
+  const auto left =
+      planner().best_approach(ArmSide::kLeft, point, {stand.approach_left}, -1e9, &why);
+  ASSERT_TRUE(left) << why;
+  const auto right =
+      planner().best_approach(ArmSide::kRight, point, {stand.approach_right}, -1e9, &why);
+  ASSERT_TRUE(right) << why;
+  for (const Approach* a : {&*left, &*right}) {
+    expect_reached(a->at, "stand");
+    expect_reached(a->before, "stand pre-pose");
+    expect_clear_of_body(*a, "stand");
+  }
   EXPECT_FALSE(planner().handover_at(Eigen::Vector3d(1.5, 0, -0.5), &why));
   EXPECT_NE(why.find("no pair of side approaches"), std::string::npos) << why;
 }
@@ -136,6 +174,8 @@ TEST(PickPlace, RandomPlacementsGiveReachedPlansOrReasons) {
     const Plan& plan = *result.plan;
     expect_approach(plan.grasp, where + " grasp", kTableTopZ_m);
     expect_approach(plan.drop, where + " drop", kTableTopZ_m);
+    expect_clear_of_body(plan.grasp, where + " grasp");
+    expect_clear_of_body(plan.drop, where + " drop");
     EXPECT_EQ(plan.grasp.at.arm, ArmSide::kLeft);
     EXPECT_EQ(plan.drop.at.arm, ArmSide::kRight);
     EXPECT_LT((plan.grasp.at.position_m - scene.ball_m).norm(), 1e-12) << where;

@@ -4,7 +4,7 @@
 # (placements, scoring, report lines). Pure, no I/O.
 add_library(ardop_pick_place src/pick_place.cpp src/pick_place_trial.cpp)
 target_include_directories(ardop_pick_place PUBLIC include)
-target_link_libraries(ardop_pick_place PUBLIC ardop_ik ardop_kinematics ardop_scene)
+target_link_libraries(ardop_pick_place PUBLIC ardop_ik ardop_kinematics ardop_planning ardop_scene)
 
 # ardop-pick-place: the experiment on the stack (see its main).
 add_executable(ardop-pick-place src/ardop_pick_place_main.cpp)

@@ -46,16 +46,20 @@ constexpr double kPlanTimeout_s = 20.0;  // s for one plan's answer
 // takes the sampling planner a while on a busy machine (in lock-step the
 // simulated world waits for the planner, so this costs no simulated time).
 constexpr double kPlanBudget_s = 5.0;
-constexpr double kReadyHeight_m = 0.15;        // m, the ready pose's grasp point above the table
-constexpr double kMotionSlack_s = 20.0;        // s beyond a trajectory's duration
-constexpr double kHeadTimeout_s = 10.0;        // s for the head to get there
-constexpr double kHeadSettle_s = 0.4;          // s for the true head to catch up with the estimate
-constexpr int kLookFrames = 4;                 // detections combined per object
-constexpr double kGripperTimeout_s = 5.0;      // s
-constexpr double kGripperSettle_s = 0.4;       // s for the fingers (servo speed) to close or open
-constexpr double kDropSettle_s = 1.0;          // s for the dropped ball to come to rest
-constexpr double kVelocityScale = 1.0;         // of the joint velocity limits
-constexpr double kPrePoseClearance_m = 0.015;  // m between gripper capsule and ball at a pre-pose
+constexpr double kReadyHeight_m = 0.15;    // m, the ready pose's grasp point above the table
+constexpr double kMotionSlack_s = 20.0;    // s beyond a trajectory's duration
+constexpr double kHeadTimeout_s = 10.0;    // s for the head to get there
+constexpr double kHeadSettle_s = 0.4;      // s for the true head to catch up with the estimate
+constexpr int kLookFrames = 4;             // detections combined per object
+constexpr double kGripperTimeout_s = 5.0;  // s
+constexpr double kGripperSettle_s = 0.4;   // s for the fingers (servo speed) to close or open
+constexpr double kDropSettle_s = 1.0;      // s for the dropped ball to come to rest
+constexpr double kVelocityScale = 1.0;     // of the joint velocity limits
+// m between the gripper capsule and the ball at a pre-pose: ardop-motion's 5 mm
+// margin, a voxel of the 1 cm map (its cube reaches up to a voxel above the
+// true top) and 1 cm for depth noise and a tilted capsule's round end (at
+// 1.5 cm one random placement's pre-grasp was refused: 2.8 mm from a voxel).
+constexpr double kPrePoseClearance_m = 0.025;
 // m around the ball for its allowed-contact box
 constexpr double kAllowedMargin_m = 0.03;
 // m of table top under the ball where the gripper may touch: the collision

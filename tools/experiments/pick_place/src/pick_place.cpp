@@ -40,6 +40,8 @@ PickPlacePlanner::PickPlacePlanner(const RobotDescription& robot, PlanParams par
       kinematics_{motion::ArmKinematics(robot, ArmSide::kLeft),
                   motion::ArmKinematics(robot, ArmSide::kRight)},
       ik_{motion::AnalyticIk(kinematics_[0]), motion::AnalyticIk(kinematics_[1])},
+      body_checkers_{motion::CollisionChecker(robot, motion::robot_body(robot), ArmSide::kLeft),
+                     motion::CollisionChecker(robot, motion::robot_body(robot), ArmSide::kRight)},
       reach_m_(robot.lengths.L1 + robot.lengths.L2 + robot.lengths.l_eef),
       wrist_radius_m_(robot.collision.forearm_radius) {
   downward_.push_back(Eigen::Vector3d(0, 0, -1));
@@ -62,13 +64,22 @@ double PickPlacePlanner::distance_from_shoulder(ArmSide arm, const Eigen::Vector
 
 std::optional<ArmPose> PickPlacePlanner::reach(ArmSide arm, const Eigen::Vector3d& position_m,
                                                const Eigen::Vector3d& approach,
-                                               const JointVector& seed, IkResult* why) const {
+                                               const JointVector& seed, IkResult* why,
+                                               bool* touches_body) const {
   const auto& ik = ik_[static_cast<int>(arm)];
   IkSolutions solutions;
   *why = ik.solve_approach_all(position_m, approach, seed, solutions);
+  *touches_body = false;
   if (*why != IkResult::kOk || solutions.count == 0) return std::nullopt;
+  const auto& checker = body_checkers_[static_cast<int>(arm)];
+  int free = 0;  // solutions come nearest the seed first
+  while (free < solutions.count && !checker.valid(solutions.q[free], params_.body_margin_m)) ++free;
+  if (free == solutions.count) {
+    *touches_body = true;
+    return std::nullopt;
+  }
   const auto& kinematics = kinematics_[static_cast<int>(arm)];
-  ArmPose pose{arm, position_m, approach.normalized(), solutions.q[0], 0};
+  ArmPose pose{arm, position_m, approach.normalized(), solutions.q[free], 0};
   const JointVector lo = kinematics.lower_limits(), hi = kinematics.upper_limits();
   pose.limit_margin_rad = std::min((pose.q - lo).minCoeff(), (hi - pose.q).minCoeff());
   return pose;
@@ -83,7 +94,7 @@ std::optional<Approach> PickPlacePlanner::best_approach(
   const double floor_z = table_top_z_m + wrist_radius_m_ + params_.table_clearance_m;
   std::optional<Approach> best;
   double best_tilt = 0;
-  int below_table = 0, unreachable = 0, limits = 0, jumps = 0;
+  int below_table = 0, unreachable = 0, limits = 0, jumps = 0, body = 0;
   for (const auto& direction : approaches) {
     const Eigen::Vector3d approach = direction.normalized();
     const double tilt = tilt_of(approach);
@@ -95,14 +106,15 @@ std::optional<Approach> PickPlacePlanner::best_approach(
       continue;
     }
     IkResult why = IkResult::kOk;
-    const auto at = reach(arm, point_m, approach, seed, &why);
+    bool touches = false;
+    const auto at = reach(arm, point_m, approach, seed, &why, &touches);
     if (!at) {
-      (why == IkResult::kJointLimits ? limits : unreachable) += 1;
+      (touches ? body : why == IkResult::kJointLimits ? limits : unreachable) += 1;
       continue;
     }
-    const auto pre = reach(arm, before, approach, at->q, &why);
+    const auto pre = reach(arm, before, approach, at->q, &why, &touches);
     if (!pre) {
-      (why == IkResult::kJointLimits ? limits : unreachable) += 1;
+      (touches ? body : why == IkResult::kJointLimits ? limits : unreachable) += 1;
       continue;
     }
     if ((pre->q - at->q).cwiseAbs().maxCoeff() > params_.max_branch_jump_rad) {
@@ -130,10 +142,11 @@ std::optional<Approach> PickPlacePlanner::best_approach(
     std::snprintf(buffer, sizeof buffer,
                   "%s (%.3f m from the %s shoulder): no approach within %.0f deg of straight down "
                   "reaches it and its pre-pose %.2f m back: %d unreachable, %d outside the joint "
-                  "limits, %d with the wrist below the table, %d changing IK branch",
+                  "limits, %d touching the arm or the body, %d with the wrist below the table, %d "
+                  "changing IK branch",
                   format_point(point_m).c_str(), distance, arm_name(arm),
                   params_.max_tilt_from_down_rad * kRadToDeg, params_.approach_distance_m,
-                  unreachable, limits, below_table, jumps);
+                  unreachable, limits, body, below_table, jumps);
   }
   *reason = buffer;
   return std::nullopt;

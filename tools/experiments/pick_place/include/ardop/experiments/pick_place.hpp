@@ -9,8 +9,11 @@
 //    along the approach on the same IK branch;
 //  - a handover point and one approach per arm that both arms reach;
 //  - the right arm's drop pose over the cup (the ball above the rim).
-// A placement out of reach gets a reason naming the object, the arm and why
-// (too far from the shoulder, below the table, or only joint limits).
+// Every pose is free of the arm itself and the body (ardop-motion's collision
+// model, the other arm hanging), so ardop-motion never refuses a goal chosen
+// here for touching the shoulder bar. A placement out of reach gets a reason
+// naming the object, the arm and why (too far from the shoulder, below the
+// table, only joint limits, or every solution touching the body).
 //
 // Convention (as tools/demo): a pose is the position of the end-effector DH
 // frame 6 (the ball centre between the fingers) and its z axis, the approach
@@ -24,6 +27,8 @@
 
 #include "ardop/description.hpp"
 #include "ardop/motion/analytic_ik.hpp"
+#include "ardop/motion/collision.hpp"
+#include "ardop/motion/planner.hpp"
 
 namespace ardop::experiments::pick_place {
 
@@ -40,6 +45,7 @@ struct PlanParams {
   double drop_clearance_m = 0.02;     // m, ball bottom above the rim when it is dropped
   double max_branch_jump_rad = 0.8;   // rad, largest joint change between a pose and its pre-pose
   double max_tilt_from_down_rad = 1.40;  // rad, most an approach may tilt from straight down
+  double body_margin_m = motion::PlannerParams{}.margin_m;  // m, kept from the arm and the body
   // The handover search: a box between the arms (base frame) searched on a grid.
   Eigen::Vector3d handover_min_m{0.15, 0.0, -0.62};
   Eigen::Vector3d handover_max_m{0.35, 0.0, -0.44};
@@ -102,15 +108,19 @@ class PickPlacePlanner {
   const PlanParams& params() const { return params_; }
 
  private:
+  // The IK solution nearest the seed that keeps body_margin_m from the arm
+  // and the body; *touches_body when the IK solved but every solution touches.
   std::optional<ArmPose> reach(ArmSide arm, const Eigen::Vector3d& position_m,
                                const Eigen::Vector3d& approach, const motion::JointVector& seed,
-                               motion::IkResult* why) const;
+                               motion::IkResult* why, bool* touches_body) const;
   std::optional<Handover> find_handover(std::string* reason) const;
 
   RobotDescription robot_;
   PlanParams params_;
   std::array<motion::ArmKinematics, kArmCount> kinematics_;
   std::array<motion::AnalyticIk, kArmCount> ik_;
+  std::array<motion::CollisionChecker, kArmCount>
+      body_checkers_;  // no obstacles, other arm hanging
   std::vector<Eigen::Vector3d> downward_;
   double reach_m_;
   double wrist_radius_m_;  // m, the forearm capsule radius: how far the wrist keeps off the table
