@@ -16,6 +16,7 @@ constexpr double kPi = 3.14159265358979323846;
 constexpr double kTiltStep_rad = kPi / 12;  // 15 degrees between candidate tilts
 constexpr int kAzimuthCount = 12;           // every 30 degrees around the vertical
 constexpr double kRadToDeg = 180.0 / kPi;
+constexpr int kDeviationSamples = 16;  // along a pre-pose -> pose joint motion
 
 std::string format_point(const Eigen::Vector3d& p) {
   char buffer[96];
@@ -53,6 +54,10 @@ PickPlacePlanner::PickPlacePlanner(const RobotDescription& robot, PlanParams par
                                           std::sin(tilt) * std::sin(azimuth), -std::cos(tilt)));
     }
   }
+  for (const Eigen::Vector3d& approach : downward_) {
+    if (tilt_of(approach) <= params_.max_grasp_tilt_from_down_rad + 1e-9)
+      grasp_approaches_.push_back(approach);
+  }
   handover_ = find_handover(&no_handover_reason_);
 }
 
@@ -62,27 +67,27 @@ double PickPlacePlanner::distance_from_shoulder(ArmSide arm, const Eigen::Vector
   return (point_m - frames.base_from_frame[1].translation()).norm();
 }
 
-std::optional<ArmPose> PickPlacePlanner::reach(ArmSide arm, const Eigen::Vector3d& position_m,
-                                               const Eigen::Vector3d& approach,
-                                               const JointVector& seed, IkResult* why,
-                                               bool* touches_body) const {
+std::vector<ArmPose> PickPlacePlanner::reach(ArmSide arm, const Eigen::Vector3d& position_m,
+                                             const Eigen::Vector3d& approach,
+                                             const JointVector& seed, IkResult* why,
+                                             bool* touches_body) const {
   const auto& ik = ik_[static_cast<int>(arm)];
   IkSolutions solutions;
   *why = ik.solve_approach_all(position_m, approach, seed, solutions);
   *touches_body = false;
-  if (*why != IkResult::kOk || solutions.count == 0) return std::nullopt;
+  std::vector<ArmPose> poses;
+  if (*why != IkResult::kOk || solutions.count == 0) return poses;
   const auto& checker = body_checkers_[static_cast<int>(arm)];
-  int free = 0;  // solutions come nearest the seed first
-  while (free < solutions.count && !checker.valid(solutions.q[free], params_.body_margin_m)) ++free;
-  if (free == solutions.count) {
-    *touches_body = true;
-    return std::nullopt;
-  }
   const auto& kinematics = kinematics_[static_cast<int>(arm)];
-  ArmPose pose{arm, position_m, approach.normalized(), solutions.q[free], 0};
   const JointVector lo = kinematics.lower_limits(), hi = kinematics.upper_limits();
-  pose.limit_margin_rad = std::min((pose.q - lo).minCoeff(), (hi - pose.q).minCoeff());
-  return pose;
+  for (int k = 0; k < solutions.count; ++k) {  // nearest the seed first
+    if (!checker.valid(solutions.q[k], params_.body_margin_m)) continue;
+    ArmPose pose{arm, position_m, approach.normalized(), solutions.q[k], 0};
+    pose.limit_margin_rad = std::min((pose.q - lo).minCoeff(), (hi - pose.q).minCoeff());
+    poses.push_back(pose);
+  }
+  *touches_body = poses.empty();
+  return poses;
 }
 
 std::optional<Approach> PickPlacePlanner::best_approach(
@@ -95,6 +100,20 @@ std::optional<Approach> PickPlacePlanner::best_approach(
   std::optional<Approach> best;
   double best_tilt = 0;
   int below_table = 0, unreachable = 0, limits = 0, jumps = 0, body = 0;
+  // Largest distance of the end effector from the segment pre-pose -> pose
+  // while the joints move straight between them.
+  auto deviation_m = [&](const ArmPose& from, const ArmPose& to) {
+    const Eigen::Vector3d a = from.position_m, ab = to.position_m - from.position_m;
+    double worst = 0.0;
+    for (int k = 1; k < kDeviationSamples; ++k) {
+      const double s = static_cast<double>(k) / kDeviationSamples;
+      const Eigen::Vector3d p = kinematics.forward(from.q + s * (to.q - from.q)).translation();
+      const double along =
+          std::clamp((p - a).dot(ab) / std::max(ab.squaredNorm(), 1e-12), 0.0, 1.0);
+      worst = std::max(worst, (p - (a + along * ab)).norm());
+    }
+    return worst;
+  };
   for (const auto& direction : approaches) {
     const Eigen::Vector3d approach = direction.normalized();
     const double tilt = tilt_of(approach);
@@ -107,20 +126,31 @@ std::optional<Approach> PickPlacePlanner::best_approach(
     }
     IkResult why = IkResult::kOk;
     bool touches = false;
-    const auto at = reach(arm, point_m, approach, seed, &why, &touches);
-    if (!at) {
-      (touches ? body : why == IkResult::kJointLimits ? limits : unreachable) += 1;
+    // Each solution at the point, nearest the seed first, with the pre-pose
+    // solution nearest it: the first pair on one branch whose straight joint
+    // motion keeps to the approach line.
+    std::optional<Approach> found;
+    bool any_pre = false;
+    for (const ArmPose& at_pose : reach(arm, point_m, approach, seed, &why, &touches)) {
+      const std::vector<ArmPose> pres = reach(arm, before, approach, at_pose.q, &why, &touches);
+      if (pres.empty()) continue;
+      any_pre = true;
+      const ArmPose& pre_pose = pres.front();
+      if ((pre_pose.q - at_pose.q).cwiseAbs().maxCoeff() > params_.max_branch_jump_rad ||
+          deviation_m(pre_pose, at_pose) > params_.max_approach_deviation_m) {
+        continue;
+      }
+      found = Approach{at_pose, pre_pose};
+      break;
+    }
+    if (!found) {
+      (any_pre                         ? jumps
+       : touches                       ? body
+       : why == IkResult::kJointLimits ? limits
+                                       : unreachable) += 1;
       continue;
     }
-    const auto pre = reach(arm, before, approach, at->q, &why, &touches);
-    if (!pre) {
-      (touches ? body : why == IkResult::kJointLimits ? limits : unreachable) += 1;
-      continue;
-    }
-    if ((pre->q - at->q).cwiseAbs().maxCoeff() > params_.max_branch_jump_rad) {
-      ++jumps;
-      continue;
-    }
+    const std::optional<ArmPose> at = found->at, pre = found->before;
     const double margin = std::min(at->limit_margin_rad, pre->limit_margin_rad);
     if (!best || margin > std::min(best->at.limit_margin_rad, best->before.limit_margin_rad)) {
       best = Approach{*at, *pre};
@@ -128,6 +158,8 @@ std::optional<Approach> PickPlacePlanner::best_approach(
     }
   }
   if (best) return best;
+  double widest_tilt = 0.0;
+  for (const auto& direction : approaches) widest_tilt = std::max(widest_tilt, tilt_of(direction));
   char buffer[400];
   const double distance = distance_from_shoulder(arm, point_m);
   if (distance > reach_m_) {
@@ -143,9 +175,9 @@ std::optional<Approach> PickPlacePlanner::best_approach(
                   "%s (%.3f m from the %s shoulder): no approach within %.0f deg of straight down "
                   "reaches it and its pre-pose %.2f m back: %d unreachable, %d outside the joint "
                   "limits, %d touching the arm or the body, %d with the wrist below the table, %d "
-                  "changing IK branch",
+                  "changing IK branch or swinging off the approach line",
                   format_point(point_m).c_str(), distance, arm_name(arm),
-                  params_.max_tilt_from_down_rad * kRadToDeg, params_.approach_distance_m,
+                  widest_tilt * kRadToDeg, params_.approach_distance_m,
                   unreachable, limits, body, below_table, jumps);
   }
   *reason = buffer;
@@ -231,7 +263,7 @@ PlanResult PickPlacePlanner::plan(const Scene& scene) const {
   }
   std::string why;
   const auto grasp =
-      best_approach(ArmSide::kLeft, scene.ball_m, downward_, scene.table_top_z_m, &why);
+      best_approach(ArmSide::kLeft, scene.ball_m, grasp_approaches_, scene.table_top_z_m, &why);
   if (!grasp) {
     result.reason = "ball out of reach of the left arm: " + why;
     return result;

@@ -44,7 +44,16 @@ struct PlanParams {
   double table_clearance_m = 0.01;    // m, wrist centre and pre-grasp kept above table + radius
   double drop_clearance_m = 0.02;     // m, ball bottom above the rim when it is dropped
   double max_branch_jump_rad = 0.8;   // rad, largest joint change between a pose and its pre-pose
+  // m, farthest the end effector may stray from the straight approach line
+  // while the joints move straight from the pre-pose to the pose (the last
+  // stretch is executed as a joint motion: a wide swing would sweep the
+  // fingers into the ball).
+  double max_approach_deviation_m = 0.01;
   double max_tilt_from_down_rad = 1.40;  // rad, most an approach may tilt from straight down
+  // rad, most the grasp of the ball may tilt: the reach study's cone for the
+  // ball (docs/workspace.md, 30 degrees). Steeper grasps near the body were
+  // reached by the IK, but the fingers swept the ball off the table.
+  double max_grasp_tilt_from_down_rad = 0.5235987755982988;
   double body_margin_m = motion::PlannerParams{}.margin_m;  // m, kept from the arm and the body
   // The handover search: a box between the arms (base frame) searched on a grid.
   Eigen::Vector3d handover_min_m{0.15, 0.0, -0.62};
@@ -108,11 +117,12 @@ class PickPlacePlanner {
   const PlanParams& params() const { return params_; }
 
  private:
-  // The IK solution nearest the seed that keeps body_margin_m from the arm
-  // and the body; *touches_body when the IK solved but every solution touches.
-  std::optional<ArmPose> reach(ArmSide arm, const Eigen::Vector3d& position_m,
-                               const Eigen::Vector3d& approach, const motion::JointVector& seed,
-                               motion::IkResult* why, bool* touches_body) const;
+  // The IK solutions that keep body_margin_m from the arm and the body,
+  // nearest the seed first; *touches_body when the IK solved but every
+  // solution touches.
+  std::vector<ArmPose> reach(ArmSide arm, const Eigen::Vector3d& position_m,
+                             const Eigen::Vector3d& approach, const motion::JointVector& seed,
+                             motion::IkResult* why, bool* touches_body) const;
   std::optional<Handover> find_handover(std::string* reason) const;
 
   RobotDescription robot_;
@@ -122,6 +132,7 @@ class PickPlacePlanner {
   std::array<motion::CollisionChecker, kArmCount>
       body_checkers_;  // no obstacles, other arm hanging
   std::vector<Eigen::Vector3d> downward_;
+  std::vector<Eigen::Vector3d> grasp_approaches_;  // downward_ within max_grasp_tilt_from_down_rad
   double reach_m_;
   double wrist_radius_m_;  // m, the forearm capsule radius: how far the wrist keeps off the table
   std::optional<Handover> handover_;
