@@ -124,6 +124,14 @@ class Experiment {
   bool gripper(ArmSide arm, bool open, std::string* why);
   bool move_arm(ArmSide arm, const motion::JointVector& goal,
                 const std::vector<AllowedBox>& allowed, const std::string& what, std::string* why);
+  // The gripper in a straight line to the pose of `goal` (forward kinematics),
+  // keeping its orientation: the last stretch onto the ball and off it, where
+  // a free joint motion could swing the fingers through the ball.
+  bool move_arm_line(ArmSide arm, const motion::JointVector& goal,
+                     const std::vector<AllowedBox>& allowed, const std::string& what,
+                     std::string* why);
+  bool plan_and_execute(plan_request_t request, const std::vector<AllowedBox>& allowed,
+                        const std::string& what, std::string* why);
   bool go_ready(std::string* why);
   void snapshot(const std::string& label);
   std::optional<Eigen::Vector3d> true_cup_base() const;
@@ -171,6 +179,27 @@ bool Experiment::move_arm(ArmSide arm, const motion::JointVector& goal,
   request.goal_type = plan_request_t::GOAL_JOINTS;
   for (int k = 0; k < 6; ++k) request.joint_goal[k] = goal[k];
   request.orientation[0] = 1.0;
+  return plan_and_execute(request, allowed, what, why);
+}
+
+bool Experiment::move_arm_line(ArmSide arm, const motion::JointVector& goal,
+                               const std::vector<AllowedBox>& allowed, const std::string& what,
+                               std::string* why) {
+  const Eigen::Isometry3d pose = motion::ArmKinematics(robot_, arm).forward(goal);
+  const Eigen::Quaterniond orientation(pose.linear());
+  plan_request_t request{};
+  request.arm = arm == ArmSide::kLeft ? plan_request_t::ARM_LEFT : plan_request_t::ARM_RIGHT;
+  request.goal_type = plan_request_t::GOAL_CARTESIAN_LINE;
+  for (int k = 0; k < 3; ++k) request.position[k] = pose.translation()[k];
+  request.orientation[0] = orientation.w();
+  request.orientation[1] = orientation.x();
+  request.orientation[2] = orientation.y();
+  request.orientation[3] = orientation.z();
+  return plan_and_execute(request, allowed, what, why);
+}
+
+bool Experiment::plan_and_execute(plan_request_t request, const std::vector<AllowedBox>& allowed,
+                                  const std::string& what, std::string* why) {
   request.avoid_obstacles = true;
   request.velocity_scale = kVelocityScale;
   request.time_budget_s = kPlanBudget_s;
@@ -379,9 +408,9 @@ TrialResult Experiment::run(int index, const Placement& placement) {
   const AllowedBox at_stand =
       ball_box("ball and the stand top under it", handover, r, kTableContactDepth_m);
   if (!move_arm(ArmSide::kLeft, plan.grasp.before.q, {}, "left: over the ball", &why) ||
-      !move_arm(ArmSide::kLeft, plan.grasp.at.q, {at_ball}, "left: down to the ball", &why) ||
+      !move_arm_line(ArmSide::kLeft, plan.grasp.at.q, {at_ball}, "left: down to the ball", &why) ||
       !gripper(ArmSide::kLeft, false, &why) ||
-      !move_arm(ArmSide::kLeft, plan.grasp.before.q, {at_ball}, "left: lift the ball", &why) ||
+      !move_arm_line(ArmSide::kLeft, plan.grasp.before.q, {at_ball}, "left: lift the ball", &why) ||
       !note_truth("lifted") ||
       !move_arm(ArmSide::kLeft, stand->left.before.q, {at_ball, at_stand}, "left: to the stand",
                 &why) ||
