@@ -30,13 +30,17 @@ int main(int argc, char** argv) {
     motion::MotionService service(robot, body, params);
 
     Mailbox<octomap_t> octomaps;
+    int logged_inputs = -1;  // which inputs the last logged status had (bit 0 joints, 1 map)
     auto update_status = [&] {
       std::string status = "ready; joint state: ";
       status += service.has_joint_state() ? "yes" : "not yet";
       status += "; octomap: ";
       status +=
           service.has_octomap() ? std::to_string(service.octomap_voxels()) + " voxels" : "none yet";
-      node.set_state(heartbeat_t::STATE_RUNNING, status);
+      // Logged when an input first arrives, not at every map's new voxel count.
+      const int inputs = (service.has_joint_state() ? 1 : 0) | (service.has_octomap() ? 2 : 0);
+      node.set_state(heartbeat_t::STATE_RUNNING, status, inputs != logged_inputs);
+      logged_inputs = inputs;
     };
     auto take_octomap = [&] {
       octomap_t map;
