@@ -46,16 +46,20 @@ constexpr double kPlanTimeout_s = 20.0;  // s for one plan's answer
 // takes the sampling planner a while on a busy machine (in lock-step the
 // simulated world waits for the planner, so this costs no simulated time).
 constexpr double kPlanBudget_s = 5.0;
-constexpr double kReadyHeight_m = 0.15;        // m, the ready pose's grasp point above the table
-constexpr double kMotionSlack_s = 20.0;        // s beyond a trajectory's duration
-constexpr double kHeadTimeout_s = 10.0;        // s for the head to get there
-constexpr double kHeadSettle_s = 0.4;          // s for the true head to catch up with the estimate
-constexpr int kLookFrames = 4;                 // detections combined per object
-constexpr double kGripperTimeout_s = 5.0;      // s
-constexpr double kGripperSettle_s = 0.4;       // s for the fingers (servo speed) to close or open
-constexpr double kDropSettle_s = 1.0;          // s for the dropped ball to come to rest
-constexpr double kVelocityScale = 1.0;         // of the joint velocity limits
-constexpr double kPrePoseClearance_m = 0.015;  // m between gripper capsule and ball at a pre-pose
+constexpr double kReadyHeight_m = 0.15;    // m, the ready pose's grasp point above the table
+constexpr double kMotionSlack_s = 20.0;    // s beyond a trajectory's duration
+constexpr double kHeadTimeout_s = 10.0;    // s for the head to get there
+constexpr double kHeadSettle_s = 0.4;      // s for the true head to catch up with the estimate
+constexpr int kLookFrames = 4;             // detections combined per object
+constexpr double kGripperTimeout_s = 5.0;  // s
+constexpr double kGripperSettle_s = 0.4;   // s for the fingers (servo speed) to close or open
+constexpr double kDropSettle_s = 1.0;      // s for the dropped ball to come to rest
+constexpr double kVelocityScale = 1.0;     // of the joint velocity limits
+// m between the gripper capsule and the ball at a pre-pose: ardop-motion's 5 mm
+// margin, a voxel of the 1 cm map (its cube reaches up to a voxel above the
+// true top) and 1 cm for depth noise and a tilted capsule's round end (at
+// 1.5 cm one random placement's pre-grasp was refused: 2.8 mm from a voxel).
+constexpr double kPrePoseClearance_m = 0.025;
 // m around the ball for its allowed-contact box
 constexpr double kAllowedMargin_m = 0.03;
 // m of table top under the ball where the gripper may touch: the collision
@@ -120,6 +124,14 @@ class Experiment {
   bool gripper(ArmSide arm, bool open, std::string* why);
   bool move_arm(ArmSide arm, const motion::JointVector& goal,
                 const std::vector<AllowedBox>& allowed, const std::string& what, std::string* why);
+  // The gripper in a straight line to the pose of `goal` (forward kinematics),
+  // keeping its orientation: the last stretch onto the ball and off it, where
+  // a free joint motion could swing the fingers through the ball.
+  bool move_arm_line(ArmSide arm, const motion::JointVector& goal,
+                     const std::vector<AllowedBox>& allowed, const std::string& what,
+                     std::string* why);
+  bool plan_and_execute(plan_request_t request, const std::vector<AllowedBox>& allowed,
+                        const std::string& what, std::string* why);
   bool go_ready(std::string* why);
   void snapshot(const std::string& label);
   std::optional<Eigen::Vector3d> true_cup_base() const;
@@ -167,6 +179,27 @@ bool Experiment::move_arm(ArmSide arm, const motion::JointVector& goal,
   request.goal_type = plan_request_t::GOAL_JOINTS;
   for (int k = 0; k < 6; ++k) request.joint_goal[k] = goal[k];
   request.orientation[0] = 1.0;
+  return plan_and_execute(request, allowed, what, why);
+}
+
+bool Experiment::move_arm_line(ArmSide arm, const motion::JointVector& goal,
+                               const std::vector<AllowedBox>& allowed, const std::string& what,
+                               std::string* why) {
+  const Eigen::Isometry3d pose = motion::ArmKinematics(robot_, arm).forward(goal);
+  const Eigen::Quaterniond orientation(pose.linear());
+  plan_request_t request{};
+  request.arm = arm == ArmSide::kLeft ? plan_request_t::ARM_LEFT : plan_request_t::ARM_RIGHT;
+  request.goal_type = plan_request_t::GOAL_CARTESIAN_LINE;
+  for (int k = 0; k < 3; ++k) request.position[k] = pose.translation()[k];
+  request.orientation[0] = orientation.w();
+  request.orientation[1] = orientation.x();
+  request.orientation[2] = orientation.y();
+  request.orientation[3] = orientation.z();
+  return plan_and_execute(request, allowed, what, why);
+}
+
+bool Experiment::plan_and_execute(plan_request_t request, const std::vector<AllowedBox>& allowed,
+                                  const std::string& what, std::string* why) {
   request.avoid_obstacles = true;
   request.velocity_scale = kVelocityScale;
   request.time_budget_s = kPlanBudget_s;
@@ -375,9 +408,9 @@ TrialResult Experiment::run(int index, const Placement& placement) {
   const AllowedBox at_stand =
       ball_box("ball and the stand top under it", handover, r, kTableContactDepth_m);
   if (!move_arm(ArmSide::kLeft, plan.grasp.before.q, {}, "left: over the ball", &why) ||
-      !move_arm(ArmSide::kLeft, plan.grasp.at.q, {at_ball}, "left: down to the ball", &why) ||
+      !move_arm_line(ArmSide::kLeft, plan.grasp.at.q, {at_ball}, "left: down to the ball", &why) ||
       !gripper(ArmSide::kLeft, false, &why) ||
-      !move_arm(ArmSide::kLeft, plan.grasp.before.q, {at_ball}, "left: lift the ball", &why) ||
+      !move_arm_line(ArmSide::kLeft, plan.grasp.before.q, {at_ball}, "left: lift the ball", &why) ||
       !note_truth("lifted") ||
       !move_arm(ArmSide::kLeft, stand->left.before.q, {at_ball, at_stand}, "left: to the stand",
                 &why) ||

@@ -9,8 +9,11 @@
 //    along the approach on the same IK branch;
 //  - a handover point and one approach per arm that both arms reach;
 //  - the right arm's drop pose over the cup (the ball above the rim).
-// A placement out of reach gets a reason naming the object, the arm and why
-// (too far from the shoulder, below the table, or only joint limits).
+// Every pose is free of the arm itself and the body (ardop-motion's collision
+// model, the other arm hanging), so ardop-motion never refuses a goal chosen
+// here for touching the shoulder bar. A placement out of reach gets a reason
+// naming the object, the arm and why (too far from the shoulder, below the
+// table, only joint limits, or every solution touching the body).
 //
 // Convention (as tools/demo): a pose is the position of the end-effector DH
 // frame 6 (the ball centre between the fingers) and its z axis, the approach
@@ -24,6 +27,8 @@
 
 #include "ardop/description.hpp"
 #include "ardop/motion/analytic_ik.hpp"
+#include "ardop/motion/collision.hpp"
+#include "ardop/motion/planner.hpp"
 
 namespace ardop::experiments::pick_place {
 
@@ -39,7 +44,17 @@ struct PlanParams {
   double table_clearance_m = 0.01;    // m, wrist centre and pre-grasp kept above table + radius
   double drop_clearance_m = 0.02;     // m, ball bottom above the rim when it is dropped
   double max_branch_jump_rad = 0.8;   // rad, largest joint change between a pose and its pre-pose
+  // m, farthest the end effector may stray from the straight approach line
+  // while the joints move straight from the pre-pose to the pose (the last
+  // stretch is executed as a joint motion: a wide swing would sweep the
+  // fingers into the ball).
+  double max_approach_deviation_m = 0.01;
   double max_tilt_from_down_rad = 1.40;  // rad, most an approach may tilt from straight down
+  // rad, most the grasp of the ball may tilt: the reach study's cone for the
+  // ball (docs/workspace.md, 30 degrees). Steeper grasps near the body were
+  // reached by the IK, but the fingers swept the ball off the table.
+  double max_grasp_tilt_from_down_rad = 0.5235987755982988;
+  double body_margin_m = motion::PlannerParams{}.margin_m;  // m, kept from the arm and the body
   // The handover search: a box between the arms (base frame) searched on a grid.
   Eigen::Vector3d handover_min_m{0.15, 0.0, -0.62};
   Eigen::Vector3d handover_max_m{0.35, 0.0, -0.44};
@@ -102,16 +117,22 @@ class PickPlacePlanner {
   const PlanParams& params() const { return params_; }
 
  private:
-  std::optional<ArmPose> reach(ArmSide arm, const Eigen::Vector3d& position_m,
-                               const Eigen::Vector3d& approach, const motion::JointVector& seed,
-                               motion::IkResult* why) const;
+  // The IK solutions that keep body_margin_m from the arm and the body,
+  // nearest the seed first; *touches_body when the IK solved but every
+  // solution touches.
+  std::vector<ArmPose> reach(ArmSide arm, const Eigen::Vector3d& position_m,
+                             const Eigen::Vector3d& approach, const motion::JointVector& seed,
+                             motion::IkResult* why, bool* touches_body) const;
   std::optional<Handover> find_handover(std::string* reason) const;
 
   RobotDescription robot_;
   PlanParams params_;
   std::array<motion::ArmKinematics, kArmCount> kinematics_;
   std::array<motion::AnalyticIk, kArmCount> ik_;
+  std::array<motion::CollisionChecker, kArmCount>
+      body_checkers_;  // no obstacles, other arm hanging
   std::vector<Eigen::Vector3d> downward_;
+  std::vector<Eigen::Vector3d> grasp_approaches_;  // downward_ within max_grasp_tilt_from_down_rad
   double reach_m_;
   double wrist_radius_m_;  // m, the forearm capsule radius: how far the wrist keeps off the table
   std::optional<Handover> handover_;
