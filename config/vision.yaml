@@ -64,6 +64,14 @@ self_filter:
   max_joint_state_gap: 0.1  # s
   # A frame waits at most this long for the joint state after it to arrive.
   max_wait: 0.2             # s
+  # Frames are mapped only while ardop-controller reports the servos armed
+  # (ARDOP_CONTROLLER_STATUS), and from this long after they were armed:
+  # unpowered servos hang limp away from the controller's estimate (the limp
+  # head 1.56 rad off it in the simulator), and once powered they reach the
+  # commanded angles within ~0.3 s (1.6 rad at the servos' 6.2 rad/s no-load
+  # speed). Before: the table seen by the drooping head, mapped with the
+  # estimate's pose, left ~24,000 voxels 60 cm above the table.
+  armed_settle: 0.5         # s
 
 # Kinect v1 depth noise (Khoshelham & Elberink 2012): sigma_z = k * z^2, with a
 # lateral sigma of a fraction of a pixel. Used for the covariance of every detection.

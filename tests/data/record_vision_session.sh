@@ -11,6 +11,7 @@
 # ardop-controller (ARDOP_JOINT_STATE: the head pose) and ardop-vision, both
 # on simulated time; replay_session_driver arms, points the head and waits
 # for 4 frames after it settled. Kept: the camera, the joint states, the
+# controller status (vision maps only while the servos are armed), the
 # simulated clock, and what ardop-vision published (detections and map),
 # about 1.5 MB each.
 #
@@ -35,7 +36,7 @@ record() {  # record OUT SCENE [driver options...]
     set -eu
     build=$1 tmp=$2 scene=$3
     shift 3
-    lcm-logger --quiet -c "KINECT_(DEPTH|RGB|INFO)|ARDOP_JOINT_STATE|ARDOP_DETECTIONS|ARDOP_OCTOMAP|SIM_CLOCK|ARDOP_ROBOT_DESCRIPTION" \
+    lcm-logger --quiet -c "KINECT_(DEPTH|RGB|INFO)|ARDOP_JOINT_STATE|ARDOP_CONTROLLER_STATUS|ARDOP_DETECTIONS|ARDOP_OCTOMAP|SIM_CLOCK|ARDOP_ROBOT_DESCRIPTION" \
       "$tmp/session.lcm" 2>/dev/null & logger=$!
     sleep 0.3
     "$build/bin/ardop-sim" --pty-link "$tmp/servo.pty" --fast --participants ardop-controller,ardop-vision \

@@ -53,3 +53,15 @@ add_dependencies(vision_realtime_probe ardop-sim ardop-controller ardop-vision)
 ardop_script_test(test_vision_realtime_30hz LABEL vision TIMEOUT 240
   COMMAND ${CMAKE_SOURCE_DIR}/tools/netns-run ${CMAKE_BINARY_DIR}/tests/vision_realtime_probe
     --sim --scene ${CMAKE_SOURCE_DIR}/config/scenes/pick_and_place.yaml --seconds 6)
+
+# The self-filter after an arm motion (lock-step): no voxel of the robot's own
+# arm is left in the map (see the probe's header and docs/performance.md).
+add_executable(self_filter_probe self_filter_probe.cpp)
+target_link_libraries(self_filter_probe PRIVATE ardop_vision ardop_scene ardop_runtime
+  ardop_lcmtypes ardop_experiment ardop_tictactoe_play ardop_planning ardop_ik)
+set_target_properties(self_filter_probe PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+add_dependencies(self_filter_probe ardop-sim ardop-controller ardop-vision)
+ardop_script_test(test_vision_self_filter_after_motion LABEL vision TIMEOUT 300
+  COMMAND ${CMAKE_SOURCE_DIR}/tools/netns-run ${CMAKE_BINARY_DIR}/tests/self_filter_probe
+    --sim --fast --scene ${CMAKE_SOURCE_DIR}/config/scenes/tictactoe.yaml --moves 2
+    --max-remnants 0)

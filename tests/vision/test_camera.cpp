@@ -113,6 +113,28 @@ TEST(JointHistory, RefusesTimesItCannotBracket) {
   EXPECT_FALSE(history.add(1'100'000, j));  // not newer: ignored
 }
 
+TEST(ServoPowerHistory, TellsHowLongTheServosHadBeenPoweredAtATime) {
+  ServoPowerHistory power;
+  EXPECT_FALSE(power.seen());
+  EXPECT_LT(power.powered_for_s(1'000'000), 0);  // nothing known
+  power.add(1'000'000, false);
+  power.add(1'100'000, false);
+  power.add(1'200'000, true);  // armed between 1.1 and 1.2 s: counted from 1.2 s
+  power.add(1'300'000, true);
+  EXPECT_TRUE(power.seen());
+  EXPECT_LT(power.powered_for_s(900'000), 0);    // before the first status
+  EXPECT_LT(power.powered_for_s(1'150'000), 0);  // unpowered: limp
+  EXPECT_DOUBLE_EQ(power.powered_for_s(1'200'000), 0.0);
+  EXPECT_NEAR(power.powered_for_s(1'700'000), 0.5, 1e-12);  // also after the last status
+  power.add(2'000'000, false);                              // disarmed
+  EXPECT_LT(power.powered_for_s(2'000'000), 0);
+  EXPECT_NEAR(power.powered_for_s(1'999'999), 0.799999, 1e-9);
+  power.add(2'500'000, true);  // armed again: the settling starts anew
+  EXPECT_NEAR(power.powered_for_s(2'600'000), 0.1, 1e-12);
+  EXPECT_FALSE(power.add(2'500'000, false));  // not newer: ignored
+  EXPECT_NEAR(power.powered_for_s(2'600'000), 0.1, 1e-12);
+}
+
 TEST(SelfFilter, RemovesTheArmInFrontOfTheCameraAndKeepsTheTable) {
   // The left arm raised forward (S1 = -pi/2 swings the upper arm ahead) above a
   // table: the rendered arm's pixels are removed, the table's kept.

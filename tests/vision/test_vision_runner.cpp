@@ -38,6 +38,7 @@ TEST(VisionRunner, MapsEveryFrameInOrderInLockstep) {
   VisionService service(robot(), c);
   VisionRunner runner(&service, c.map);
   const int64_t t0 = 1'000'000, period = 33'333;
+  runner.inbox().put_joint_state(joint_state(t0 - 80'000, kTilt));  // the servo lag's time
   runner.inbox().put_joint_state(joint_state(t0 - 20'000, kTilt));
   std::vector<int64_t> mapped;
   size_t maps = 0;
@@ -72,6 +73,7 @@ TEST(VisionRunner, WorkerMapsTheNewestFrameWhenFreeAndCountsTheSkippedOnes) {
   runner.start_worker([&] { return now.load(); }, [&] { return held.load(); });
   // Three frames arrive while the worker is held (as while it maps a frame).
   const int64_t t0 = 1'900'000, period = 33'333;
+  runner.inbox().put_joint_state(joint_state(t0 - 70'000, kTilt));  // the servo lag's time
   runner.inbox().put_joint_state(joint_state(t0 - 10'000, kTilt));
   for (int k = 0; k < 3; ++k) {
     Frames f = frames(t0 + k * period, kTilt);
@@ -100,6 +102,7 @@ TEST(VisionRunner, WritesTheMapAskedForAtItsNextStep) {
   VisionService service(robot(), c);
   VisionRunner runner(&service, c.map);
   Frames f = frames(1'000'000, kTilt);
+  runner.inbox().put_joint_state(joint_state(930'000, kTilt));
   runner.inbox().put_joint_state(joint_state(990'000, kTilt));
   runner.inbox().put_depth(std::move(f.depth));
   runner.inbox().put_joint_state(joint_state(1'010'000, kTilt));

@@ -22,6 +22,7 @@ using namespace ardop::vision::testing;
 TEST(VisionService, MapsAFrameAndLocatesTheBallOnceTheJointStateAfterItArrives) {
   VisionService service(robot(), config());
   const double tilt = -0.78;
+  ASSERT_EQ(service.on_joint_state(joint_state(940'000, tilt)), "");
   ASSERT_EQ(service.on_joint_state(joint_state(1'000'000, tilt)), "");
   Frames f = frames(1'010'000, tilt);
   ASSERT_EQ(service.on_depth(f.depth), "");
@@ -119,6 +120,7 @@ TEST(VisionService, RejectsAndCountsBadFrames) {
 
 TEST(VisionService, WritesABtFileOctomapCanRead) {
   VisionService service(robot(), config());
+  service.on_joint_state(joint_state(940'000, -0.78));
   service.on_joint_state(joint_state(1'000'000, -0.78));
   service.on_joint_state(joint_state(1'040'000, -0.78));
   const Frames f = frames(1'020'000, -0.78);
@@ -142,6 +144,7 @@ TEST(VisionService, RunsTheConfiguredLearnedDetectorAndLocalisesItsBoxes) {
   c.detection.yolo = ardop::vision::testing::write_tiny_yolo(dir);
   VisionService service(robot(), c, dir);
   const double tilt = -0.78;
+  ASSERT_EQ(service.on_joint_state(joint_state(940'000, tilt)), "");
   ASSERT_EQ(service.on_joint_state(joint_state(1'000'000, tilt)), "");
   Frames f = frames(1'010'000, tilt);
   ASSERT_EQ(service.on_depth(f.depth), "");
@@ -192,6 +195,7 @@ TEST(VisionService, WaitsForTheColourFrameOfTheDepthsTime) {
   const double tilt = -0.78;
   const Frames before = frames(980'000, tilt), now = frames(1'013'000, tilt);
   ASSERT_EQ(service.on_rgb(before.rgb), "");  // the colour stream runs
+  ASSERT_EQ(service.on_joint_state(joint_state(940'000, tilt)), "");
   ASSERT_EQ(service.on_joint_state(joint_state(1'000'000, tilt)), "");
   ASSERT_EQ(service.on_joint_state(joint_state(1'020'000, tilt)), "");
   ASSERT_EQ(service.on_depth(now.depth), "");
@@ -210,6 +214,7 @@ TEST(VisionService, WaitsForTheColourFrameOfTheDepthsTime) {
 TEST(VisionService, MapsWithoutColourOnceALaterColourFrameOrMaxWaitShowsItsLost) {
   VisionService service(robot(), config());
   const double tilt = -0.78;
+  ASSERT_EQ(service.on_joint_state(joint_state(940'000, tilt)), "");
   ASSERT_EQ(service.on_joint_state(joint_state(1'000'000, tilt)), "");
   ASSERT_EQ(service.on_joint_state(joint_state(1'050'000, tilt)), "");
   ASSERT_EQ(service.on_joint_state(joint_state(1'100'000, tilt)), "");
@@ -229,4 +234,47 @@ TEST(VisionService, MapsWithoutColourOnceALaterColourFrameOrMaxWaitShowsItsLost)
   EXPECT_EQ(out.utime, 1'089'000);
   EXPECT_EQ(service.rejections().at("rgb: no colour frame of the depth's time"), 2);
   EXPECT_EQ(service.frames_mapped(), 2);
+}
+
+namespace {
+controller_status_t status(int64_t utime, bool armed) {
+  controller_status_t msg{};
+  msg.utime = utime;
+  msg.armed = armed;
+  msg.mode = armed ? controller_status_t::MODE_HOLDING : controller_status_t::MODE_DISARMED;
+  return msg;
+}
+}  // namespace
+
+// Limp servos leave the pose unknown: once the controller's status is on the
+// bus, frames are mapped only while it reports them armed, from
+// armed_settle after arming.
+TEST(VisionService, MapsOnlyWhileTheServosArePoweredAndSettled) {
+  VisionConfig c = config();
+  ASSERT_DOUBLE_EQ(c.self_filter.armed_settle_s, 0.5);
+  VisionService service(robot(), c);
+  const double tilt = -0.78;
+  for (int64_t t = 900'000; t <= 2'500'000; t += 20'000)
+    ASSERT_EQ(service.on_joint_state(joint_state(t, tilt)), "");
+  ASSERT_EQ(service.on_controller_status(status(950'000, false)), "");
+  ASSERT_EQ(service.on_controller_status(status(1'200'000, true)), "");
+  detections_t out;
+  auto map_frame = [&](int64_t utime) {
+    const Frames f = frames(utime, tilt);
+    EXPECT_EQ(service.on_depth(f.depth), "");
+    EXPECT_EQ(service.on_rgb(f.rgb), "");
+    return service.process(utime + 30'000, &out);
+  };
+  EXPECT_FALSE(map_frame(1'000'000));  // disarmed: the head hangs limp
+  EXPECT_EQ(service.rejections().at("depth: servos unpowered (controller not armed): pose unknown"),
+            1);
+  EXPECT_FALSE(map_frame(1'500'000));  // 0.3 s after arming
+  EXPECT_EQ(service.rejections().at("depth: servos still settling after arming"), 1);
+  EXPECT_TRUE(map_frame(1'800'000));  // 0.6 s after arming
+  EXPECT_EQ(service.frames_mapped(), 1);
+  ASSERT_EQ(service.on_controller_status(status(2'000'000, false)), "");
+  EXPECT_FALSE(map_frame(2'100'000));
+  EXPECT_EQ(service.rejections().at("depth: servos unpowered (controller not armed): pose unknown"),
+            2);
+  EXPECT_NE(service.on_controller_status(status(2'000'000, true)), "");  // not newer
 }

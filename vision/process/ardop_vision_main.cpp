@@ -1,5 +1,6 @@
 // ardop-vision: the perception process. Subscribes KINECT_DEPTH, KINECT_RGB,
-// KINECT_INFO and ARDOP_JOINT_STATE; publishes ARDOP_OCTOMAP (every
+// KINECT_INFO, ARDOP_JOINT_STATE and ARDOP_CONTROLLER_STATUS (frames are
+// mapped only while the servos are powered); publishes ARDOP_OCTOMAP (every
 // publish_period and on change, at most every min_change_interval) and
 // ARDOP_DETECTIONS (one per mapped frame). SIGUSR1 writes the map to the
 // --bt file (octovis opens it), as does a clean exit. All logic lives in
@@ -74,6 +75,10 @@ int main(int argc, char** argv) {
       runner.inbox().put_colour(std::move(msg));
       return true;
     });
+    node.subscribe<controller_status_t>(
+        channels::kControllerStatus, [&](const controller_status_t& msg) {
+          runner.inbox().put_controller_status(controller_status_t(msg));
+        });
     node.subscribe<camera_info_t>(channels::kKinectInfo, [&](const camera_info_t& msg) {
       runner.inbox().put_camera_info(msg);
     });

@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "ardop/camera_info_t.hpp"
+#include "ardop/controller_status_t.hpp"
 #include "ardop/detections_t.hpp"
 #include "ardop/image_t.hpp"
 #include "ardop/joint_state_t.hpp"
@@ -225,6 +226,13 @@ VisionReplayStats replay_vision(const std::vector<Event>& log, const RobotDescri
         continue;
       }
       why = service.on_camera_info(msg);
+    } else if (event.channel == channels::kControllerStatus) {
+      controller_status_t msg;
+      if (!decode(event, &msg)) {
+        report->failure(event.channel + " message does not decode: log damaged");
+        continue;
+      }
+      why = service.on_controller_status(msg);
     } else if (event.channel == channels::kJointState) {
       joint_state_t msg;
       if (!decode(event, &msg)) {

@@ -54,4 +54,21 @@ JointLookup JointHistory::at(int64_t utime, RobotJoints* out) const {
   return JointLookup::kOk;
 }
 
+bool ServoPowerHistory::add(int64_t utime, bool armed) {
+  if (utime <= last_utime_) return false;
+  last_utime_ = utime;
+  if (changes_.empty() || changes_.back().armed != armed) changes_.push_back({utime, armed});
+  while (changes_.size() > 64) changes_.pop_front();
+  return true;
+}
+
+double ServoPowerHistory::powered_for_s(int64_t utime) const {
+  auto after = std::upper_bound(changes_.begin(), changes_.end(), utime,
+                                [](int64_t t, const Change& c) { return t < c.utime; });
+  if (after == changes_.begin()) return -1.0;  // before the first status kept
+  const Change& state = *(after - 1);
+  if (!state.armed) return -1.0;
+  return 1e-6 * static_cast<double>(utime - state.utime);
+}
+
 }  // namespace ardop::vision

@@ -146,6 +146,7 @@ VisionConfig parse_vision_config(const std::string& yaml_text, const std::string
     config.self_filter.padding_m = s.number("padding", 0.0, 0.5);
     config.self_filter.max_joint_state_gap_s = s.number("max_joint_state_gap", 0.001, 10);
     config.self_filter.max_wait_s = s.number("max_wait", 0.0, 10);
+    config.self_filter.armed_settle_s = s.number("armed_settle", 0.0, 10);
   }
   {
     Reader n = top.sub("depth_noise");

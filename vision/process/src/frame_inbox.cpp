@@ -9,6 +9,7 @@ FrameInbox::FrameInbox(const InboxCapacity& capacity) : capacity_(capacity) {
   capacity_.depth_frames = std::max<size_t>(1, capacity_.depth_frames);
   capacity_.colour_frames = std::max<size_t>(1, capacity_.colour_frames);
   capacity_.joint_states = std::max<size_t>(1, capacity_.joint_states);
+  capacity_.controller_statuses = std::max<size_t>(1, capacity_.controller_statuses);
 }
 
 template <class T>
@@ -37,6 +38,10 @@ void FrameInbox::put_joint_state(joint_state_t&& msg) {
   push(&joints_, std::move(msg), capacity_.joint_states, &drops_.joint_states);
 }
 
+void FrameInbox::put_controller_status(controller_status_t&& msg) {
+  push(&statuses_, std::move(msg), capacity_.controller_statuses, &drops_.controller_statuses);
+}
+
 void FrameInbox::put_camera_info(const camera_info_t& msg) {
   {
     std::lock_guard<std::mutex> lock(mutex_);
@@ -52,6 +57,9 @@ InboxBatch FrameInbox::take(bool all_depth) {
   batch.joint_states.assign(std::make_move_iterator(joints_.begin()),
                             std::make_move_iterator(joints_.end()));
   joints_.clear();
+  batch.controller_statuses.assign(std::make_move_iterator(statuses_.begin()),
+                                   std::make_move_iterator(statuses_.end()));
+  statuses_.clear();
   batch.colour.assign(std::make_move_iterator(colour_.begin()),
                       std::make_move_iterator(colour_.end()));
   colour_.clear();

@@ -33,6 +33,8 @@ void VisionRunner::step_locked(int64_t now_utime, bool every_frame) {
   // Joint-state rejections are counted by the service, not logged (a stream
   // of them at 50 Hz would fill the log; the heartbeat shows them).
   for (const joint_state_t& msg : batch.joint_states) service_->on_joint_state(msg);
+  for (const controller_status_t& msg : batch.controller_statuses)
+    service_->on_controller_status(msg);
   for (const image_t& msg : batch.colour) note("KINECT_RGB", service_->on_rgb(msg));
   if (batch.camera_info) note("KINECT_INFO", service_->on_camera_info(*batch.camera_info));
   if (every_frame) {

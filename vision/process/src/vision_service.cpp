@@ -129,6 +129,12 @@ std::string VisionService::on_rgb(const image_t& msg) {
   return "";
 }
 
+std::string VisionService::on_controller_status(const controller_status_t& msg) {
+  if (!power_.add(msg.utime, msg.armed))
+    return reject("controller status: not newer than the last");
+  return "";
+}
+
 std::string VisionService::on_camera_info(const camera_info_t& msg) {
   if (msg.width != intrinsics_.width || msg.height != intrinsics_.height) {
     return reject("camera info: size differs from the robot description");
@@ -149,6 +155,15 @@ bool VisionService::process(int64_t now_utime, detections_t* out) {
     reject(std::string("depth: ") + to_string(lookup));
     pending_depth_.reset();
     return false;
+  }
+  if (power_.seen()) {
+    const double powered_s = power_.powered_for_s(depth_msg.utime);
+    if (powered_s < config_.self_filter.armed_settle_s) {
+      reject(powered_s < 0 ? "depth: servos unpowered (controller not armed): pose unknown"
+                           : "depth: servos still settling after arming");
+      pending_depth_.reset();
+      return false;
+    }
   }
   // Colour of the same time (registered): within half a frame period. The
   // camera sends the depth first, so its colour frame may still be on the way.

@@ -48,4 +48,31 @@ class JointHistory {
   std::deque<Sample> samples_;
 };
 
+// Whether the servos held their commanded angles at a time, from the
+// controller's status (armed: the board drives every servo with a pulse).
+// Unpowered hobby servos hang limp where gravity puts them, and the
+// controller's estimate (its servo model, which moves only with a pulse)
+// then says nothing about the pose: measured in the simulator, the limp head
+// was 1.56 rad off it, and frames mapped with that pose put the table 60 cm
+// up in the air. Pure: the caller feeds ARDOP_CONTROLLER_STATUS.
+class ServoPowerHistory {
+ public:
+  // A status at utime; false (ignored) if not newer than the last.
+  bool add(int64_t utime, bool armed);
+  // Some status has arrived (else nothing is known, and nothing is gated).
+  bool seen() const { return last_utime_ != INT64_MIN; }
+  // s the servos had been powered without a break at utime (since the first
+  // armed status after an unarmed one); negative if unpowered at utime or
+  // no status at or before it.
+  double powered_for_s(int64_t utime) const;
+
+ private:
+  struct Change {
+    int64_t utime;  // the first status of the new state
+    bool armed;
+  };
+  std::deque<Change> changes_;  // the latest 64 changes
+  int64_t last_utime_ = INT64_MIN;
+};
+
 }  // namespace ardop::vision

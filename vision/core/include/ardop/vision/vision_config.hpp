@@ -36,6 +36,9 @@ struct SelfFilterConfig {
   double padding_m = 0.02;
   double max_joint_state_gap_s = 0.1;
   double max_wait_s = 0.2;
+  // s, frames taken this soon after the servos were powered are not mapped:
+  // the limp joints are still on their way to the commanded angles.
+  double armed_settle_s = 0.5;
 };
 
 struct DepthNoiseConfig {

@@ -12,6 +12,7 @@
 //    the colour frame of a depth frame's time is there when it is mapped;
 //  - joint states: 2.5 s at the controller's 50 Hz + margin, for the head
 //    pose interpolation at the image time;
+//  - controller statuses (whether the servos are powered): 64, 6 s at 10 Hz;
 //  - camera info: the latest only.
 // Thread-safe (one mutex); put_* notify a waiting taker.
 #pragma once
@@ -25,6 +26,7 @@
 #include <vector>
 
 #include "ardop/camera_info_t.hpp"
+#include "ardop/controller_status_t.hpp"
 #include "ardop/image_t.hpp"
 #include "ardop/joint_state_t.hpp"
 
@@ -34,16 +36,19 @@ struct InboxCapacity {
   size_t depth_frames = 3;
   size_t colour_frames = 8;
   size_t joint_states = 256;
+  size_t controller_statuses = 64;
 };
 
 // What the processing side takes in one go, each queue oldest first.
 struct InboxBatch {
   std::vector<joint_state_t> joint_states;
+  std::vector<controller_status_t> controller_statuses;
   std::vector<image_t> colour;
   std::vector<image_t> depth;
   std::optional<camera_info_t> camera_info;
   bool empty() const {
-    return joint_states.empty() && colour.empty() && depth.empty() && !camera_info;
+    return joint_states.empty() && controller_statuses.empty() && colour.empty() && depth.empty() &&
+           !camera_info;
   }
 };
 
@@ -53,6 +58,7 @@ struct InboxDrops {
   int64_t depth_frames = 0;
   int64_t colour_frames = 0;
   int64_t joint_states = 0;
+  int64_t controller_statuses = 0;
 };
 
 class FrameInbox {
@@ -63,6 +69,7 @@ class FrameInbox {
   void put_colour(image_t&& msg);
   void put_joint_state(joint_state_t&& msg);
   void put_camera_info(const camera_info_t& msg);
+  void put_controller_status(controller_status_t&& msg);
 
   // Everything queued except depth frames, in arrival order per queue; with
   // all_depth also every depth frame (lock-step: every frame, in order).
@@ -92,6 +99,7 @@ class FrameInbox {
   bool closed_ = false;
   std::deque<image_t> depth_, colour_;
   std::deque<joint_state_t> joints_;
+  std::deque<controller_status_t> statuses_;
   std::optional<camera_info_t> info_;
   InboxDrops drops_;
 };

@@ -4,13 +4,15 @@
 //
 // Per depth frame: validate it (size, format, compression, truncation, all
 // zero, not newer than the last accepted one: each rejection counted by
-// reason and the frame dropped), wait for the joint state after its utime
+// reason and the frame dropped), map it only while the servos are powered
+// (the controller's status; limp servos leave the pose unknown), wait for
+// the joint state after its utime
 // and for the colour frame of its time (the camera sends depth first; a lost
 // colour frame is known once a later one arrives), interpolate the head and
-// arms at that time, deproject (eq. 18), remove the robot (self-filter),
-// update the OctoMap (FastMapper), run the detectors on the colour image of
-// the same time and emit one detections_t. Single-threaded: ardop-vision's
-// VisionRunner (vision_runner.hpp) owns the threads around it.
+// arms at that time, deproject (eq. 18), remove the robot
+// (self-filter), update the OctoMap (FastMapper), run the detectors on the colour image of the same
+// time and emit one detections_t. Single-threaded: ardop-vision's VisionRunner (vision_runner.hpp)
+// owns the threads around it.
 #pragma once
 
 #include <cstdint>
@@ -21,6 +23,7 @@
 #include <string>
 
 #include "ardop/camera_info_t.hpp"
+#include "ardop/controller_status_t.hpp"
 #include "ardop/description.hpp"
 #include "ardop/detections_t.hpp"
 #include "ardop/image_t.hpp"
@@ -49,6 +52,9 @@ class VisionService {
   std::string on_depth(const image_t& msg);
   std::string on_rgb(const image_t& msg);
   std::string on_camera_info(const camera_info_t& msg);
+  // ARDOP_CONTROLLER_STATUS: once one has arrived, frames are mapped only
+  // while the servos are armed, from self_filter.armed_settle after arming.
+  std::string on_controller_status(const controller_status_t& msg);
 
   // Processes the pending depth frame if its joint state has arrived (or it
   // waited longer than max_wait, then it is rejected) and its colour frame
@@ -91,6 +97,7 @@ class VisionService {
   Detector detector_;
   std::unique_ptr<LearnedDetector> learned_;  // null unless detection.yolo.model is set
   JointHistory joints_;
+  ServoPowerHistory power_;
   std::array<int, 6> left_ids_, right_ids_;
   int pan_id_, tilt_id_;
 
