@@ -46,6 +46,15 @@ low_voltage_time: 1.0          # s
 # round trip at 1 Mbaud is ~1.5 ms, at 115200 baud ~10 ms).
 reply_timeout: 0.02            # s
 
+# Lock-step simulation only (ardop-sim --fast; simulated time waits for the
+# controller's SIM_SYNC): a tick waits for the board's reply to its command
+# before its SIM_SYNC, so the status is never stale in simulated time however
+# starved the process is; this is the longest such wait, in seconds of wall
+# time the controller ran. Far above any starvation seen on the loaded 2-core
+# VM (~1 s), far below ardop-sim's --sync-timeout (10 s). On the robot (wall
+# clock) the tick never waits for the board.
+lockstep_reply_wait: 2.0       # s of wall time
+
 # Seconds between attempts to open a lost port.
 reconnect_interval: 0.5        # s
 

@@ -3,7 +3,8 @@
 // board's replies (BoardLink; between ticks the loop reads them as they
 // arrive), steps the pure controller core (ardop_controller) with the inputs
 // that arrived, writes SET_TARGETS to the board and, without waiting for its
-// reply (the STATUS it causes is read on arrival, before the next tick),
+// reply (the STATUS it causes is read on arrival, before the next tick; only
+// in lock-step simulation does the tick wait for it, see BoardLink),
 // publishes
 //   ARDOP_JOINT_STATE    the servo model's estimate of the horns (position,
 //                        velocity; effort 0 = not measured: hobby servos give
@@ -209,6 +210,7 @@ int main(int argc, char** argv) {
     link_options.baud = robot.serial.baud;
     link_options.reply_timeout_s = config.reply_timeout_s;
     link_options.reconnect_interval_s = config.reconnect_interval_s;
+    link_options.lockstep_reply_wait_s = config.lockstep_reply_wait_s;
     link_options.watchdog_ms = static_cast<uint16_t>(std::lround(robot.serial.link_watchdog * 1e3));
     link_options.expected_build_id = ARDOP_LIMITS_BUILD_ID;
     link_options.check_build_id = !any_firmware;
@@ -363,6 +365,11 @@ int main(int argc, char** argv) {
     char slow_text[256];
     const int code = loop.run([&](const ControlLoop::Tick& tick) {
       const int64_t now = tick.utime;
+      // Lock-step: simulated time stands still until this tick's SIM_SYNC, so
+      // the tick waits for the board's replies (BoardLink, "Lock-step") and
+      // its status is fresh however starved this process is. Wall clock: never.
+      const bool lockstep = node.clock().lockstep();
+      if (lockstep) link.lockstep_before_tick(now, node.wake_fd());
       link.poll(now);
       if (link.wrong_firmware() && !firmware_noted) {
         controller.note_firmware_mismatch(link.wrong_firmware_text());
@@ -426,6 +433,9 @@ int main(int argc, char** argv) {
         ARDOP_LOG_WARN("fault 0x%x: %s", static_cast<unsigned>(s.faults), s.fault_text.c_str());
       }
       if (changed || (now - last_status_utime) * 1e-6 >= kStatusPeriod_s) publish_status(now);
+      // Last, as the replies would arrive between ticks on the wall clock:
+      // the outputs above show what this tick's step saw.
+      if (lockstep) link.lockstep_after_send(now, node.wake_fd());
     });
     // Leave the servos disarmed (PROTOCOL.md's session end); the board's
     // watchdog would hold them otherwise.
@@ -443,6 +453,14 @@ int main(int argc, char** argv) {
         "loop: %lld ticks, %lld overruns, jitter p99 %.1f us, max %.1f us, run time max %.1f us",
         static_cast<long long>(timing.ticks), static_cast<long long>(timing.overruns),
         timing.period_jitter_p99_us, timing.period_jitter_max_us, timing.run_time_max_us);
+    const BoardLinkStats& ls = link.stats();
+    if (ls.lockstep_waits > 0) {
+      ARDOP_LOG_INFO(
+          "lock-step: %lld waits for the board's reply (longest %.1f ms of wall time), %lld "
+          "ended without it",
+          static_cast<long long>(ls.lockstep_waits), ls.lockstep_wait_max_s * 1e3,
+          static_cast<long long>(ls.lockstep_wait_timeouts));
+    }
     return code;
   });
 }

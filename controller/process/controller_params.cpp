@@ -56,6 +56,7 @@ ControllerConfig load_controller_config(const std::string& path) {
   config.params.low_voltage_v = number(root, path, "low_voltage", 0.0, 30.0);
   config.params.low_voltage_time_s = number(root, path, "low_voltage_time", 0.0, 60.0);
   config.reply_timeout_s = number(root, path, "reply_timeout", 0.001, 1.0);
+  config.lockstep_reply_wait_s = number(root, path, "lockstep_reply_wait", 0.01, 60);
   config.reconnect_interval_s = number(root, path, "reconnect_interval", 0.01, 60);
   config.wake_ahead_s = number(root, path, "wake_ahead", 0.0, 0.002);
   const double cpu = number(root, path, "cpu", -1, 1023);

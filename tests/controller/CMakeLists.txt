@@ -60,3 +60,17 @@ add_dependencies(controller_lockstep_test ardop-controller)
 ardop_script_test(test_controller_lockstep LABEL controller TIMEOUT 120
   COMMAND ${CMAKE_SOURCE_DIR}/tools/netns-run ${CMAKE_BINARY_DIR}/tests/controller_lockstep_test
           ${CMAKE_BINARY_DIR} ${ARDOP_ROBOT_DESCRIPTION})
+
+# The same in lock-step with ardop-sim --fast and the normal link timings, while
+# the controller's serial reader thread (ptrace) and then the whole process
+# (SIGSTOP) are stopped: simulated time waits, nothing faults.
+if(TARGET ardop-sim)
+  add_executable(lockstep_starved_test lockstep_starved_test.cpp)
+  target_link_libraries(lockstep_starved_test PRIVATE ardop_controller_harness ardop_lcmtypes
+    PkgConfig::LCM)
+  set_target_properties(lockstep_starved_test PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+  add_dependencies(lockstep_starved_test ardop-controller ardop-sim)
+  ardop_script_test(test_controller_lockstep_starved LABEL controller TIMEOUT 180
+    COMMAND ${CMAKE_BINARY_DIR}/tests/lockstep_starved_test
+            ${CMAKE_BINARY_DIR} ${ARDOP_ROBOT_DESCRIPTION})
+endif()

@@ -4,6 +4,8 @@
 #include <poll.h>
 #include <unistd.h>
 
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 
 #include "ardop/runtime/clock.hpp"
@@ -68,6 +70,8 @@ void BoardLink::try_open(int64_t now_utime) {
   ardop_decoder_init(&decoder_);
   decoder_errors_seen_ = 0;
   feedback_ = BoardFeedback{};
+  answering_ = true;
+  missed_tick_utime_ = -1;
   log_(false,
        "opened " + path + " (" + port_->kind() + ", " + std::to_string(options_.baud) + " baud)");
   const uint8_t flush = 0x00;  // ends whatever partial frame the board holds
@@ -149,6 +153,16 @@ void BoardLink::handle(const ardop_frame_t& frame, int64_t now_utime, int64_t ar
     return;
   }
   const uint8_t request_type = request->type;
+  answering_ = true;
+  if (answers_within_tick_ && request->sent_utime == missed_tick_utime_ &&
+      now_utime > request->sent_utime) {
+    // Lock-step: the reply the tick waited for in vain came once simulated
+    // time had moved on. The board needs simulated time to answer.
+    answers_within_tick_ = false;
+    log_(false,
+         "lock-step: the board answers only as simulated time advances (the firmware under "
+         "simavr?): its replies are awaited at the next tick, not within the tick");
+  }
   stats_.round_trip_s = static_cast<double>(arrival_mono_ns - request->sent_mono_ns) * 1e-9;
   request->used = false;
 
@@ -299,6 +313,76 @@ void BoardLink::wait_replies(double max_wait_s, int64_t now_utime) {
     const timespec wait{0, static_cast<long>(left_ns)};
     if (ppoll(&p, 1, &wait, nullptr) <= 0) return;
     read_available(now_utime);
+  }
+}
+
+bool BoardLink::pending_sent_by(int64_t sent_by_utime) const {
+  for (const Pending& p : pending_) {
+    if (p.used && p.sent_utime <= sent_by_utime) return true;
+  }
+  return false;
+}
+
+BoardLink::WaitEnd BoardLink::await_replies(int64_t sent_by_utime, int64_t now_utime,
+                                            int abort_fd) {
+  read_available(now_utime);
+  if (!port_ || !pending_sent_by(sent_by_utime)) return WaitEnd::kAnswered;
+  ++stats_.lockstep_waits;
+  // Waits in slices; a slice that lasted much longer than asked means this
+  // thread did not run (the process stopped or starved), not that the board
+  // was silent, so it counts only as twice the slice.
+  constexpr int64_t kSlice_ns = 20000000;
+  const int64_t limit_ns = std::llround(options_.lockstep_reply_wait_s * 1e9);
+  const int64_t start_ns = runtime::monotonic_ns();
+  int64_t counted_ns = 0, last_ns = start_ns;
+  WaitEnd end = WaitEnd::kAnswered;
+  while (port_ && pending_sent_by(sent_by_utime)) {
+    if (counted_ns >= limit_ns) {
+      end = WaitEnd::kTimedOut;
+      break;
+    }
+    const int64_t slice_ns = std::min(kSlice_ns, limit_ns - counted_ns);
+    pollfd fds[2] = {{reader_.wake_fd(), POLLIN, 0}, {abort_fd, POLLIN, 0}};
+    const timespec slice{static_cast<time_t>(slice_ns / 1000000000),
+                         static_cast<long>(slice_ns % 1000000000)};
+    const int ready = ppoll(fds, abort_fd >= 0 ? 2 : 1, &slice, nullptr);
+    const int64_t t_ns = runtime::monotonic_ns();
+    counted_ns += std::min(t_ns - last_ns, 2 * slice_ns);
+    last_ns = t_ns;
+    if (ready > 0 && abort_fd >= 0 && fds[1].revents != 0) {
+      end = WaitEnd::kAborted;
+      break;
+    }
+    if (ready > 0) read_available(now_utime);
+  }
+  stats_.lockstep_wait_max_s =
+      std::max(stats_.lockstep_wait_max_s, (runtime::monotonic_ns() - start_ns) * 1e-9);
+  return port_ ? end : WaitEnd::kAnswered;
+}
+
+void BoardLink::note_lockstep_timeout(const char* whose) {
+  answering_ = false;
+  ++stats_.lockstep_wait_timeouts;
+  char text[256];
+  std::snprintf(text, sizeof text,
+                "lock-step: no reply from the board to %s request within %.1f s of wall time; "
+                "simulated time goes on (no further wait until the board answers)",
+                whose, options_.lockstep_reply_wait_s);
+  log_(true, text);
+}
+
+void BoardLink::lockstep_before_tick(int64_t now_utime, int abort_fd) {
+  if (!port_ || !answering_) return;
+  if (await_replies(now_utime - 1, now_utime, abort_fd) == WaitEnd::kTimedOut) {
+    note_lockstep_timeout("an earlier tick's");
+  }
+}
+
+void BoardLink::lockstep_after_send(int64_t now_utime, int abort_fd) {
+  if (!port_ || !answering_ || !answers_within_tick_) return;
+  if (await_replies(now_utime, now_utime, abort_fd) == WaitEnd::kTimedOut) {
+    missed_tick_utime_ = now_utime;
+    note_lockstep_timeout("this tick's");
   }
 }
 

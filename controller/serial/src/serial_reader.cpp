@@ -20,6 +20,8 @@ SerialReader::SerialReader() {
   wake_fd_ = eventfd(0, EFD_NONBLOCK | EFD_CLOEXEC);
   if (wake_fd_ < 0) throw std::runtime_error(std::string("eventfd: ") + std::strerror(errno));
   thread_ = std::thread([this] { run(); });
+  // Named, so tools and tests can find it (top -H, /proc/PID/task/*/comm).
+  pthread_setname_np(thread_.native_handle(), "serial-reader");
 }
 
 SerialReader::~SerialReader() {

@@ -17,6 +17,26 @@
 // reply to an expired request is counted as late and dropped). PING,
 // SET_WATCHDOG and ARM are re-sent until answered; SET_TARGETS is not (the
 // next tick sends newer targets). Port errors close the port: link down.
+//
+// Lock-step (ardop-sim --fast; the process's SIM_SYNC for a tick lets
+// simulated time go on, so it stands still while the tick waits): the tick
+// calls lockstep_before_tick() before poll() and lockstep_after_send() after
+// send(), and these wait, in wall time, for the board's replies:
+//   after_send: the replies to this tick's requests (the simulator's board
+//     answers at once, at the tick's time, while it waits for SIM_SYNC);
+//   before_tick: the replies to the earlier ticks' requests (a board that
+//     needs simulated time to answer, the firmware under simavr, has had it).
+// So the board's status is as fresh in simulated time as on an idle machine,
+// however long the reader thread or the process was starved or stopped. Each
+// wait ends at the latest after lockstep_reply_wait_s of wall time in which
+// the waiting thread ran (time the process was stopped does not count); a
+// wait that ends so is counted and logged, the reply is then handled as on
+// the wall clock (expired after reply_timeout_s of simulated time: a lost
+// reply), and no further waits are made until the board answers again (a
+// silent board costs one wait, not one per tick). A reply to a timed-out
+// after_send wait that arrives only once simulated time has moved on shows a
+// board that answers in simulated time: after_send waits stop (logged once).
+// On the wall clock neither is called: the tick never waits for the board.
 #pragma once
 
 #include <array>
@@ -35,12 +55,13 @@ namespace ardop::controller {
 struct BoardLinkOptions {
   std::string port;  // path; "" or "auto": /dev/ardop-servo, else by VID:PID
   Transport transport = Transport::kAuto;
-  int baud = 1000000;                 // bit/s, serial.baud of the description
-  double reply_timeout_s = 0.02;      // s, a reply later than this counts as lost
-  double reconnect_interval_s = 0.5;  // s between attempts to open a lost port
-  uint16_t watchdog_ms = 100;         // board link watchdog (serial.link_watchdog)
-  uint32_t expected_build_id = 0;     // firmware build id to expect
-  bool check_build_id = true;         // false: any build id is accepted (logged)
+  int baud = 1000000;                  // bit/s, serial.baud of the description
+  double reply_timeout_s = 0.02;       // s, a reply later than this counts as lost
+  double reconnect_interval_s = 0.5;   // s between attempts to open a lost port
+  uint16_t watchdog_ms = 100;          // board link watchdog (serial.link_watchdog)
+  uint32_t expected_build_id = 0;      // firmware build id to expect
+  bool check_build_id = true;          // false: any build id is accepted (logged)
+  double lockstep_reply_wait_s = 2.0;  // s of wall time a lock-step tick waits for a reply
 };
 
 struct BoardLinkStats {
@@ -59,6 +80,11 @@ struct BoardLinkStats {
   int64_t last_write_end_mono_ns = 0;  // CLOCK_MONOTONIC when the last frame was written
   bool missed_recently = false;        // a reply was lost in the last second
   int64_t reader_overflows = 0;        // chunks the reader thread dropped (ring full)
+  // Lock-step only (see above): ticks that waited for a reply, waits that
+  // ended without it, and the longest wait (wall time, a stop included).
+  int64_t lockstep_waits = 0;
+  int64_t lockstep_wait_timeouts = 0;
+  double lockstep_wait_max_s = 0;  // s
 };
 
 enum class LinkPhase { kClosed, kPinging, kConfiguring, kUp, kWrongFirmware };
@@ -78,6 +104,12 @@ class BoardLink {
   // request sent is answered, handling the replies; now_utime stamps them.
   // For tools and the session end; the control tick never waits for a reply.
   void wait_replies(double max_wait_s, int64_t now_utime);
+  // Lock-step ticks only (see the file comment); abort_fd (>= 0): a wait
+  // also ends when it is readable (the node's stop descriptor).
+  void lockstep_before_tick(int64_t now_utime, int abort_fd = -1);
+  void lockstep_after_send(int64_t now_utime, int abort_fd = -1);
+  // The board answers only as simulated time advances (learnt in lock-step).
+  bool answers_in_simulated_time() const { return !answers_within_tick_; }
   // Sends PING (when the link is up) for round-trip measurements.
   void ping(int64_t now_utime);
 
@@ -119,6 +151,12 @@ class BoardLink {
   void handle(const ardop_frame_t& frame, int64_t now_utime, int64_t arrival_mono_ns);
   void expire(int64_t now_utime);
   bool pending_type(uint8_t type) const;
+  bool pending_sent_by(int64_t sent_by_utime) const;
+  // Waits (lock-step) until no request sent at or before sent_by_utime is
+  // pending (or the port is lost), lockstep_reply_wait_s passed or abort_fd woke it.
+  enum class WaitEnd { kAnswered, kTimedOut, kAborted };
+  WaitEnd await_replies(int64_t sent_by_utime, int64_t now_utime, int abort_fd);
+  void note_lockstep_timeout(const char* whose);
 
   BoardLinkOptions options_;
   EventLog log_;
@@ -138,6 +176,9 @@ class BoardLink {
   int64_t phase_sent_utime_ = 0;
   int64_t last_miss_utime_ = 0;
   bool opened_before_ = false;
+  bool answering_ = true;            // lock-step: no wait timed out since the last reply
+  bool answers_within_tick_ = true;  // lock-step: replies come before SIM_SYNC
+  int64_t missed_tick_utime_ = -1;   // lock-step: the tick whose after_send wait timed out
   bool nack_new_ = false;
   std::string nack_text_;
   std::string wrong_firmware_text_;
