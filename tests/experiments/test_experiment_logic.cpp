@@ -206,40 +206,24 @@ TEST(CompareTracking, ALaggingJointPassesAndAnOffsetOneFailsByItsSize) {
 
 }  // namespace
 
-TEST(SimStack, ALockstepControllerGetsGenerousLinkTimingsAndKeepsTheRest) {
-  const std::string yaml =
-      "format_version: 1\n"
-      "rate_hz: 100\n"
-      "status_fresh: 0.1              # s\n"
-      "reply_timeout: 0.02            # s\n"
-      "reconnect_interval: 0.5        # s\n";
-  const std::string out = lockstep_controller_config(yaml);
-  EXPECT_NE(out.find("status_fresh: 2  # s, lock-step (experiment_logic.hpp); was 0.1\n"),
-            std::string::npos)
-      << out;
-  EXPECT_NE(out.find("reply_timeout: 0.1  # s, lock-step (experiment_logic.hpp); was 0.02\n"),
-            std::string::npos)
-      << out;
-  EXPECT_NE(out.find("rate_hz: 100\n"), std::string::npos);
-  EXPECT_NE(out.find("reconnect_interval: 0.5        # s\n"), std::string::npos);
-  EXPECT_EQ(out.find("reply_timeout: 0.02"), std::string::npos);
-  EXPECT_THROW(lockstep_controller_config("rate_hz: 100\nreply_timeout: 0.02\n"),
-               std::invalid_argument);
-  EXPECT_THROW(lockstep_controller_config("status_fresh: 0.1\n"), std::invalid_argument);
-  // A key that merely starts with the name is not it.
-  EXPECT_THROW(lockstep_controller_config("status_fresh_x: 1\nreply_timeout: 0.02\n"),
-               std::invalid_argument);
+TEST(SimStack, ALockstepControllerRunsWithItsOwnConfigUnlessOneIsGiven) {
+  // In lock-step the controller waits for its board's replies before each
+  // SIM_SYNC, so the stack passes no tunables of its own: the controller reads
+  // controller.yaml next to the description, as on the robot.
+  auto controller_config_of = [](const SimStackOptions& options) {
+    for (const ProcessCommand& c : sim_stack_commands(options)) {
+      if (c.name != "ardop-controller") continue;
+      for (size_t i = 0; i + 1 < c.argv.size(); ++i)
+        if (c.argv[i] == "--controller-config") return c.argv[i + 1];
+    }
+    return std::string();
+  };
+  SimStackOptions lockstep;
+  lockstep.bin_dir = "/b";
+  lockstep.run_dir = "/r";
+  lockstep.fast = true;
+  EXPECT_EQ(controller_config_of(lockstep), "");
   // The controller gets the file when one is given.
-  SimStackOptions o;
-  o.bin_dir = "/b";
-  o.run_dir = "/r";
-  o.controller_config_path = "/r/controller.yaml";
-  bool found = false;
-  for (const ProcessCommand& c : sim_stack_commands(o)) {
-    if (c.name != "ardop-controller") continue;
-    for (size_t i = 0; i + 1 < c.argv.size(); ++i)
-      found =
-          found || (c.argv[i] == "--controller-config" && c.argv[i + 1] == "/r/controller.yaml");
-  }
-  EXPECT_TRUE(found);
+  lockstep.controller_config_path = "/r/controller.yaml";
+  EXPECT_EQ(controller_config_of(lockstep), "/r/controller.yaml");
 }

@@ -154,10 +154,11 @@ void BoardLink::handle(const ardop_frame_t& frame, int64_t now_utime, int64_t ar
   }
   const uint8_t request_type = request->type;
   answering_ = true;
-  if (answers_within_tick_ && request->sent_utime == missed_tick_utime_ &&
-      now_utime > request->sent_utime) {
-    // Lock-step: the reply the tick waited for in vain came once simulated
-    // time had moved on. The board needs simulated time to answer.
+  if (answers_within_tick_ && missed_tick_utime_ >= 0) {
+    // Lock-step: the board answered after a tick had waited for it in vain
+    // and its SIM_SYNC let simulated time move on: it needs simulated time to
+    // answer (or the process was starved beyond the wait; either way the
+    // tick-start wait still has every reply in before the next step).
     answers_within_tick_ = false;
     log_(false,
          "lock-step: the board answers only as simulated time advances (the firmware under "

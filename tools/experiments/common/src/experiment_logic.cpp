@@ -19,35 +19,6 @@ std::string number_text(double value) {
 
 }  // namespace
 
-std::string lockstep_controller_config(const std::string& yaml_text) {
-  std::string out;
-  bool fresh_seen = false, timeout_seen = false;
-  size_t start = 0;
-  while (start < yaml_text.size()) {
-    size_t end = yaml_text.find('\n', start);
-    if (end == std::string::npos) end = yaml_text.size();
-    std::string line = yaml_text.substr(start, end - start);
-    auto replace = [&](const std::string& key, double value, bool* seen) {
-      if (line.rfind(key + ":", 0) != 0) return;
-      const size_t colon = line.find(':'), comment = line.find('#');
-      std::string was = line.substr(
-          colon + 1, comment == std::string::npos ? std::string::npos : comment - colon - 1);
-      was.erase(0, was.find_first_not_of(' '));
-      was.erase(was.find_last_not_of(' ') + 1);
-      line =
-          key + ": " + number_text(value) + "  # s, lock-step (experiment_logic.hpp); was " + was;
-      *seen = true;
-    };
-    replace("status_fresh", kLockstepStatusFresh_s, &fresh_seen);
-    replace("reply_timeout", kLockstepReplyTimeout_s, &timeout_seen);
-    out += line + "\n";
-    start = end + 1;
-  }
-  if (!fresh_seen) throw std::invalid_argument("controller config: no status_fresh key");
-  if (!timeout_seen) throw std::invalid_argument("controller config: no reply_timeout key");
-  return out;
-}
-
 const char* pty_placeholder() {
   return kPtyPlaceholder;
 }

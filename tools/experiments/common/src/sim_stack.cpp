@@ -103,28 +103,6 @@ SimStack::SimStack(const SimStackOptions& options) : options_(options) {
   if (!options_.snapshot_dir.empty() && !mkdirs(options_.snapshot_dir)) {
     throw StackError("cannot create the snapshot directory " + options_.snapshot_dir);
   }
-  if (options_.fast && options_.controller_config_path.empty()) {
-    // The controller's tunables with the lock-step link timings
-    // (lockstep_controller_config): next to --config, as the controller's default.
-    const std::string description = options_.config_path.empty()
-                                        ? std::string(ARDOP_SOURCE_DIR) + "/config/ardop.yaml"
-                                        : options_.config_path;
-    const std::string source =
-        description.substr(0, description.find_last_of('/') + 1) + "controller.yaml";
-    std::ifstream in(source);
-    if (!in) throw StackError("cannot read the controller's tunables " + source);
-    std::stringstream text;
-    text << in.rdbuf();
-    const std::string target = options_.run_dir + "/controller.yaml";
-    std::ofstream out(target);
-    try {
-      out << lockstep_controller_config(text.str());
-    } catch (const std::invalid_argument& e) {
-      throw StackError(source + ": " + e.what());
-    }
-    if (!out) throw StackError("cannot write " + target);
-    options_.controller_config_path = target;
-  }
   const std::string link = options_.run_dir + "/servo.pty";
   ::unlink(link.c_str());
   try {

@@ -33,9 +33,10 @@
 // wait that ends so is counted and logged, the reply is then handled as on
 // the wall clock (expired after reply_timeout_s of simulated time: a lost
 // reply), and no further waits are made until the board answers again (a
-// silent board costs one wait, not one per tick). A reply to a timed-out
-// after_send wait that arrives only once simulated time has moved on shows a
-// board that answers in simulated time: after_send waits stop (logged once).
+// silent board costs one wait, not one per tick). A reply after a timed-out
+// after_send wait shows a board that answers only in simulated time (the
+// firmware under simavr): after_send waits stop (logged once), before_tick
+// ones stay.
 // On the wall clock neither is called: the tick never waits for the board.
 #pragma once
 

@@ -62,7 +62,9 @@ struct BoardSim {
 BoardSim start_board_sim(const std::string& build_dir, const std::vector<std::string>& extra_args,
                          const std::string& work_dir, int fifo_priority = 0);
 
-// Link timings for a controller under test on a shared machine: the virtual
+// Link timings for a controller under test on the wall clock on a shared
+// machine (lock-step tests need none: there the controller waits for its
+// board's replies before each SIM_SYNC, BoardLink "Lock-step"): the virtual
 // machine the tests run on stalls every process for up to ~0.6 s now and then,
 // and at a load of 17 the kernel workers that carry the pty's bytes were seen
 // to hold replies back for over 1 s (measured, docs/performance.md), which the

@@ -40,8 +40,10 @@ struct SimStackOptions {
   bool motion = true;            // run ardop-motion
   std::string record_path;       // lcm-logger writes the whole bus here, "" = not recorded
   double sync_timeout_s = 30.0;  // s, ardop-sim --sync-timeout (a stalled participant)
-  // ardop-controller --controller-config FILE, "" = its default (SimStack
-  // writes lockstep_controller_config() of the default for a lock-step stack).
+  // ardop-controller --controller-config FILE, "" = its default
+  // (controller.yaml next to the description), in lock-step too: there the
+  // controller waits for its board's replies before each SIM_SYNC, so the
+  // robot's link timings hold however loaded the machine is.
   std::string controller_config_path;
 };
 
@@ -50,21 +52,6 @@ struct ProcessCommand {
   std::vector<std::string> argv;  // argv[0] is the program's path
   std::string log_path;           // its stdout and stderr go here
 };
-
-// In lock-step the controller reads its board's replies on a thread that the
-// simulated clock does not wait for: on a loaded machine (a niced batch
-// beside other work) that thread can be starved for ten control ticks, the
-// board's status then looks 100 ms old in simulated time and the controller
-// faults ("serial link: no STATUS reply in time") though nothing was lost.
-// A lock-step stack therefore runs the controller with these link timings (s
-// of simulated time, as the controller's own loaded-machine tests do); a real
-// loss is still detected, within kLockstepStatusFresh_s.
-constexpr double kLockstepStatusFresh_s = 2.0;
-constexpr double kLockstepReplyTimeout_s = 0.1;
-// controller.yaml text with status_fresh and reply_timeout set to the values
-// above (each key's line replaced, its comment kept); the other lines as they
-// are. Throws std::invalid_argument naming a key the text lacks.
-std::string lockstep_controller_config(const std::string& yaml_text);
 
 // The processes of a simulated stack in start order: lcm-logger (if
 // recording), ardop-sim, ardop-controller (its --port is filled in once the
