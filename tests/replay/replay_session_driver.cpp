@@ -68,6 +68,17 @@ int main(int argc, char** argv) {
       throw StartupError("--scenario: vision or controller");
     }
     if (!session.wait_for_processes(processes, 60, &why)) return failed("processes");
+    // Arm once the controller reports the board link up (an arm request
+    // before its step saw the link is refused and re-sent a second later: a
+    // longer log for nothing).
+    if (!session.wait_until(
+            [&] {
+              return session.controller_status() &&
+                     session.controller_status()->link_state == controller_status_t::LINK_UP;
+            },
+            20, &why)) {
+      return failed("link");
+    }
     if (!session.arm(20, &why)) return failed("arm");
     if (scenario == "vision") {
       const vision::VisionConfig config =
