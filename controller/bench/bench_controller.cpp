@@ -4,8 +4,14 @@
 //   main run: --duration s (60) at 100 Hz: loop timing from the controller's
 //     status (window percentiles), tick-to-wire, target-to-wire (a head_pan
 //     ARDOP_JOINT_TARGET every 100 ms), the controller's CPU time;
-//   250 and 500 Hz: --rate-duration s (10) each, for max_rate_hz (the
-//     highest rate whose jitter p99 stays under 200 us with no overrun);
+//   250 and 500 Hz: --rate-duration s (10) each, for max_rate_hz: the
+//     highest rate of 100, 250 and 500 Hz that the loop holds (no overrun,
+//     mean period within 1 % of the target, and a jitter p99 no more than
+//     the 200 us goal above the machine's floor measured at the same time,
+//     so what is judged is the controller, not the VM), and
+//     max_rate_p99_goal_hz, the highest whose jitter p99 itself is under
+//     200 us (the absolute goal; 0 where the machine's own floor
+//     misses it);
 //   serial_rtt_ms at 1,000,000 and 115,200 baud: request-to-STATUS times
 //     through the controller's BoardLink, the 115200 firmware build for the
 //     latter.
@@ -14,7 +20,9 @@
 //     told from the machine's;
 //   the load average (1 min) at the start and the end.
 // Each run first waits one timing window (1000 ticks) so start-up is not in
-// the percentiles. --quick: 8 s, 3 s per rate. Output: one flat JSON (--out).
+// the percentiles. --quick: 8 s, 3 s per rate. --wake-ahead S: the
+// controller's wake_ahead (default: controller.yaml's), to measure its cost.
+// Output: one flat JSON (--out).
 // Every run's controller log stays in the work directory printed at the end.
 #include <time.h>
 #include <unistd.h>
@@ -127,6 +135,7 @@ class WakeFloorProbe {
 // laptop's load does not slow: SCHED_FIFO (below the controller) when
 // permitted, as in the controller's bus tests.
 constexpr int kBoardPriority = 70;
+constexpr double kJitterGoal_us = 200;  // the period jitter p99 goal
 
 struct RunResult {
   double jitter_p50_us = 0, jitter_p99_us = 0, jitter_max_us = 0;
@@ -135,13 +144,20 @@ struct RunResult {
   double tick_to_wire_p99_us = 0;
   double target_to_wire_p99_ms = 0;
   double cpu_percent = 0;
+  double period_error = 0;  // |mean period - target| / target, worst window
   WakeFloor floor;
   bool ok = false;
-  bool meets_goal() const { return ok && jitter_p99_us < 200 && overruns == 0; }
+  bool meets_goal() const { return ok && jitter_p99_us < kJitterGoal_us && overruns == 0; }
+  // The rate is held: no overrun, the mean period on target, and no more
+  // jitter than the goal beyond the machine's own (a bare real-time thread's).
+  bool holds() const {
+    return ok && overruns == 0 && period_error < 0.01 &&
+           jitter_p99_us < floor.jitter_p99_us + kJitterGoal_us;
+  }
 };
 
 RunResult run_controller(const std::string& build, const std::string& tmp, double rate_hz,
-                         double duration_s, bool probe_floor) {
+                         double duration_s, bool probe_floor, double wake_ahead_s) {
   RunResult result;
   const harness::BoardSim board = harness::start_board_sim(
       build, {"--firmware", build + "/firmware/ardop_firmware.elf"}, tmp, kBoardPriority);
@@ -151,15 +167,26 @@ RunResult run_controller(const std::string& build, const std::string& tmp, doubl
   // pty's kernel worker delays replies past the real 100 ms now and then,
   // which would end the run in a (correct) link fault; late replies are
   // still counted (link_timeouts, replies later than 0.1 s).
-  const pid_t controller = harness::spawn(
-      {build + "/bin/ardop-controller", "--port", board.pty, "--rate", std::to_string(rate_hz),
-       "--controller-config",
-       harness::write_loaded_machine_controller_config(ARDOP_ROBOT_DESCRIPTION, tmp)},
-      log);
+  const std::string config =
+      harness::write_loaded_machine_controller_config(ARDOP_ROBOT_DESCRIPTION, tmp);
+  if (wake_ahead_s >= 0) {
+    std::ifstream in(config);
+    std::string text, line;
+    while (std::getline(in, line)) {
+      if (line.rfind("wake_ahead:", 0) == 0) line = "wake_ahead: " + std::to_string(wake_ahead_s);
+      text += line + "\n";
+    }
+    in.close();
+    std::ofstream(config) << text;
+  }
+  const pid_t controller =
+      harness::spawn({build + "/bin/ardop-controller", "--port", board.pty, "--rate",
+                      std::to_string(rate_hz), "--controller-config", config},
+                     log);
   lcm::LCM lcm;
   harness::StatusWatcher watcher(lcm);
   const controller_status_t& status = watcher.status();
-  std::vector<double> p50s, p99s, maxes, wakes, tick_to_wire, target_to_wire;
+  std::vector<double> p50s, p99s, maxes, wakes, tick_to_wire, target_to_wire, period_errors;
   double last_target_to_wire = -1;
   auto spin_for = [&](double s, const std::function<bool()>& done) {
     const int64_t end = wall_utime() + static_cast<int64_t>(s * 1e6);
@@ -204,6 +231,8 @@ RunResult run_controller(const std::string& build, const std::string& tmp, doubl
       p99s.push_back(status.period_jitter_p99_us);
       // The window's longest period (the since-start maximum includes start-up).
       maxes.push_back(std::fabs(status.period_max_s - status.period_target_s) * 1e6);
+      period_errors.push_back(std::fabs(status.period_mean_s - status.period_target_s) /
+                              status.period_target_s);
       tick_to_wire.push_back(status.tick_to_wire_p99_us);
       if (status.target_to_wire_s != last_target_to_wire && status.target_to_wire_s > 0) {
         target_to_wire.push_back(status.target_to_wire_s * 1e3);
@@ -226,15 +255,16 @@ RunResult run_controller(const std::string& build, const std::string& tmp, doubl
   result.tick_to_wire_p99_us = worst(tick_to_wire);
   result.target_to_wire_p99_ms = percentile(target_to_wire, 0.99);
   result.cpu_percent = 100.0 * (cpu1 - cpu0) / ((wall1 - wall0) * 1e-6);
+  result.period_error = worst(period_errors);
   result.ok = status.armed && !p99s.empty();
   std::printf(
       "%.0f Hz, %.0f s: jitter p50 %.1f us, p99 %.1f us, max %.1f us, overruns %lld, "
       "tick-to-wire p99 %.1f us, target-to-wire p99 %.2f ms, cpu %.2f %%, %lld late replies, "
-      "load %.2f%s\n",
+      "mean period off by %.2f %%, load %.2f%s\n",
       rate_hz, duration_s, result.jitter_p50_us, result.jitter_p99_us, result.jitter_max_us,
       static_cast<long long>(result.overruns), result.tick_to_wire_p99_us,
       result.target_to_wire_p99_ms, result.cpu_percent,
-      static_cast<long long>(result.link_timeouts), load_average_1min(),
+      static_cast<long long>(result.link_timeouts), result.period_error * 100, load_average_1min(),
       result.ok ? "" : " (NOT armed or no status: failed run)");
   if (probe_floor) {
     std::printf(
@@ -288,6 +318,7 @@ double serial_rtt_ms(const std::string& build, const std::string& tmp, const std
 int main(int argc, char** argv) {
   std::string out = "build/bench/controller.json";
   double duration_s = 60, rate_duration_s = 10;
+  double wake_ahead_s = -1;  // < 0: controller.yaml's
   for (int i = 1; i < argc; ++i) {
     const std::string arg = argv[i];
     if (arg == "--out" && i + 1 < argc)
@@ -296,13 +327,15 @@ int main(int argc, char** argv) {
       duration_s = std::atof(argv[++i]);
     else if (arg == "--rate-duration" && i + 1 < argc)
       rate_duration_s = std::atof(argv[++i]);
+    else if (arg == "--wake-ahead" && i + 1 < argc)
+      wake_ahead_s = std::atof(argv[++i]);
     else if (arg == "--quick") {
       duration_s = 8;
       rate_duration_s = 3;
     } else {
       std::fprintf(stderr,
                    "usage: bench_controller [--out FILE] [--duration S] [--rate-duration S] "
-                   "[--quick]\n");
+                   "[--wake-ahead S] [--quick]\n");
       return 2;
     }
   }
@@ -316,6 +349,15 @@ int main(int argc, char** argv) {
     return 1;
   }
   const std::string build = ARDOP_BUILD_DIR;
+  if (wake_ahead_s < 0) {
+    // controller.yaml's value, for the record.
+    const std::string description = ARDOP_ROBOT_DESCRIPTION;
+    std::ifstream in(description.substr(0, description.find_last_of('/') + 1) + "controller.yaml");
+    std::string line;
+    while (std::getline(in, line)) {
+      if (line.rfind("wake_ahead:", 0) == 0) wake_ahead_s = std::atof(line.c_str() + 11);
+    }
+  }
   char tmp_template[] = "/tmp/ardop-bench-controller.XXXXXX";
   const std::string tmp = mkdtemp(tmp_template);
 
@@ -331,14 +373,16 @@ int main(int argc, char** argv) {
   // not this program's wait for a core. The load thread stays normal.
   harness::make_realtime(60);
   const double load_start = load_average_1min();
-  const RunResult main_run = run_controller(build, tmp, 100, duration_s, true);
-  // The highest rate tried that holds the goal (p99 < 200 us, no overrun);
-  // 0 when none does.
-  double max_rate = main_run.meets_goal() ? 100 : 0;
+  const RunResult main_run = run_controller(build, tmp, 100, duration_s, true, wake_ahead_s);
+  // The highest rate tried that the loop holds, and the highest that meets
+  // the absolute p99 goal; 0 when none does.
+  double max_rate = main_run.holds() ? 100 : 0;
+  double max_rate_goal = main_run.meets_goal() ? 100 : 0;
   std::map<int, RunResult> rates;
   for (int rate : {250, 500}) {
-    rates[rate] = run_controller(build, tmp, rate, rate_duration_s, false);
-    if (rates[rate].meets_goal()) max_rate = rate;
+    rates[rate] = run_controller(build, tmp, rate, rate_duration_s, true, wake_ahead_s);
+    if (rates[rate].holds()) max_rate = rate;
+    if (rates[rate].meets_goal()) max_rate_goal = rate;
   }
   const double rtt_1m =
       serial_rtt_ms(build, tmp, build + "/firmware/ardop_firmware.elf", 1000000, 200);
@@ -367,7 +411,8 @@ int main(int argc, char** argv) {
       "\"cpu_percent_250hz\": %.2f,\n"
       " \"period_jitter_p99_us_500hz\": %.1f, \"overruns_500hz\": %lld, "
       "\"cpu_percent_500hz\": %.2f,\n"
-      " \"max_rate_hz\": %.0f}\n",
+      " \"machine_jitter_p99_us_250hz\": %.1f, \"machine_jitter_p99_us_500hz\": %.1f,\n"
+      " \"wake_ahead_us\": %.0f, \"max_rate_hz\": %.0f, \"max_rate_p99_goal_hz\": %.0f}\n",
       duration_s, load_start, load_end, main_run.jitter_p50_us, main_run.jitter_p99_us,
       main_run.jitter_max_us, static_cast<long long>(main_run.overruns),
       main_run.tick_to_wire_p99_us, main_run.target_to_wire_p99_ms, rtt_1m, rtt_115k,
@@ -375,11 +420,12 @@ int main(int argc, char** argv) {
       main_run.floor.p99_us, main_run.floor.max_us, main_run.floor.jitter_p99_us,
       rates[250].jitter_p99_us, static_cast<long long>(rates[250].overruns), rates[250].cpu_percent,
       rates[500].jitter_p99_us, static_cast<long long>(rates[500].overruns), rates[500].cpu_percent,
-      max_rate);
+      rates[250].floor.jitter_p99_us, rates[500].floor.jitter_p99_us, wake_ahead_s * 1e6, max_rate,
+      max_rate_goal);
   std::fclose(f);
   std::printf(
-      "serial rtt: %.3f ms at 1 Mbaud, %.3f ms at 115200; max rate %.0f Hz; load average %.2f "
-      "-> %.2f; logs in %s; wrote %s\n",
-      rtt_1m, rtt_115k, max_rate, load_start, load_end, tmp.c_str(), out.c_str());
+      "serial rtt: %.3f ms at 1 Mbaud, %.3f ms at 115200; max rate held %.0f Hz (p99 goal: %.0f "
+      "Hz); load average %.2f -> %.2f; logs in %s; wrote %s\n",
+      rtt_1m, rtt_115k, max_rate, max_rate_goal, load_start, load_end, tmp.c_str(), out.c_str());
   return 0;
 }

@@ -4,6 +4,12 @@ ardop_gtest(test_controller LABEL controller
 ardop_gtest(test_serial_reader LABEL controller
   SOURCES test_serial_reader.cpp
   LIBS ardop_serial_link)
+# BoardLink's lock-step waits against firmware/logic on a pty.
+if(TARGET ardop_sim_board)
+  ardop_gtest(test_board_link_lockstep LABEL controller
+    SOURCES test_board_link_lockstep.cpp
+    LIBS ardop_serial_link ardop_sim_board ardop_fw_limits)
+endif()
 
 # ardop-controller + ardop-board-sim (the real firmware) on an isolated bus.
 if(TARGET ardop-board-sim)

@@ -144,6 +144,18 @@ void BoardLink::expire(int64_t now_utime) {
 
 void BoardLink::handle(const ardop_frame_t& frame, int64_t now_utime, int64_t arrival_mono_ns) {
   ++stats_.frames_received;
+  // Lock-step bookkeeping: any frame, a late one too, shows the board answers.
+  answering_ = true;
+  if (answers_within_tick_ && missed_tick_utime_ >= 0) {
+    // The board answered after a tick had waited for it in vain and its
+    // SIM_SYNC let simulated time move on: it needs simulated time to answer
+    // (or the process was starved beyond the wait; either way the tick-start
+    // wait still has every reply in before the next step).
+    answers_within_tick_ = false;
+    log_(false,
+         "lock-step: the board answers only as simulated time advances (the firmware under "
+         "simavr?): its replies are awaited at the next tick, not within the tick");
+  }
   Pending* request = nullptr;
   for (Pending& p : pending_) {
     if (p.used && p.seq == frame.seq) request = &p;
@@ -153,17 +165,6 @@ void BoardLink::handle(const ardop_frame_t& frame, int64_t now_utime, int64_t ar
     return;
   }
   const uint8_t request_type = request->type;
-  answering_ = true;
-  if (answers_within_tick_ && missed_tick_utime_ >= 0) {
-    // Lock-step: the board answered after a tick had waited for it in vain
-    // and its SIM_SYNC let simulated time move on: it needs simulated time to
-    // answer (or the process was starved beyond the wait; either way the
-    // tick-start wait still has every reply in before the next step).
-    answers_within_tick_ = false;
-    log_(false,
-         "lock-step: the board answers only as simulated time advances (the firmware under "
-         "simavr?): its replies are awaited at the next tick, not within the tick");
-  }
   stats_.round_trip_s = static_cast<double>(arrival_mono_ns - request->sent_mono_ns) * 1e-9;
   request->used = false;
 
@@ -362,7 +363,6 @@ BoardLink::WaitEnd BoardLink::await_replies(int64_t sent_by_utime, int64_t now_u
 }
 
 void BoardLink::note_lockstep_timeout(const char* whose) {
-  answering_ = false;
   ++stats_.lockstep_wait_timeouts;
   char text[256];
   std::snprintf(text, sizeof text,
@@ -373,14 +373,19 @@ void BoardLink::note_lockstep_timeout(const char* whose) {
 }
 
 void BoardLink::lockstep_before_tick(int64_t now_utime, int abort_fd) {
-  if (!port_ || !answering_) return;
+  // Only once the link is up: then every request was written in a tick,
+  // before its SIM_SYNC, and the board has had a period of simulated time to
+  // answer it. During the handshake a reply may need more (a booting AVR)
+  // or a request may follow a reply between ticks; it is re-sent anyway.
+  if (!port_ || !answering_ || phase_ != LinkPhase::kUp) return;
   if (await_replies(now_utime - 1, now_utime, abort_fd) == WaitEnd::kTimedOut) {
+    answering_ = false;
     note_lockstep_timeout("an earlier tick's");
   }
 }
 
 void BoardLink::lockstep_after_send(int64_t now_utime, int abort_fd) {
-  if (!port_ || !answering_ || !answers_within_tick_) return;
+  if (!port_ || !answering_ || !answers_within_tick_ || missed_tick_utime_ >= 0) return;
   if (await_replies(now_utime, now_utime, abort_fd) == WaitEnd::kTimedOut) {
     missed_tick_utime_ = now_utime;
     note_lockstep_timeout("this tick's");

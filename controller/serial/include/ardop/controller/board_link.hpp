@@ -24,19 +24,22 @@
 // send(), and these wait, in wall time, for the board's replies:
 //   after_send: the replies to this tick's requests (the simulator's board
 //     answers at once, at the tick's time, while it waits for SIM_SYNC);
-//   before_tick: the replies to the earlier ticks' requests (a board that
-//     needs simulated time to answer, the firmware under simavr, has had it).
+//   before_tick: once the link is up, the replies to the earlier ticks'
+//     requests (a board that needs simulated time to answer, the firmware
+//     under simavr, has had a period of it).
 // So the board's status is as fresh in simulated time as on an idle machine,
 // however long the reader thread or the process was starved or stopped. Each
 // wait ends at the latest after lockstep_reply_wait_s of wall time in which
 // the waiting thread ran (time the process was stopped does not count); a
-// wait that ends so is counted and logged, the reply is then handled as on
-// the wall clock (expired after reply_timeout_s of simulated time: a lost
-// reply), and no further waits are made until the board answers again (a
-// silent board costs one wait, not one per tick). A reply after a timed-out
-// after_send wait shows a board that answers only in simulated time (the
-// firmware under simavr): after_send waits stop (logged once), before_tick
-// ones stay.
+// wait that ends so is counted and logged, and the reply is then handled as
+// on the wall clock (expired after reply_timeout_s of simulated time: a lost
+// reply). After a timed-out after_send wait no after_send wait is made
+// again; after a timed-out before_tick wait no wait at all until the board
+// answers again (a silent board costs one or two waits, not one per tick).
+// A frame from the board after a
+// timed-out after_send wait shows a board that answers only in simulated
+// time (the firmware under simavr): after_send waits stop for good (logged
+// once), before_tick ones go on.
 // On the wall clock neither is called: the tick never waits for the board.
 #pragma once
 
@@ -177,7 +180,7 @@ class BoardLink {
   int64_t phase_sent_utime_ = 0;
   int64_t last_miss_utime_ = 0;
   bool opened_before_ = false;
-  bool answering_ = true;            // lock-step: no wait timed out since the last reply
+  bool answering_ = true;            // lock-step: no before_tick wait timed out since a reply
   bool answers_within_tick_ = true;  // lock-step: replies come before SIM_SYNC
   int64_t missed_tick_utime_ = -1;   // lock-step: the tick whose after_send wait timed out
   bool nack_new_ = false;
