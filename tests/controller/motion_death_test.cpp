@@ -121,8 +121,11 @@ int main(int argc, char** argv) {
                  "armed, holding");
   // An attempt whose move the machine stalled (the board's link watchdog
   // tripped: the board held its pulses and so did the controller, by design)
-  // is made again with a new planner, from where the arm stopped.
+  // is made again with a new planner, to the other end: the move out, back
+  // home, out again.
   pid_t motion = first_motion;
+  const double out_goal[6] = {0.6, -0.6, 0.6, 0.6, 0.0, 0.0};
+  const double home_goal[6] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
   for (int attempt = 1; attempt <= kAttempts; ++attempt) {
     if (attempt > 1) {
       motion = harness::spawn({build + "/bin/ardop-motion", "--config", config},
@@ -138,7 +141,7 @@ int main(int argc, char** argv) {
     request.request_id = 9001;
     request.arm = ardop::plan_request_t::ARM_LEFT;
     request.goal_type = ardop::plan_request_t::GOAL_JOINTS;
-    const double goal[6] = {0.6, -0.6, 0.6, 0.6, 0.0, 0.0};
+    const double* goal = attempt % 2 == 1 ? out_goal : home_goal;
     for (int i = 0; i < 6; ++i) request.joint_goal[i] = goal[i];
     request.use_start = false;
     request.execute = true;
@@ -159,23 +162,15 @@ int main(int argc, char** argv) {
     harness::check(trajectory_id >= 0, "ardop-motion planned the move and sent it for execution");
     if (trajectory_id < 0) return 1;  // not a stall: the planner refused
     const double duration_s = response.trajectory.time_from_start.back();
-    harness::check(duration_s > 1.0, "the move lasts long enough to kill the planner in it (" +
-                                         std::to_string(duration_s) + " s)");
-    harness::check(run_until(duration_s,
-                             [&] {
-                               return status.trajectory_id == trajectory_id &&
-                                      status.mode == Status::MODE_FOLLOWING &&
-                                      status.trajectory_progress > 0.25;
-                             }),
-                   "the controller follows the planned trajectory (a quarter done)");
+    const bool long_enough = duration_s > 1.0;
+    const bool followed = run_until(duration_s, [&] {
+      return status.trajectory_id == trajectory_id && status.mode == Status::MODE_FOLLOWING &&
+             status.trajectory_progress > 0.25;
+    });
     const double progress_at_kill = status.trajectory_progress;
     kill(motion, SIGKILL);
     int motion_status = 0;
     waitpid(motion, &motion_status, 0);
-    harness::check(
-        WIFSIGNALED(motion_status) && progress_at_kill < 0.6,
-        "ardop-motion killed mid-trajectory (progress " + std::to_string(progress_at_kill) + ")");
-
     const bool finished = run_until(duration_s + 3, [&] {
       return status.trajectory_id == trajectory_id && status.trajectory_progress == 1.0 &&
              status.mode == Status::MODE_HOLDING;
@@ -187,6 +182,12 @@ int main(int argc, char** argv) {
           attempt, static_cast<long long>(status.board_watchdog_trips - trips_before));
       continue;
     }
+    harness::check(long_enough, "the move lasts long enough to kill the planner in it (" +
+                                    std::to_string(duration_s) + " s)");
+    harness::check(followed, "the controller follows the planned trajectory (a quarter done)");
+    harness::check(
+        WIFSIGNALED(motion_status) && progress_at_kill < 0.6,
+        "ardop-motion killed mid-trajectory (progress " + std::to_string(progress_at_kill) + ")");
     harness::check(finished,
                    "the controller finished the trajectory it had (progress 1) and holds");
     harness::check(status.armed && status.faults == 0, "still armed, no fault");
