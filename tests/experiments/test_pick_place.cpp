@@ -92,6 +92,12 @@ bool straight_down_reachable(ArmSide arm, const Eigen::Vector3d& point) {
   const Eigen::Vector3d pre = point - PlanParams{}.approach_distance_m * down;
   if (ik.solve_approach_all(pre, down, q_at, before) != motion::IkResult::kOk) return false;
   if (!first_free(arm, before, &q_before)) return false;
+  // The way down keeps clear of the body (3 mm more than the margin, as the planner).
+  const motion::CollisionChecker checker(robot(), motion::robot_body(robot()), arm);
+  for (int k = 1; k < 16; ++k) {
+    const motion::JointVector q = q_before + (k / 16.0) * (q_at - q_before);
+    if (!checker.valid(q, PlanParams{}.body_margin_m + 0.003)) return false;
+  }
   return (q_before - q_at).cwiseAbs().maxCoeff() <= PlanParams{}.max_branch_jump_rad;
 }
 

@@ -164,21 +164,36 @@ TEST(LevelFingers, KeepsPositionAndApproachAndLevelsTheFingerAxis) {
   }
 }
 
-TEST(ReadyPose, IsOverTheTableEdgeAboveTheTopForBothArms) {
+TEST(ReadyPose, IsAboveTheTopBesideTheBodyAndHidesNoPlaceOnTheTable) {
   const PickPlacePlanner planner(robot());
   const scene::Table& table = *default_scene().table;
+  const TrialGeometry g = geometry();
+  const std::vector<SightLine> lines = table_sight_lines(robot(), planner, g, 0.06, 0.04);
+  ASSERT_GT(lines.size(), 100u);
+  const double edge = table.center.x() - 0.5 * table.size.x();
   for (ArmSide arm : {ArmSide::kLeft, ArmSide::kRight}) {
     std::string why;
+    int hidden = -1;
     const auto pose =
-        ready_pose(planner, arm, table.center.x() - 0.5 * table.size.x(), table.top_z, 0.15, &why);
+        ready_pose(planner, arm, edge, table.top_z, 0.15, lines, g.ball_radius_m, &hidden, &why);
     ASSERT_TRUE(pose) << why;
+    EXPECT_EQ(hidden, 0);
+    EXPECT_EQ(hidden_lines(robot(), arm, pose->q, lines, g.ball_radius_m), 0);
     const motion::ArmKinematics kinematics(robot(), arm);
     const Eigen::Isometry3d fk = kinematics.forward(pose->q);
     EXPECT_NEAR(fk.translation().z(), table.top_z + 0.15, 1e-6);
     EXPECT_GT(fk.translation().y() * (arm == ArmSide::kLeft ? 1 : -1), 0.2);
+    // The first pose of the search that keeps nothing in view (the old ready
+    // pose, the hand over the table's edge) hides places near the robot.
+    int ignored = 0;
+    const auto blind = ready_pose(planner, arm, edge, table.top_z, 0.15, {}, 0.0, &ignored, &why);
+    ASSERT_TRUE(blind) << why;
+    EXPECT_GT(hidden_lines(robot(), arm, blind->q, lines, g.ball_radius_m), 0);
   }
   std::string why;
-  EXPECT_FALSE(ready_pose(planner, ArmSide::kLeft, 2.0, table.top_z, 0.15, &why));  // far away
+  int hidden = 0;
+  EXPECT_FALSE(ready_pose(planner, ArmSide::kLeft, 2.0, table.top_z, 0.15, lines, 0.03, &hidden,
+                          &why));  // far away
   EXPECT_FALSE(why.empty());
 }
 

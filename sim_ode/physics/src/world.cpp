@@ -23,6 +23,12 @@ constexpr double kGlobalCfm = 1e-7;
 constexpr double kContactErp = 0.3;
 constexpr double kContactCfm = 1e-6;
 constexpr double kSurfaceLayer_m = 0.0005;
+// Fastest a contact may push bodies apart to undo a penetration, m/s. ODE's
+// default is unbounded: a ball pressed into a cup's rim by a closing gripper
+// was shot out fast enough to pass through the table (a random pick-place
+// placement). A ball dropped 5 cm lands at 1 m/s, so ordinary contacts do not
+// reach the limit.
+constexpr double kMaxCorrectingVel_m_s = 1.0;
 constexpr int kMaxContactsPerPair = 4;
 // Gear friction of an unpowered (limp) servo, N·m (a hobby servo back-drives easily).
 constexpr double kLimpFriction_nm = 0.02;
@@ -384,6 +390,7 @@ World::World(const RobotDescription& robot, const WorldOptions& options)
   dWorldSetERP(w.world, kGlobalErp);
   dWorldSetCFM(w.world, kGlobalCfm);
   dWorldSetContactSurfaceLayer(w.world, kSurfaceLayer_m);
+  dWorldSetContactMaxCorrectingVel(w.world, kMaxCorrectingVel_m_s);
   // A simple space: its pair tests cost less than hashing ~60 geoms every step
   // (callgrind: 43k instead of 196k instructions per step).
   w.space = dSimpleSpaceCreate(nullptr);

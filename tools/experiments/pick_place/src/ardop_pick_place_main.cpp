@@ -46,6 +46,7 @@ constexpr double kPlanTimeout_s = 20.0;  // s for one plan's answer
 // takes the sampling planner a while on a busy machine (in lock-step the
 // simulated world waits for the planner, so this costs no simulated time).
 constexpr double kPlanBudget_s = 5.0;
+constexpr double kSightGridStep_m = 0.04;  // m, between the table places kept in view
 constexpr double kReadyHeight_m = 0.15;    // m, the ready pose's grasp point above the table
 constexpr double kMotionSlack_s = 20.0;    // s beyond a trajectory's duration
 constexpr double kHeadTimeout_s = 10.0;    // s for the head to get there
@@ -514,14 +515,31 @@ int main(int argc, char** argv) {
     // At the stand the ball's box is an allowed contact, so the grippers back
     // off only the planner's default distance (further they would reach into
     // the body: the arms meet there with little to spare).
-    const PickPlacePlanner handover_planner(node.robot());
+    // The stand's ways in and out are joint motions, checked by ardop-motion
+    // with its own margin: no extra margin on the way (the arms meet there
+    // with little to spare).
+    PlanParams stand_params;
+    stand_params.way_extra_margin_m = 0.0;
+    const PickPlacePlanner handover_planner(node.robot(), stand_params);
+    // The arms wait at their ready poses while the head looks at the objects:
+    // there they must hide no place an object may stand (a hand over the
+    // table's edge hid balls placed near the robot).
+    const std::vector<SightLine> object_tops = table_sight_lines(
+        node.robot(), planner, geometry, 2 * geometry.ball_radius_m, kSightGridStep_m);
     std::array<ArmPose, 2> ready;
     for (ArmSide arm : {ArmSide::kLeft, ArmSide::kRight}) {
       std::string why;
+      int hidden = 0;
+      // (The planner of the default, short pre-pose: the ready pose is no grasp.)
       const auto pose =
-          ready_pose(planner, arm, scene.table->center.x() - 0.5 * scene.table->size.x(),
-                     geometry.table_top_z_m, kReadyHeight_m, &why);
+          ready_pose(handover_planner, arm, scene.table->center.x() - 0.5 * scene.table->size.x(),
+                     geometry.table_top_z_m, kReadyHeight_m, object_tops, geometry.ball_radius_m,
+                     &hidden, &why);
       if (!pose) throw runtime::StartupError(why);
+      if (hidden > 0) {
+        ARDOP_LOG_WARN("%s ready pose hides %d of %zu places on the table from the camera",
+                       arm == ArmSide::kLeft ? "left" : "right", hidden, object_tops.size());
+      }
       ready[static_cast<int>(arm)] = *pose;
     }
 

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 
 namespace ardop::experiments::pick_place {
 namespace {
@@ -101,13 +102,20 @@ std::optional<Approach> PickPlacePlanner::best_approach(
   double best_tilt = 0;
   int below_table = 0, unreachable = 0, limits = 0, jumps = 0, body = 0;
   // Largest distance of the end effector from the segment pre-pose -> pose
-  // while the joints move straight between them.
+  // while the joints move straight between them; infinite if the arm touches
+  // the body on the way.
+  const auto& checker = body_checkers_[static_cast<int>(arm)];
   auto deviation_m = [&](const ArmPose& from, const ArmPose& to) {
     const Eigen::Vector3d a = from.position_m, ab = to.position_m - from.position_m;
     double worst = 0.0;
     for (int k = 1; k < kDeviationSamples; ++k) {
       const double s = static_cast<double>(k) / kDeviationSamples;
-      const Eigen::Vector3d p = kinematics.forward(from.q + s * (to.q - from.q)).translation();
+      const JointVector q = from.q + s * (to.q - from.q);
+      // Inside, the way keeps the margin from the body too (ardop-motion checks the line).
+      if (!checker.valid(q, params_.body_margin_m + params_.way_extra_margin_m)) {
+        return std::numeric_limits<double>::infinity();
+      }
+      const Eigen::Vector3d p = kinematics.forward(q).translation();
       const double along =
           std::clamp((p - a).dot(ab) / std::max(ab.squaredNorm(), 1e-12), 0.0, 1.0);
       worst = std::max(worst, (p - (a + along * ab)).norm());
@@ -176,9 +184,8 @@ std::optional<Approach> PickPlacePlanner::best_approach(
                   "reaches it and its pre-pose %.2f m back: %d unreachable, %d outside the joint "
                   "limits, %d touching the arm or the body, %d with the wrist below the table, %d "
                   "changing IK branch or swinging off the approach line",
-                  format_point(point_m).c_str(), distance, arm_name(arm),
-                  widest_tilt * kRadToDeg, params_.approach_distance_m,
-                  unreachable, limits, body, below_table, jumps);
+                  format_point(point_m).c_str(), distance, arm_name(arm), widest_tilt * kRadToDeg,
+                  params_.approach_distance_m, unreachable, limits, body, below_table, jumps);
   }
   *reason = buffer;
   return std::nullopt;

@@ -7,6 +7,7 @@
 #include <cstdlib>
 #include <limits>
 
+#include "ardop/motion/collision.hpp"
 #include "ardop/motion/kinematics.hpp"
 
 namespace ardop::experiments::pick_place {
@@ -145,21 +146,79 @@ std::string trial_line(int index, const TrialResult& r) {
   return buffer;
 }
 
-std::optional<ArmPose> ready_pose(const PickPlacePlanner& planner, ArmSide arm, double edge_x,
-                                  double table_top_z, double height, std::string* why) {
-  const double side = arm == ArmSide::kLeft ? 1.0 : -1.0;
-  for (double dx = 0.0; dx <= 0.10 + 1e-9; dx += 0.02) {
-    for (double y : {0.30, 0.26, 0.34, 0.22}) {
-      const Eigen::Vector3d point(edge_x + dx, side * y, table_top_z + height);
-      std::string ignored;
-      const auto a =
-          planner.best_approach(arm, point, planner.downward_approaches(), table_top_z, &ignored);
-      if (a) return a->at;
+std::vector<SightLine> table_sight_lines(const RobotDescription& robot,
+                                         const PickPlacePlanner& planner,
+                                         const TrialGeometry& geometry, double height_m,
+                                         double step_m) {
+  const motion::HeadKinematics head(robot);
+  std::vector<SightLine> lines;
+  const Eigen::AlignedBox2d& top = geometry.table_top;
+  for (double x = top.min().x() + 0.5 * step_m; x < top.max().x(); x += step_m) {
+    for (double y = top.min().y() + 0.5 * step_m; y < top.max().y(); y += step_m) {
+      const Eigen::Vector3d target(x, y, geometry.table_top_z_m + height_m);
+      const ArmSide arm = y >= 0 ? ArmSide::kLeft : ArmSide::kRight;
+      if (planner.distance_from_shoulder(arm, target) > planner.arm_reach_m()) continue;
+      const HeadAim aim = aim_head(robot, target);
+      lines.push_back(
+          {head.base_from_camera_optical(aim.pan_rad, aim.tilt_rad).translation(), target});
     }
   }
-  *why = std::string("no ready pose over the table's edge for the ") +
-         (arm == ArmSide::kLeft ? "left" : "right") + " arm";
-  return std::nullopt;
+  return lines;
+}
+
+int hidden_lines(const RobotDescription& robot, ArmSide arm, const motion::JointVector& q,
+                 const std::vector<SightLine>& lines, double clearance_m) {
+  const motion::ArmKinematics kinematics(robot, arm);
+  const auto capsules = motion::arm_capsules(kinematics, motion::robot_body(robot), q);
+  int hidden = 0;
+  for (const SightLine& line : lines) {
+    for (const motion::Capsule& c : capsules) {
+      if (motion::segment_distance(c.a, c.b, line.camera_m, line.target_m) <
+          c.radius + clearance_m) {
+        ++hidden;
+        break;
+      }
+    }
+  }
+  return hidden;
+}
+
+std::optional<ArmPose> ready_pose(const PickPlacePlanner& planner, ArmSide arm, double edge_x,
+                                  double table_top_z, double height,
+                                  const std::vector<SightLine>& keep_in_view, double clearance_m,
+                                  int* hidden, std::string* why) {
+  const double side = arm == ArmSide::kLeft ? 1.0 : -1.0;
+  // Over the edge and out over the table first (the shortest ways to the
+  // objects), then behind the edge and further to the side.
+  std::vector<Eigen::Vector2d> offsets;  // (along x from the edge, |y|), m
+  for (double dx = 0.0; dx <= 0.10 + 1e-9; dx += 0.02) {
+    for (double y : {0.30, 0.26, 0.34, 0.22}) offsets.emplace_back(dx, y);
+  }
+  for (double dx = -0.02; dx >= -0.16 - 1e-9; dx -= 0.02) {
+    for (double y = 0.22; y <= 0.50 + 1e-9; y += 0.04) offsets.emplace_back(dx, y);
+  }
+  std::optional<ArmPose> best;
+  int best_hidden = 0;
+  for (const Eigen::Vector2d& offset : offsets) {
+    const Eigen::Vector3d point(edge_x + offset.x(), side * offset.y(), table_top_z + height);
+    std::string ignored;
+    const auto a =
+        planner.best_approach(arm, point, planner.downward_approaches(), table_top_z, &ignored);
+    if (!a) continue;
+    const int n = hidden_lines(planner.robot(), arm, a->at.q, keep_in_view, clearance_m);
+    if (!best || n < best_hidden) {
+      best = a->at;
+      best_hidden = n;
+    }
+    if (n == 0) break;
+  }
+  if (!best) {
+    *why = std::string("no ready pose over the table's edge for the ") +
+           (arm == ArmSide::kLeft ? "left" : "right") + " arm";
+    return std::nullopt;
+  }
+  *hidden = best_hidden;
+  return best;
 }
 
 std::optional<motion::JointVector> level_fingers(const motion::ArmKinematics& arm,

@@ -55,6 +55,10 @@ struct PlanParams {
   // reached by the IK, but the fingers swept the ball off the table.
   double max_grasp_tilt_from_down_rad = 0.5235987755982988;
   double body_margin_m = motion::PlannerParams{}.margin_m;  // m, kept from the arm and the body
+  // m beyond body_margin_m kept on the way from a pre-pose to its pose: the
+  // way is executed as a straight line, which differs from the straight joint
+  // motion checked here by up to max_approach_deviation_m.
+  double way_extra_margin_m = 0.003;
   // The handover search: a box between the arms (base frame) searched on a grid.
   Eigen::Vector3d handover_min_m{0.15, 0.0, -0.62};
   Eigen::Vector3d handover_max_m{0.35, 0.0, -0.44};
@@ -115,6 +119,7 @@ class PickPlacePlanner {
   double distance_from_shoulder(ArmSide arm, const Eigen::Vector3d& point_m) const;
   double arm_reach_m() const { return reach_m_; }  // L1 + L2 + l_eef
   const PlanParams& params() const { return params_; }
+  const RobotDescription& robot() const { return robot_; }
 
  private:
   // The IK solutions that keep body_margin_m from the arm and the body,

@@ -107,16 +107,42 @@ class TrialSummary {
 // "trial 3: ok, e_x=0.12 e_y=-0.05 e_z=0.30 cm" or "trial 3: FAILED (why)".
 std::string trial_line(int index, const TrialResult& result);
 
-// The arm's ready pose: the gripper pointing down over the table's near edge,
-// ready_height_m above its top, on the arm's side. Hanging at rest (q = 0)
+// A line of sight: from the camera, the head aimed at the target, to the
+// target (base frame, m).
+struct SightLine {
+  Eigen::Vector3d camera_m;
+  Eigen::Vector3d target_m;
+};
+
+// The lines of sight to where the objects may stand: a grid (step_m) over
+// the table top at the given height, the points within an arm's reach of its
+// shoulder on that arm's half.
+std::vector<SightLine> table_sight_lines(const RobotDescription& robot,
+                                         const PickPlacePlanner& planner,
+                                         const TrialGeometry& geometry, double height_m,
+                                         double step_m);
+
+// How many of the lines the arm at q hides: a collision capsule of the arm
+// comes within clearance_m of the line (e.g. an object's radius: the whole
+// top stays in view).
+int hidden_lines(const RobotDescription& robot, ArmSide arm, const motion::JointVector& q,
+                 const std::vector<SightLine>& lines, double clearance_m);
+
+// The arm's ready pose: the gripper pointing down, ready_height_m above the
+// table's top, on the arm's side, near the table's near edge, where it hides
+// none of `keep_in_view` (clearance_m, as hidden_lines) from the camera: the
+// head looks at the objects with both arms there. Hanging at rest (q = 0)
 // the hand is below the table top and behind its edge; every trial's way to
 // the objects starts and ends here, so the planner only has to find the way
 // from rest up past the edge once per trial, with the rest over the table.
-// Searched along x from the edge out over the table and over y; empty and
-// *why if nothing there is reached.
+// Searched over the edge and out over the table first, then behind the edge
+// and further out to the side; of the poses the arm reaches, the first that
+// hides nothing, else the one hiding fewest lines (*hidden says how many).
+// Empty and *why if nothing there is reached.
 std::optional<ArmPose> ready_pose(const PickPlacePlanner& planner, ArmSide arm,
                                   double table_near_edge_x_m, double table_top_z_m,
-                                  double ready_height_m, std::string* why);
+                                  double ready_height_m, const std::vector<SightLine>& keep_in_view,
+                                  double clearance_m, int* hidden, std::string* why);
 
 // q with its roll (the last joint, about the approach axis: the position and
 // approach stay) turned so that the fingers close horizontally (frame 6's y
