@@ -92,6 +92,12 @@ bool straight_down_reachable(ArmSide arm, const Eigen::Vector3d& point) {
   const Eigen::Vector3d pre = point - PlanParams{}.approach_distance_m * down;
   if (ik.solve_approach_all(pre, down, q_at, before) != motion::IkResult::kOk) return false;
   if (!first_free(arm, before, &q_before)) return false;
+  // The way down keeps clear of the body (3 mm more than the margin, as the planner).
+  const motion::CollisionChecker checker(robot(), motion::robot_body(robot()), arm);
+  for (int k = 1; k < 16; ++k) {
+    const motion::JointVector q = q_before + (k / 16.0) * (q_at - q_before);
+    if (!checker.valid(q, PlanParams{}.body_margin_m + 0.003)) return false;
+  }
   return (q_before - q_at).cwiseAbs().maxCoeff() <= PlanParams{}.max_branch_jump_rad;
 }
 
@@ -183,6 +189,9 @@ TEST(PickPlace, RandomPlacementsGiveReachedPlansOrReasons) {
     EXPECT_LT((plan.drop.at.position_m.head<2>() - scene.cup_rim_m.head<2>()).norm(), 1e-12);
     EXPECT_GE(plan.drop.at.position_m.z() - kBallRadius_m, scene.cup_rim_m.z()) << where;
     const bool down = plan.grasp.at.approach.isApprox(Eigen::Vector3d(0, 0, -1));
+    EXPECT_LE(std::acos(-plan.grasp.at.approach.z()),
+              PlanParams{}.max_grasp_tilt_from_down_rad + 1e-9)
+        << where;
     // Straight down whenever it is reachable; tilted only when it is not.
     EXPECT_EQ(down, straight_down_reachable(ArmSide::kLeft, scene.ball_m)) << where;
     tilted += down ? 0 : 1;

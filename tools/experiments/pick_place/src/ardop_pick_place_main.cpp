@@ -46,6 +46,7 @@ constexpr double kPlanTimeout_s = 20.0;  // s for one plan's answer
 // takes the sampling planner a while on a busy machine (in lock-step the
 // simulated world waits for the planner, so this costs no simulated time).
 constexpr double kPlanBudget_s = 5.0;
+constexpr double kSightGridStep_m = 0.04;  // m, between the table places kept in view
 constexpr double kReadyHeight_m = 0.15;    // m, the ready pose's grasp point above the table
 constexpr double kMotionSlack_s = 20.0;    // s beyond a trajectory's duration
 constexpr double kHeadTimeout_s = 10.0;    // s for the head to get there
@@ -124,6 +125,14 @@ class Experiment {
   bool gripper(ArmSide arm, bool open, std::string* why);
   bool move_arm(ArmSide arm, const motion::JointVector& goal,
                 const std::vector<AllowedBox>& allowed, const std::string& what, std::string* why);
+  // The gripper in a straight line to the pose of `goal` (forward kinematics),
+  // keeping its orientation: the last stretch onto the ball and off it, where
+  // a free joint motion could swing the fingers through the ball.
+  bool move_arm_line(ArmSide arm, const motion::JointVector& goal,
+                     const std::vector<AllowedBox>& allowed, const std::string& what,
+                     std::string* why);
+  bool plan_and_execute(plan_request_t request, const std::vector<AllowedBox>& allowed,
+                        const std::string& what, std::string* why);
   bool go_ready(std::string* why);
   void snapshot(const std::string& label);
   std::optional<Eigen::Vector3d> true_cup_base() const;
@@ -171,6 +180,27 @@ bool Experiment::move_arm(ArmSide arm, const motion::JointVector& goal,
   request.goal_type = plan_request_t::GOAL_JOINTS;
   for (int k = 0; k < 6; ++k) request.joint_goal[k] = goal[k];
   request.orientation[0] = 1.0;
+  return plan_and_execute(request, allowed, what, why);
+}
+
+bool Experiment::move_arm_line(ArmSide arm, const motion::JointVector& goal,
+                               const std::vector<AllowedBox>& allowed, const std::string& what,
+                               std::string* why) {
+  const Eigen::Isometry3d pose = motion::ArmKinematics(robot_, arm).forward(goal);
+  const Eigen::Quaterniond orientation(pose.linear());
+  plan_request_t request{};
+  request.arm = arm == ArmSide::kLeft ? plan_request_t::ARM_LEFT : plan_request_t::ARM_RIGHT;
+  request.goal_type = plan_request_t::GOAL_CARTESIAN_LINE;
+  for (int k = 0; k < 3; ++k) request.position[k] = pose.translation()[k];
+  request.orientation[0] = orientation.w();
+  request.orientation[1] = orientation.x();
+  request.orientation[2] = orientation.y();
+  request.orientation[3] = orientation.z();
+  return plan_and_execute(request, allowed, what, why);
+}
+
+bool Experiment::plan_and_execute(plan_request_t request, const std::vector<AllowedBox>& allowed,
+                                  const std::string& what, std::string* why) {
   request.avoid_obstacles = true;
   request.velocity_scale = kVelocityScale;
   request.time_budget_s = kPlanBudget_s;
@@ -379,9 +409,9 @@ TrialResult Experiment::run(int index, const Placement& placement) {
   const AllowedBox at_stand =
       ball_box("ball and the stand top under it", handover, r, kTableContactDepth_m);
   if (!move_arm(ArmSide::kLeft, plan.grasp.before.q, {}, "left: over the ball", &why) ||
-      !move_arm(ArmSide::kLeft, plan.grasp.at.q, {at_ball}, "left: down to the ball", &why) ||
+      !move_arm_line(ArmSide::kLeft, plan.grasp.at.q, {at_ball}, "left: down to the ball", &why) ||
       !gripper(ArmSide::kLeft, false, &why) ||
-      !move_arm(ArmSide::kLeft, plan.grasp.before.q, {at_ball}, "left: lift the ball", &why) ||
+      !move_arm_line(ArmSide::kLeft, plan.grasp.before.q, {at_ball}, "left: lift the ball", &why) ||
       !note_truth("lifted") ||
       !move_arm(ArmSide::kLeft, stand->left.before.q, {at_ball, at_stand}, "left: to the stand",
                 &why) ||
@@ -485,14 +515,31 @@ int main(int argc, char** argv) {
     // At the stand the ball's box is an allowed contact, so the grippers back
     // off only the planner's default distance (further they would reach into
     // the body: the arms meet there with little to spare).
-    const PickPlacePlanner handover_planner(node.robot());
+    // The stand's ways in and out are joint motions, checked by ardop-motion
+    // with its own margin: no extra margin on the way (the arms meet there
+    // with little to spare).
+    PlanParams stand_params;
+    stand_params.way_extra_margin_m = 0.0;
+    const PickPlacePlanner handover_planner(node.robot(), stand_params);
+    // The arms wait at their ready poses while the head looks at the objects:
+    // there they must hide no place an object may stand (a hand over the
+    // table's edge hid balls placed near the robot).
+    const std::vector<SightLine> object_tops = table_sight_lines(
+        node.robot(), planner, geometry, 2 * geometry.ball_radius_m, kSightGridStep_m);
     std::array<ArmPose, 2> ready;
     for (ArmSide arm : {ArmSide::kLeft, ArmSide::kRight}) {
       std::string why;
+      int hidden = 0;
+      // (The planner of the default, short pre-pose: the ready pose is no grasp.)
       const auto pose =
-          ready_pose(planner, arm, scene.table->center.x() - 0.5 * scene.table->size.x(),
-                     geometry.table_top_z_m, kReadyHeight_m, &why);
+          ready_pose(handover_planner, arm, scene.table->center.x() - 0.5 * scene.table->size.x(),
+                     geometry.table_top_z_m, kReadyHeight_m, object_tops, geometry.ball_radius_m,
+                     &hidden, &why);
       if (!pose) throw runtime::StartupError(why);
+      if (hidden > 0) {
+        ARDOP_LOG_WARN("%s ready pose hides %d of %zu places on the table from the camera",
+                       arm == ArmSide::kLeft ? "left" : "right", hidden, object_tops.size());
+      }
       ready[static_cast<int>(arm)] = *pose;
     }
 
