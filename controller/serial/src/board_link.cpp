@@ -70,7 +70,8 @@ void BoardLink::try_open(int64_t now_utime) {
   ardop_decoder_init(&decoder_);
   decoder_errors_seen_ = 0;
   feedback_ = BoardFeedback{};
-  answering_ = true;
+  answering_ = true;  // lock-step: a new session, whatever the last one learnt
+  answers_within_tick_ = true;
   missed_tick_utime_ = -1;
   log_(false,
        "opened " + path + " (" + port_->kind() + ", " + std::to_string(options_.baud) + " baud)");
@@ -362,13 +363,13 @@ BoardLink::WaitEnd BoardLink::await_replies(int64_t sent_by_utime, int64_t now_u
   return port_ ? end : WaitEnd::kAnswered;
 }
 
-void BoardLink::note_lockstep_timeout(const char* whose) {
+void BoardLink::note_lockstep_timeout(const char* whose, const char* then) {
   ++stats_.lockstep_wait_timeouts;
-  char text[256];
+  char text[320];
   std::snprintf(text, sizeof text,
                 "lock-step: no reply from the board to %s request within %.1f s of wall time; "
-                "simulated time goes on (no further wait until the board answers)",
-                whose, options_.lockstep_reply_wait_s);
+                "simulated time goes on (%s)",
+                whose, options_.lockstep_reply_wait_s, then);
   log_(true, text);
 }
 
@@ -380,7 +381,7 @@ void BoardLink::lockstep_before_tick(int64_t now_utime, int abort_fd) {
   if (!port_ || !answering_ || phase_ != LinkPhase::kUp) return;
   if (await_replies(now_utime - 1, now_utime, abort_fd) == WaitEnd::kTimedOut) {
     answering_ = false;
-    note_lockstep_timeout("an earlier tick's");
+    note_lockstep_timeout("an earlier tick's", "no further wait until the board answers");
   }
 }
 
@@ -388,7 +389,8 @@ void BoardLink::lockstep_after_send(int64_t now_utime, int abort_fd) {
   if (!port_ || !answering_ || !answers_within_tick_ || missed_tick_utime_ >= 0) return;
   if (await_replies(now_utime, now_utime, abort_fd) == WaitEnd::kTimedOut) {
     missed_tick_utime_ = now_utime;
-    note_lockstep_timeout("this tick's");
+    note_lockstep_timeout("this tick's",
+                          "replies are awaited at the next tick's start from now on");
   }
 }
 

@@ -33,13 +33,11 @@
 // the waiting thread ran (time the process was stopped does not count); a
 // wait that ends so is counted and logged, and the reply is then handled as
 // on the wall clock (expired after reply_timeout_s of simulated time: a lost
-// reply). After a timed-out after_send wait no after_send wait is made
-// again; after a timed-out before_tick wait no wait at all until the board
-// answers again (a silent board costs one or two waits, not one per tick).
-// A frame from the board after a
-// timed-out after_send wait shows a board that answers only in simulated
-// time (the firmware under simavr): after_send waits stop for good (logged
-// once), before_tick ones go on.
+// reply). After a timed-out after_send wait no after_send wait is made again
+// in this port session (a frame from the board after it shows a board that
+// answers only in simulated time, the firmware under simavr: logged once);
+// after a timed-out before_tick wait no wait at all until the board answers
+// again. So a silent board costs one or two waits, not one per tick.
 // On the wall clock neither is called: the tick never waits for the board.
 #pragma once
 
@@ -160,7 +158,7 @@ class BoardLink {
   // pending (or the port is lost), lockstep_reply_wait_s passed or abort_fd woke it.
   enum class WaitEnd { kAnswered, kTimedOut, kAborted };
   WaitEnd await_replies(int64_t sent_by_utime, int64_t now_utime, int abort_fd);
-  void note_lockstep_timeout(const char* whose);
+  void note_lockstep_timeout(const char* whose, const char* then);
 
   BoardLinkOptions options_;
   EventLog log_;
