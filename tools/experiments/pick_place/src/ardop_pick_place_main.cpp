@@ -63,9 +63,12 @@ constexpr double kVelocityScale = 1.0;     // of the joint velocity limits
 constexpr double kPrePoseClearance_m = 0.025;
 // m around the ball for its allowed-contact box
 constexpr double kAllowedMargin_m = 0.03;
-// m of table top under the ball where the gripper may touch: the collision
-// capsule (gripper_radius around the fingertips) reaches below the top at the grasp.
-constexpr double kTableContactDepth_m = 0.03;
+// m under the ball's bottom where the gripper may touch (the table top): the
+// collision capsule's round end reaches gripper_extension + gripper_radius -
+// ball radius (2.5 cm) below it at the grasp; with ardop-motion's 5 mm margin,
+// a 1 cm voxel and 1 cm of depth noise, 5 cm (at 3 cm one lift was refused,
+// 4.9 mm from a table voxel below the box).
+constexpr double kTableContactDepth_m = 0.05;
 // m the ball falls onto the stand
 constexpr double kDropOnStand_m = 0.01;
 // m: a ball or a cup rim measured this near its height on the table rests on the table
@@ -115,7 +118,8 @@ class Experiment {
         handover_planner_(handover_planner),
         ready_(ready),
         simulated_(simulated),
-        robot_(session.node().robot()) {}
+        robot_(session.node().robot()),
+        body_(motion::robot_body(robot_)) {}
 
   // One trial at `placement` (moved there first in simulation).
   TrialResult run(int index, const Placement& placement);
@@ -147,6 +151,7 @@ class Experiment {
   std::array<ArmPose, 2> ready_;              // per ArmSide
   bool simulated_;
   const RobotDescription& robot_;
+  motion::RobotBody body_;  // the collision model of ardop-motion
   std::set<std::string> snapshots_done_;
 };
 
@@ -241,8 +246,21 @@ bool Experiment::go_ready(std::string* why) {
     double far = q.empty() ? 1.0 : 0.0;
     for (size_t k = 0; k < q.size(); ++k) far = std::max(far, std::fabs(q[k] - ready[k]));
     if (far < 0.01) continue;
-    if (!move_arm(arm, ready, {}, std::string(arm == ArmSide::kLeft ? "left" : "right") + ": ready",
-                  why)) {
+    // After a failed trial the hand may be down at the ball or the cup, in
+    // contact with the table or the object: it may leave that contact (a box
+    // around its gripper where it is now), not make another.
+    std::vector<AllowedBox> allowed;
+    if (q.size() == static_cast<size_t>(kArmJointCount)) {
+      const motion::ArmKinematics kinematics(robot_, arm);
+      const auto capsules =
+          motion::arm_capsules(kinematics, body_, Eigen::Map<const motion::JointVector>(q.data()));
+      const motion::Capsule& gripper = capsules.back();
+      const Eigen::Vector3d grow = Eigen::Vector3d::Constant(gripper.radius + kAllowedMargin_m);
+      allowed.push_back({"where the hand is now", gripper.a.cwiseMin(gripper.b) - grow,
+                         gripper.a.cwiseMax(gripper.b) + grow});
+    }
+    if (!move_arm(arm, ready, allowed,
+                  std::string(arm == ArmSide::kLeft ? "left" : "right") + ": ready", why)) {
       return false;
     }
   }
