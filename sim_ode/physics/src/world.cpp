@@ -24,10 +24,10 @@ constexpr double kContactErp = 0.3;
 constexpr double kContactCfm = 1e-6;
 constexpr double kSurfaceLayer_m = 0.0005;
 // Fastest a contact may push bodies apart to undo a penetration, m/s. ODE's
-// default is unbounded: a ball pressed into a cup's rim by a closing gripper
-// was shot out fast enough to pass through the table (a random pick-place
-// placement). A ball dropped 5 cm lands at 1 m/s, so ordinary contacts do not
-// reach the limit.
+// default is unbounded, so a deep penetration (a ball squeezed against a cup's
+// rim by a closing gripper) could launch a light object; bounded, it is undone
+// over a few steps. A ball dropped 5 cm lands at 1 m/s, so ordinary contacts
+// do not reach the limit.
 constexpr double kMaxCorrectingVel_m_s = 1.0;
 constexpr int kMaxContactsPerPair = 4;
 // Gear friction of an unpowered (limp) servo, N·m (a hobby servo back-drives easily).
