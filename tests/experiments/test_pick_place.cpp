@@ -190,7 +190,10 @@ TEST(PickPlace, RandomPlacementsGiveReachedPlansOrReasons) {
     EXPECT_GE(plan.drop.at.position_m.z() - kBallRadius_m, scene.cup_rim_m.z()) << where;
     const bool down = plan.grasp.at.approach.isApprox(Eigen::Vector3d(0, 0, -1));
     EXPECT_LE(std::acos(-plan.grasp.at.approach.z()),
-              PlanParams{}.max_grasp_tilt_from_down_rad + 1e-9)
+              PlanParams{}.max_object_tilt_from_down_rad + 1e-9)
+        << where;
+    EXPECT_LE(std::acos(-plan.drop.at.approach.z()),
+              PlanParams{}.max_object_tilt_from_down_rad + 1e-9)
         << where;
     // Straight down whenever it is reachable; tilted only when it is not.
     EXPECT_EQ(down, straight_down_reachable(ArmSide::kLeft, scene.ball_m)) << where;

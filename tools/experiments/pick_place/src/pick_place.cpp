@@ -56,8 +56,8 @@ PickPlacePlanner::PickPlacePlanner(const RobotDescription& robot, PlanParams par
     }
   }
   for (const Eigen::Vector3d& approach : downward_) {
-    if (tilt_of(approach) <= params_.max_grasp_tilt_from_down_rad + 1e-9)
-      grasp_approaches_.push_back(approach);
+    if (tilt_of(approach) <= params_.max_object_tilt_from_down_rad + 1e-9)
+      object_approaches_.push_back(approach);
   }
   handover_ = find_handover(&no_handover_reason_);
 }
@@ -270,7 +270,7 @@ PlanResult PickPlacePlanner::plan(const Scene& scene) const {
   }
   std::string why;
   const auto grasp =
-      best_approach(ArmSide::kLeft, scene.ball_m, grasp_approaches_, scene.table_top_z_m, &why);
+      best_approach(ArmSide::kLeft, scene.ball_m, object_approaches_, scene.table_top_z_m, &why);
   if (!grasp) {
     result.reason = "ball out of reach of the left arm: " + why;
     return result;
@@ -281,7 +281,7 @@ PlanResult PickPlacePlanner::plan(const Scene& scene) const {
     const Eigen::Vector3d point =
         scene.cup_rim_m +
         Eigen::Vector3d(0, 0, scene.ball_radius_m + params_.drop_clearance_m + extra_m);
-    drop = best_approach(ArmSide::kRight, point, downward_, scene.table_top_z_m, &why);
+    drop = best_approach(ArmSide::kRight, point, object_approaches_, scene.table_top_z_m, &why);
     if (drop) break;
   }
   if (!drop) {

@@ -50,10 +50,11 @@ struct PlanParams {
   // fingers into the ball).
   double max_approach_deviation_m = 0.01;
   double max_tilt_from_down_rad = 1.40;  // rad, most an approach may tilt from straight down
-  // rad, most the grasp of the ball may tilt: the reach study's cone for the
-  // ball (docs/workspace.md, 30 degrees). Steeper grasps near the body were
-  // reached by the IK, but the fingers swept the ball off the table.
-  double max_grasp_tilt_from_down_rad = 0.5235987755982988;
+  // rad, most the grasp of the ball and its release over the cup may tilt:
+  // the reach study's cone for the ball (docs/workspace.md, 30 degrees). A
+  // 45 degree grasp near the body swept the ball off the table; a ball let go
+  // from a gripper tilted 45 degrees knocked the cup over.
+  double max_object_tilt_from_down_rad = 0.5235987755982988;
   double body_margin_m = motion::PlannerParams{}.margin_m;  // m, kept from the arm and the body
   // m beyond body_margin_m kept on the way from a pre-pose to its pose: the
   // way is executed as a straight line, which differs from the straight joint
@@ -137,7 +138,8 @@ class PickPlacePlanner {
   std::array<motion::CollisionChecker, kArmCount>
       body_checkers_;  // no obstacles, other arm hanging
   std::vector<Eigen::Vector3d> downward_;
-  std::vector<Eigen::Vector3d> grasp_approaches_;  // downward_ within max_grasp_tilt_from_down_rad
+  std::vector<Eigen::Vector3d>
+      object_approaches_;  // downward_ within max_object_tilt_from_down_rad
   double reach_m_;
   double wrist_radius_m_;  // m, the forearm capsule radius: how far the wrist keeps off the table
   std::optional<Handover> handover_;
