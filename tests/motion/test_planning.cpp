@@ -315,7 +315,11 @@ TEST_F(TabletopPlanning, GraspTouchingTheTableIsPlannedOnlyWithAnAllowedContact)
       IkSolutions all;
       if (ik.solve_approach_all(ball, scene_->task.approach, q0, all) != IkResult::kOk) continue;
       for (int k = 0; k < all.count; ++k) {
-        if (checker.valid(all.q[k], planner_.params().margin_m)) goals.push_back(all.q[k]);
+        // As the planner asks of a goal: its settle margin more from the robot itself.
+        if (checker.valid(all.q[k],
+                          planner_.params().margin_m + planner_.params().goal_settle_margin_m)) {
+          goals.push_back(all.q[k]);
+        }
       }
     }
   }

@@ -304,7 +304,7 @@ PlanResult MotionPlanner::check_endpoints(const CollisionChecker& c, const Joint
     }
     if (!c.arm().within_limits(g, 1e-9)) continue;
     goal_in_limits = true;
-    if (c.check(g, params_.margin_m) == Contact::kNone) {
+    if (goal_is_free(c, g)) {
       free_goals.push_back(g);
     } else if (!touching_goal) {
       touching_goal = &g;
@@ -315,13 +315,24 @@ PlanResult MotionPlanner::check_endpoints(const CollisionChecker& c, const Joint
     return PlanResult::kJointLimits;
   }
   if (free_goals.empty()) {
-    out.contact_report = c.explain(*touching_goal, params_.margin_m);
+    const Contact robot = c.check(*touching_goal, goal_margin_m());
+    const bool robot_contact = robot != Contact::kNone && robot != Contact::kObstacle;
+    out.contact_report =
+        c.explain(*touching_goal, robot_contact ? goal_margin_m() : params_.margin_m);
     out.contact = out.contact_report.contact;
     out.message = std::string("every goal configuration touches something; ") +
                   (goals.size() > 1 ? "the first: " : "") + describe(out.contact_report);
     return PlanResult::kGoalInCollision;
   }
   return PlanResult::kOk;
+}
+
+bool MotionPlanner::goal_is_free(const CollisionChecker& c, const JointVector& goal) const {
+  // check() reports the robot's own contacts before the map's: kObstacle at
+  // the larger margin means the robot itself is clear by it.
+  const Contact robot = c.check(goal, goal_margin_m());
+  if (robot != Contact::kNone && robot != Contact::kObstacle) return false;
+  return c.check(goal, params_.margin_m) == Contact::kNone;
 }
 
 bool MotionPlanner::direct_path(ArmPlanning& arm, const JointVector& start,

@@ -51,9 +51,16 @@ const char* to_string(PlanResult result);
 struct PlannerParams {
   double default_time_budget_s = 1.0;  // s, when a request gives 0
   double margin_m = 0.005;             // m, clearance every checked configuration keeps
-  double motion_step_rad = 0.01;       // rad, joint-space spacing of edge checks
-  double endpoint_ramp_rad = 0.2;      // rad, around start and goals only margin_m applies
-  int smoothing_steps = 3;             // B-spline smoothing passes
+  // m more that a goal keeps from the robot itself (self, body, other arm):
+  // the servos stop a little off a goal, and an arm resting 0.0 mm inside
+  // margin_m (a goal 5.0 mm clear, measured a few hundredths of a mm less)
+  // could start no plan: a Tic-Tac-Toe batch lost every game after one such
+  // rest. Ten times that error; small enough that the paper's table-top grasp
+  // (5.3 mm from the upper base) stays a goal.
+  double goal_settle_margin_m = 0.0005;
+  double motion_step_rad = 0.01;   // rad, joint-space spacing of edge checks
+  double endpoint_ramp_rad = 0.2;  // rad, around start and goals only margin_m applies
+  int smoothing_steps = 3;         // B-spline smoothing passes
   // rad: vertices of a searched path this close to the chord of their kept
   // neighbours are first left out of its spline (smoother and faster; the
   // dense check puts them back where needed). Cartesian lines keep every vertex.
@@ -141,6 +148,9 @@ class MotionPlanner {
   PlanResult check_endpoints(const CollisionChecker& c, const JointVector& start,
                              const std::vector<JointVector>& goals,
                              std::vector<JointVector>& free_goals, PlanOutput& out) const;
+  // A goal keeps margin_m from the map and goal_margin_m() from the robot itself.
+  bool goal_is_free(const CollisionChecker& c, const JointVector& goal) const;
+  double goal_margin_m() const { return params_.margin_m + params_.goal_settle_margin_m; }
   // The straight joint-space line to the first goal it reaches free, if any.
   bool direct_path(ArmPlanning& arm, const JointVector& start,
                    const std::vector<JointVector>& goals, std::vector<JointVector>& path) const;

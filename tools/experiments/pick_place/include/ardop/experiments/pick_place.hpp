@@ -55,7 +55,9 @@ struct PlanParams {
   // 45 degree grasp near the body swept the ball off the table; a ball let go
   // from a gripper tilted 45 degrees knocked the cup over.
   double max_object_tilt_from_down_rad = 0.5235987755982988;
-  double body_margin_m = motion::PlannerParams{}.margin_m;  // m, kept from the arm and the body
+  // m kept from the arm and the body: what ardop-motion asks of a goal.
+  double body_margin_m =
+      motion::PlannerParams{}.margin_m + motion::PlannerParams{}.goal_settle_margin_m;
   // m beyond body_margin_m kept on the way from a pre-pose to its pose: the
   // way is executed as a straight line, which differs from the straight joint
   // motion checked here by up to max_approach_deviation_m.
