@@ -466,6 +466,10 @@ TrialResult Experiment::run(int index, const Placement& placement) {
   if (!gripper(ArmSide::kRight, true, &why)) return fail(why);
   if (!session_.pause(kDropSettle_s, &why)) return fail(why);
   snapshot("drop");
+  // Fingers closed before the way back: open, the hand is 11 cm wide, more
+  // than ardop-motion's 3.5 cm gripper capsule, and knocked a cup over on its
+  // way to the ready pose. Closed 5 cm above the rim they touch nothing.
+  if (!gripper(ArmSide::kRight, false, &why)) return fail(why);
   if (!move_arm(ArmSide::kRight, plan.drop.before.q, {}, "right: back off", &why) ||
       !move_arm(ArmSide::kRight, ready_[1].q, {}, "right: ready", &why)) {
     return fail(why);
