@@ -86,7 +86,9 @@ detection:
   # Where hues are shared by design (ball and O, cup and X), shape tells them
   # apart: a ball or cup blob must stand out of the table (detectors.cpp).
   ball:   {radius: 0.03,  hsv_min: [2, 150, 40],   hsv_max: [10, 255, 255]}     # red-orange, section 3.2
-  cup:    {radius: 0.035, hsv_min: [105, 150, 50], hsv_max: [112, 255, 255]}    # blue, section 3.2
+  # The cup's radius is its outer one; its wall (3 mm, a plastic cup's, as the
+  # simulator's kCupWall_m) puts the inner face seen beyond the axis that much closer.
+  cup:    {radius: 0.035, wall: 0.003, hsv_min: [105, 150, 50], hsv_max: [112, 255, 255]}    # blue, section 3.2
   # The Tic-Tac-Toe colours are those of config/scenes/tictactoe.yaml (the world
   # the simulator renders): board [245,245,240] (H 30 S 5), O [200,30,30] (H 0
   # S 217), X [30,60,200] (H 115 S 217); the simulator's headlight shading keeps

@@ -40,3 +40,7 @@ if(TARGET ardop-tictactoe AND TARGET ardop-sim AND TARGET ardop-vision)
 endif()
 ardop_gtest(test_tictactoe_handling LABEL experiments SOURCES test_tictactoe_handling.cpp
   LIBS ardop_tictactoe_play)
+# ardop-vision's ball and cup over the experiment's reachable placements
+# (simulator world + renderer, noise on, arms at the ready pose).
+ardop_gtest(test_pick_place_vision LABEL experiments SOURCES test_pick_place_vision.cpp
+  LIBS ardop_pick_place ardop_sim_physics ardop_sim_render ardop_vision ardop_scene)

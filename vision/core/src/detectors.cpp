@@ -4,6 +4,8 @@
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
+#include <cstddef>
+#include <limits>
 #include <opencv2/imgproc.hpp>
 
 #include "ardop/vision/box_localisation.hpp"
@@ -40,56 +42,136 @@ Eigen::Vector3d fit_sphere(const std::vector<Eigen::Vector3d>& points, double ra
   return c;
 }
 
-// Axis (x, y) of a vertical cylinder of known radius through the points
-// (Gauss-Newton on the horizontal distances, trimmed): the wall of a cup. The
-// start is the points' centroid pushed away from the camera, behind the
-// visible front wall.
-Eigen::Vector3d fit_vertical_cylinder(const std::vector<Eigen::Vector3d>& points, double radius,
-                                      const Eigen::Vector3d& camera) {
-  const Eigen::Vector3d m = mean(points);
-  Eigen::Vector2d away = (m - camera).head<2>();
-  away = away.norm() > 1e-9 ? away.normalized() : Eigen::Vector2d::Zero();
-  Eigen::Vector2d c = m.head<2>() + 0.5 * radius * away;
-  for (int iteration = 0; iteration < 15; ++iteration) {
-    Eigen::Matrix2d JtJ = Eigen::Matrix2d::Zero();
-    Eigen::Vector2d Jtr = Eigen::Vector2d::Zero();
-    const double trim = iteration < 3 ? radius : radius / 3;
-    for (const auto& p : points) {
-      const Eigen::Vector2d d = c - p.head<2>();
-      const double n = d.norm();
-      if (n < 1e-9 || std::fabs(n - radius) > trim) continue;
-      const Eigen::Vector2d J = d / n;
-      JtJ += J * J.transpose();
-      Jtr += J * (n - radius);
-    }
-    if (JtJ.determinant() < 1e-12) break;
-    const Eigen::Vector2d step = JtJ.ldlt().solve(-Jtr);
-    c += step;
-    if (step.norm() < 1e-7) break;
-  }
-  // The near side shows the outer wall, the far side the inner one, a wall's
-  // thickness closer to the axis: with the radius fixed the axis would move
-  // half a wall towards the camera. A circle of free radius through the same
-  // inliers (algebraic fit) has no such bias; it is kept when its radius is
-  // plausible (both walls seen), else the fixed-radius axis stands.
-  Eigen::Matrix3d AtA = Eigen::Matrix3d::Zero();
-  Eigen::Vector3d Atb = Eigen::Vector3d::Zero();
-  int inliers = 0;
+// The axis (x, y) of an open cup of known outer radius and wall thickness
+// standing upright, from the points of its blob (base frame, z up). What the
+// camera sees of a cup depends on how steeply it looks into it: the outer
+// face of the near wall (at the radius from the axis), the inner face of the
+// far wall (a wall's thickness closer), the rim's top, and from above the
+// inside bottom; looking steeply down at a near cup the near wall is seen at
+// grazing incidence and mostly gives no depth, so bottom and far wall are
+// nearly all there is. The fit therefore
+//  - keeps the wall: points between the lowest and the highest by more than a
+//    wall and three depth sigmas (the bottom and the rim's top are
+//    horizontal: they do not tell where the axis is, and a circle through the
+//    bottom's disc would put it anywhere),
+//  - measures each point against the face that can be seen on its side: the
+//    outer radius on the camera's side of the axis, the inner radius beyond
+//    it (points near the silhouette, where both faces meet the eye, are left
+//    out), so the axis does not lean half a wall towards the camera,
+//  - runs Gauss-Newton with shrinking trims from several starts (a free
+//    circle through the points, their centroid, and the centroid moved half a
+//    radius towards and away from the camera: the near wall alone lies on the
+//    camera's side of the axis, the far wall alone beyond it) and keeps the
+//    one with the lowest truncated cost.
+// noise_m: the depth sigma at the cup. Falls back to all points when the
+// wall band holds too few (a cup seen from the side, mostly hidden).
+Eigen::Vector2d fit_cup_axis(const std::vector<Eigen::Vector3d>& points, double radius, double wall,
+                             const Eigen::Vector3d& camera, double noise_m) {
+  std::vector<double> heights;
+  heights.reserve(points.size());
+  for (const auto& p : points) heights.push_back(p.z());
+  std::sort(heights.begin(), heights.end());
+  const auto quantile = [&](double q) {
+    return heights[std::min(heights.size() - 1, static_cast<size_t>(q * heights.size()))];
+  };
+  const double margin = wall + 3 * noise_m;
+  const double low = quantile(0.03) + margin, high = quantile(0.97) - margin;
+  std::vector<Eigen::Vector2d> wall_points;
   for (const auto& p : points) {
-    const Eigen::Vector2d q = p.head<2>() - c;  // centred: well conditioned
-    if (std::fabs(q.norm() - radius) > radius / 3) continue;
-    const Eigen::Vector3d a(q.x(), q.y(), 1.0);
-    AtA += a * a.transpose();
-    Atb += a * (-q.squaredNorm());
-    ++inliers;
+    if (p.z() > low && p.z() < high) wall_points.push_back(p.head<2>());
   }
-  if (inliers >= 10 && std::fabs(AtA.determinant()) > 1e-18) {
-    const Eigen::Vector3d def = AtA.ldlt().solve(Atb);
-    const Eigen::Vector2d centre(-0.5 * def.x(), -0.5 * def.y());
-    const double r2 = centre.squaredNorm() - def.z();
-    if (r2 > 0 && std::sqrt(r2) > 0.8 * radius && std::sqrt(r2) < 1.05 * radius) c += centre;
+  constexpr size_t kMinWallPoints = 10;
+  if (wall_points.size() < kMinWallPoints) {
+    wall_points.clear();
+    for (const auto& p : points) wall_points.push_back(p.head<2>());
   }
-  return Eigen::Vector3d(c.x(), c.y(), m.z());
+  Eigen::Vector2d centroid = Eigen::Vector2d::Zero();
+  for (const auto& q : wall_points) centroid += q;
+  centroid /= static_cast<double>(wall_points.size());
+  const Eigen::Vector2d eye = camera.head<2>();
+  const double inner = std::max(radius - wall, 0.5 * radius);
+  const double final_trim = std::max(wall, 3 * noise_m);
+  // Residual of one point (m) for an axis at c, and its unit direction from
+  // the axis; false for a point at the silhouette or on the axis.
+  const auto residual = [&](const Eigen::Vector2d& c, const Eigen::Vector2d& q, double* e,
+                            Eigen::Vector2d* u) {
+    const Eigen::Vector2d d = q - c, view = c - eye;
+    const double rho = d.norm(), view_norm = view.norm();
+    if (rho < 1e-9) return false;
+    *u = d / rho;
+    // Beyond the axis (cos > 0) the inner face of the far wall; on the
+    // camera's side the outer face. A camera right above sees no outer face.
+    const double cosine = view_norm > 1e-9 ? u->dot(view / view_norm) : 1.0;
+    constexpr double kSilhouette = 0.25;  // |cos| below: within ~15 degrees of the tangent
+    if (std::fabs(cosine) < kSilhouette) return false;
+    *e = rho - (cosine > 0 ? inner : radius);
+    return true;
+  };
+  const auto truncated_cost = [&](const Eigen::Vector2d& c) {
+    double cost = 0;
+    for (const auto& q : wall_points) {
+      double e;
+      Eigen::Vector2d u;
+      if (!residual(c, q, &e, &u)) continue;
+      cost += std::min(e * e, final_trim * final_trim);
+    }
+    return cost;
+  };
+  const auto refine = [&](Eigen::Vector2d c) {
+    for (int iteration = 0; iteration < 25; ++iteration) {
+      const double trim = iteration < 5    ? 0.5 * radius
+                          : iteration < 10 ? 0.25 * radius
+                                           : final_trim;
+      Eigen::Matrix2d JtJ = Eigen::Matrix2d::Zero();
+      Eigen::Vector2d Jtr = Eigen::Vector2d::Zero();
+      for (const auto& q : wall_points) {
+        double e;
+        Eigen::Vector2d u;
+        if (!residual(c, q, &e, &u) || std::fabs(e) > trim) continue;
+        // d e / d c = -u
+        JtJ += u * u.transpose();
+        Jtr -= u * e;
+      }
+      if (JtJ.determinant() < 1e-12) break;
+      const Eigen::Vector2d step = JtJ.ldlt().solve(-Jtr);
+      c += step;
+      if (step.norm() < 1e-7 && iteration >= 10) break;
+    }
+    return c;
+  };
+  std::vector<Eigen::Vector2d> starts = {centroid};
+  Eigen::Vector2d away = centroid - eye;
+  if (away.norm() > 1e-9) {
+    away.normalize();
+    starts.push_back(centroid + 0.5 * radius * away);
+    starts.push_back(centroid - 0.5 * radius * away);
+  }
+  {  // A free circle through the points (algebraic fit, centred for conditioning).
+    Eigen::Matrix3d AtA = Eigen::Matrix3d::Zero();
+    Eigen::Vector3d Atb = Eigen::Vector3d::Zero();
+    for (const auto& q : wall_points) {
+      const Eigen::Vector2d r = q - centroid;
+      const Eigen::Vector3d a(r.x(), r.y(), 1.0);
+      AtA += a * a.transpose();
+      Atb += a * (-r.squaredNorm());
+    }
+    if (std::fabs(AtA.determinant()) > 1e-18) {
+      const Eigen::Vector3d def = AtA.ldlt().solve(Atb);
+      const Eigen::Vector2d centre = centroid + Eigen::Vector2d(-0.5 * def.x(), -0.5 * def.y());
+      if (centre.allFinite() && (centre - centroid).norm() < 2 * radius) starts.push_back(centre);
+    }
+  }
+  Eigen::Vector2d best = centroid;
+  double best_cost = std::numeric_limits<double>::infinity();
+  for (const Eigen::Vector2d& start : starts) {
+    const Eigen::Vector2d c = refine(start);
+    const double cost = truncated_cost(c);
+    if (c.allFinite() && cost < best_cost) {
+      best_cost = cost;
+      best = c;
+    }
+  }
+  return best;
 }
 
 // Four sub-pixel corners of a quadrilateral contour (a rectangle seen in
@@ -261,29 +343,72 @@ void Detector::detect(const cv::Mat& rgb, const DepthView& depth,
     }
     return hi - lo;
   };
-  for (const Blob& b : blobs(hsv, config_.ball, depth, base_from_optical, min_area)) {
+  // Blobs of one object cut in two by something in front of it (an arm across
+  // the cup): blobs whose centres, located alone, lie within the object's
+  // radius of each other are one object, located again from all their points
+  // (two objects of a class stand at least two radii apart).
+  struct Located {
+    Blob blob;
+    Eigen::Vector3d position;
+  };
+  auto joined = [](std::vector<Blob> parts, double radius, const auto& locate) {
+    std::vector<Located> located;
+    for (Blob& b : parts) {
+      const Eigen::Vector3d at = locate(b);
+      located.push_back({std::move(b), at});
+    }
+    for (size_t i = 0; i < located.size(); ++i) {
+      for (size_t j = i + 1; j < located.size();) {
+        if ((located[i].position - located[j].position).norm() >= radius) {
+          ++j;
+          continue;
+        }
+        Blob& a = located[i].blob;
+        const Blob& b = located[j].blob;
+        a.box |= b.box;
+        a.points.insert(a.points.end(), b.points.begin(), b.points.end());
+        a.depths.insert(a.depths.end(), b.depths.begin(), b.depths.end());
+        located.erase(located.begin() + static_cast<std::ptrdiff_t>(j));
+        located[i].position = locate(located[i].blob);
+        j = i + 1;
+      }
+    }
+    return located;
+  };
+  const auto locate_ball = [&](const Blob& b) {
+    return fit_sphere(b.points, config_.ball_radius_m, camera);
+  };
+  for (const Located& ball : joined(blobs(hsv, config_.ball, depth, base_from_optical, min_area),
+                                    config_.ball_radius_m, locate_ball)) {
+    const Blob& b = ball.blob;
     if (relief(b) < 0.5 * config_.ball_radius_m) continue;
     Detection d = base("ball", b);
-    d.position = fit_sphere(b.points, config_.ball_radius_m, camera);
+    d.position = ball.position;
     d.covariance = covariance(b, base_from_optical, std::sqrt(b.points.size()));
     d.size = Eigen::Vector3d::Constant(2 * config_.ball_radius_m);
     out->detections.push_back(d);
   }
-  for (const Blob& b : blobs(hsv, config_.cup, depth, base_from_optical, min_area)) {
-    if (relief(b) < 0.5 * config_.cup_radius_m) continue;
-    Detection d = base("cup", b);
-    // The rim's height: a high quantile of the wall, not its highest point (a
-    // noise outlier). Its centre: the axis of a vertical cylinder of the cup's
-    // radius through the wall points (the visible outer and inner walls both
-    // lie within a wall's thickness of it); points off it by more than a
-    // third of the radius (the bottom seen through the opening) are dropped.
+  // The cup's rim centre: its height a high quantile of the points (not the
+  // highest, a noise outlier), its axis fitted to the wall (fit_cup_axis).
+  const auto locate_cup = [&](const Blob& b) {
     std::vector<double> heights;
     for (const auto& p : b.points) heights.push_back(p.z());
     const size_t q = std::min(heights.size() - 1, static_cast<size_t>(0.97 * heights.size()));
     std::nth_element(heights.begin(), heights.begin() + q, heights.end());
-    const double top = heights[q];
-    d.position = fit_vertical_cylinder(b.points, config_.cup_radius_m, camera);
-    d.position.z() = top;
+    double depth_sum = 0;
+    for (double z : b.depths) depth_sum += z;
+    const double mean_depth = depth_sum / static_cast<double>(b.depths.size());
+    const Eigen::Vector2d axis =
+        fit_cup_axis(b.points, config_.cup_radius_m, config_.cup_wall_m, camera,
+                     noise_.sigma_z_per_m2 * mean_depth * mean_depth);
+    return Eigen::Vector3d(axis.x(), axis.y(), heights[q]);
+  };
+  for (const Located& cup : joined(blobs(hsv, config_.cup, depth, base_from_optical, min_area),
+                                   config_.cup_radius_m, locate_cup)) {
+    const Blob& b = cup.blob;
+    if (relief(b) < 0.5 * config_.cup_radius_m) continue;
+    Detection d = base("cup", b);
+    d.position = cup.position;
     d.covariance = covariance(b, base_from_optical, std::sqrt(b.points.size()));
     d.size = Eigen::Vector3d(2 * config_.cup_radius_m, 2 * config_.cup_radius_m, 0);
     out->detections.push_back(d);

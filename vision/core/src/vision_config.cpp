@@ -165,6 +165,8 @@ VisionConfig parse_vision_config(const std::string& yaml_text, const std::string
     {
       Reader r = d.sub("cup");
       det.cup_radius_m = r.number("radius", 0.001, 1);
+      det.cup_wall_m = r.number("wall", 0.0, 1);
+      if (det.cup_wall_m >= det.cup_radius_m) r.fail("wall", "must be less than the radius");
       det.cup = r.hsv();
     }
     {

@@ -67,7 +67,8 @@ struct DetectionConfig {
   double max_depth_rejection_m = 0.05;
   double ball_radius_m = 0.03;
   HsvRange ball;
-  double cup_radius_m = 0.035;
+  double cup_radius_m = 0.035;  // outer
+  double cup_wall_m = 0.003;    // wall thickness: the inner face is this much closer to the axis
   HsvRange cup;
   double board_width_m = 0.297;  // short side
   double board_length_m = 0.42;  // long side
