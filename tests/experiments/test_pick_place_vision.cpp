@@ -94,11 +94,21 @@ class PickPlaceView {
     for (const sim::ObjectSpec& spec : sim::scene_objects(pick_place_scene()))
       EXPECT_EQ(world_.add_object(spec), sim::ObjectResult::kOk) << spec.name;
     for (size_t id = 0; id < robot().joints.size(); ++id) world_.set_target_rad(int(id), 0.0);
+    // The ready poses as ardop-pick-place chooses them (its main: the stand's
+    // planner, hiding none of the places an object may stand, 4 cm apart).
+    constexpr double kSightGridStep_m = 0.04, kReadyHeight_m = 0.15;
+    pp::PlanParams stand_params;
+    stand_params.way_extra_margin_m = 0.0;
+    const pp::PickPlacePlanner stand_planner(robot(), stand_params);
+    const std::vector<pp::SightLine> object_tops = pp::table_sight_lines(
+        robot(), planner_, geometry_, 2 * geometry_.ball_radius_m, kSightGridStep_m);
     const scene::Table& table = *pick_place_scene().table;
     for (ArmSide arm : {ArmSide::kLeft, ArmSide::kRight}) {
       std::string why;
-      const auto ready = pp::ready_pose(planner_, arm, table.center.x() - 0.5 * table.size.x(),
-                                        geometry_.table_top_z_m, 0.15, &why);
+      int hidden = 0;
+      const auto ready = pp::ready_pose(stand_planner, arm, table.center.x() - 0.5 * table.size.x(),
+                                        geometry_.table_top_z_m, kReadyHeight_m, object_tops,
+                                        geometry_.ball_radius_m, &hidden, &why);
       EXPECT_TRUE(ready) << why;
       if (!ready) continue;
       const ArmDescription& a = robot().arm(arm);

@@ -62,7 +62,8 @@ Eigen::Vector3d fit_sphere(const std::vector<Eigen::Vector3d>& points, double ra
 //    circle through the points, their centroid, and the centroid moved half a
 //    radius towards and away from the camera: the near wall alone lies on the
 //    camera's side of the axis, the far wall alone beyond it) and keeps the
-//    one with the lowest truncated cost.
+//    one with the lowest truncated cost that lies within the radius of the
+//    points' centroid (the centroid itself if none does).
 // noise_m: the depth sigma at the cup. Falls back to all points when the
 // wall band holds too few (a cup seen from the side, mostly hidden).
 Eigen::Vector2d fit_cup_axis(const std::vector<Eigen::Vector3d>& points, double radius, double wall,
@@ -165,8 +166,11 @@ Eigen::Vector2d fit_cup_axis(const std::vector<Eigen::Vector3d>& points, double 
   double best_cost = std::numeric_limits<double>::infinity();
   for (const Eigen::Vector2d& start : starts) {
     const Eigen::Vector2d c = refine(start);
+    // Every point of the cup lies within its radius of the axis, so does their
+    // centroid: an axis farther off fitted a few points of a fragment badly.
+    if (!c.allFinite() || (c - centroid).norm() > radius + final_trim) continue;
     const double cost = truncated_cost(c);
-    if (c.allFinite() && cost < best_cost) {
+    if (cost < best_cost) {
       best_cost = cost;
       best = c;
     }
