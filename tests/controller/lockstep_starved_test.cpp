@@ -8,8 +8,9 @@
 // stale: the controller never faults, loses no reply and follows an
 // out-and-back trajectory to its end. Before the in-tick wait, the starved
 // reader let simulated time run on and the controller latched "serial link:
-// no STATUS reply in time". Runs on a bus of its own (a private network
-// namespace). Exit 0 if every check passed.
+// no STATUS reply in time". The test itself is a lock-step participant (so
+// its inputs carry the simulator's time however late it runs). Runs on a bus
+// of its own (a private network namespace). Exit 0 if every check passed.
 //
 //   lockstep_starved_test BUILD_DIR CONFIG
 #include <dirent.h>
@@ -35,6 +36,7 @@
 #include "ardop/joint_state_t.hpp"
 #include "ardop/joint_trajectory_t.hpp"
 #include "ardop/sim_clock_t.hpp"
+#include "ardop/sim_sync_t.hpp"
 
 namespace {
 
@@ -42,6 +44,11 @@ using Status = ardop::controller_status_t;
 namespace harness = ardop::controller::harness;
 
 constexpr int64_t kTrajectoryId = 4242;
+// This test is a lock-step participant too (it answers every SIM_CLOCK with a
+// SIM_SYNC naming no deadline of its own): simulated time waits for it, so
+// the utime it stamps its inputs with is the simulator's time even when a
+// loaded machine delays it (the controller refuses inputs 0.5 s old).
+constexpr const char* kTestParticipant = "lockstep-starved-test";
 // Simulated time may move by at most this while the controller is stopped:
 // the tick it was in (10 ms at 100 Hz) and the simulator's own step.
 constexpr double kMaxAdvanceWhileStopped_s = 0.02;
@@ -75,10 +82,11 @@ int main(int argc, char** argv) {
   const std::string controller_yaml =
       config.substr(0, config.find_last_of('/') + 1) + "controller.yaml";
   const std::string link = tmp + "/servo.pty";
-  const pid_t sim = harness::spawn(
-      {build + "/bin/ardop-sim", "--config", config, "--fast", "--participants", "ardop-controller",
-       "--no-camera", "--pty-link", link, "--sync-timeout", "30"},
-      tmp + "/sim.log");
+  const pid_t sim =
+      harness::spawn({build + "/bin/ardop-sim", "--config", config, "--fast", "--participants",
+                      std::string("ardop-controller,") + kTestParticipant, "--no-camera",
+                      "--pty-link", link, "--sync-timeout", "30"},
+                     tmp + "/sim.log");
   std::string pty;
   for (int i = 0; i < 200 && pty.empty(); ++i) {
     usleep(100000);
@@ -101,13 +109,23 @@ int main(int argc, char** argv) {
   harness::StatusWatcher watcher(lcm);
   const Status& status = watcher.status();
   struct Listener {
+    lcm::LCM* lcm = nullptr;
     int64_t sim_utime = 0;
+    int64_t synced_utime = 0;
     ardop::joint_state_t joints;
     bool have_joints = false;
     int32_t faults_seen = 0;
     bool fault_mode_seen = false;
     void on_clock(const lcm::ReceiveBuffer*, const std::string&, const ardop::sim_clock_t* m) {
       sim_utime = std::max(sim_utime, m->utime);
+      if (!m->lockstep || m->utime <= synced_utime) return;
+      ardop::sim_sync_t sync{};
+      sync.utime = sync.done_utime = m->utime;
+      sync.process = kTestParticipant;
+      sync.pid = getpid();
+      sync.next_deadline_utime = -1;
+      lcm->publish("SIM_SYNC", &sync);
+      synced_utime = m->utime;
     }
     // The largest distance of the watched joints from where they started.
     std::vector<std::string> watched;
@@ -127,6 +145,7 @@ int main(int argc, char** argv) {
       fault_mode_seen = fault_mode_seen || m->mode == Status::MODE_FAULT;
     }
   } bus;
+  bus.lcm = &lcm;
   lcm.subscribe("SIM_CLOCK", &Listener::on_clock, &bus);
   lcm.subscribe("ARDOP_JOINT_STATE", &Listener::on_joints, &bus);
   lcm.subscribe("ARDOP_CONTROLLER_STATUS", &Listener::on_status, &bus);

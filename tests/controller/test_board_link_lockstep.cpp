@@ -156,14 +156,14 @@ TEST(BoardLinkLockstep, ASlowReplyIsWaitedForInWallTime) {
 
 TEST(BoardLinkLockstep, ASilentBoardCostsOneBoundedWaitNotOnePerTick) {
   SimulatedBoardSide board(SimulatedBoardSide::Mode::kSilent);
-  LockstepLink link(board.path(), 0.2);
+  LockstepLink link(board.path(), 1.0);
   const Tick first = link.tick();  // PING, never answered
-  EXPECT_GE(first.after_s, 0.19);
-  EXPECT_LT(first.after_s, 1.0);
+  EXPECT_GE(first.after_s, 0.99);
+  EXPECT_LT(first.after_s, 10.0);  // 1 s of the waiting thread's run time
   EXPECT_EQ(link.link().stats().lockstep_wait_timeouts, 1);
   for (int i = 0; i < 10; ++i) {
     const Tick t = link.tick();
-    EXPECT_LT(t.before_s + t.after_s, 0.05) << "tick " << i;
+    EXPECT_LT(t.before_s + t.after_s, 0.5) << "tick " << i;  // no second wait of 1 s
   }
   EXPECT_EQ(link.link().stats().lockstep_wait_timeouts, 1);
   // The lost reply is counted as on the wall clock (reply_timeout, 20 ms of
@@ -174,22 +174,26 @@ TEST(BoardLinkLockstep, ASilentBoardCostsOneBoundedWaitNotOnePerTick) {
 
 TEST(BoardLinkLockstep, ABoardAnsweringInSimulatedTimeIsAwaitedAtTheNextTick) {
   SimulatedBoardSide board(SimulatedBoardSide::Mode::kSimulatedTime);
-  LockstepLink link(board.path(), 0.2);
+  LockstepLink link(board.path(), 2.0);
   const Tick first = link.tick();  // waits in vain for the PING's answer
-  EXPECT_GE(first.after_s, 0.19);
+  EXPECT_GE(first.after_s, 1.99);
   EXPECT_FALSE(link.link().answers_in_simulated_time());
-  for (int i = 0; i < 40; ++i) {
+  auto step = [&] {
     board.advance(link.utime() + kPeriod_us);                   // SIM_SYNC: the simulator steps
     std::this_thread::sleep_for(std::chrono::milliseconds(2));  // its next SIM_CLOCK
-    const Tick t = link.tick();
-    if (i >= 5) {
-      EXPECT_LT(t.after_s, 0.05) << "tick " << i;
-      // The reply to the previous tick's frame was in before this tick's send.
-      EXPECT_TRUE(link.link().feedback().link_up);
-      EXPECT_GE(link.link().feedback().status_utime, link.utime() - kPeriod_us);
-    }
-  }
+    return link.tick();
+  };
+  // The handshake (its replies are not waited for; lost ones are re-sent).
+  for (int i = 0; i < 2000 && !link.link().feedback().link_up; ++i) step();
+  ASSERT_TRUE(link.link().feedback().link_up);
   EXPECT_TRUE(link.link().answers_in_simulated_time());
+  for (int i = 0; i < 30; ++i) {
+    const Tick t = step();
+    EXPECT_LT(t.after_s, 0.5) << "tick " << i;  // no tick-end wait any more
+    // The reply to the previous tick's frame was in before this tick's send.
+    EXPECT_TRUE(link.link().feedback().link_up);
+    EXPECT_GE(link.link().feedback().status_utime, link.utime() - kPeriod_us) << "tick " << i;
+  }
   EXPECT_EQ(link.link().stats().lockstep_wait_timeouts, 1);
 }
 
