@@ -46,6 +46,7 @@ constexpr double kPlanTimeout_s = 20.0;  // s for one plan's answer
 // takes the sampling planner a while on a busy machine (in lock-step the
 // simulated world waits for the planner, so this costs no simulated time).
 constexpr double kPlanBudget_s = 5.0;
+constexpr double kSightGridStep_m = 0.04;  // m, between the table places kept in view
 constexpr double kReadyHeight_m = 0.15;    // m, the ready pose's grasp point above the table
 constexpr double kMotionSlack_s = 20.0;    // s beyond a trajectory's duration
 constexpr double kHeadTimeout_s = 10.0;    // s for the head to get there
@@ -62,9 +63,12 @@ constexpr double kVelocityScale = 1.0;     // of the joint velocity limits
 constexpr double kPrePoseClearance_m = 0.025;
 // m around the ball for its allowed-contact box
 constexpr double kAllowedMargin_m = 0.03;
-// m of table top under the ball where the gripper may touch: the collision
-// capsule (gripper_radius around the fingertips) reaches below the top at the grasp.
-constexpr double kTableContactDepth_m = 0.03;
+// m under the ball's bottom where the gripper may touch (the table top): the
+// collision capsule's round end reaches gripper_extension + gripper_radius -
+// ball radius (2.5 cm) below it at the grasp; with ardop-motion's 5 mm margin,
+// a 1 cm voxel and 1 cm of depth noise, 5 cm (at 3 cm one lift was refused,
+// 4.9 mm from a table voxel below the box).
+constexpr double kTableContactDepth_m = 0.05;
 // m the ball falls onto the stand
 constexpr double kDropOnStand_m = 0.01;
 // m: a ball or a cup rim measured this near its height on the table rests on the table
@@ -114,7 +118,8 @@ class Experiment {
         handover_planner_(handover_planner),
         ready_(ready),
         simulated_(simulated),
-        robot_(session.node().robot()) {}
+        robot_(session.node().robot()),
+        body_(motion::robot_body(robot_)) {}
 
   // One trial at `placement` (moved there first in simulation).
   TrialResult run(int index, const Placement& placement);
@@ -146,6 +151,7 @@ class Experiment {
   std::array<ArmPose, 2> ready_;              // per ArmSide
   bool simulated_;
   const RobotDescription& robot_;
+  motion::RobotBody body_;  // the collision model of ardop-motion
   std::set<std::string> snapshots_done_;
 };
 
@@ -240,8 +246,21 @@ bool Experiment::go_ready(std::string* why) {
     double far = q.empty() ? 1.0 : 0.0;
     for (size_t k = 0; k < q.size(); ++k) far = std::max(far, std::fabs(q[k] - ready[k]));
     if (far < 0.01) continue;
-    if (!move_arm(arm, ready, {}, std::string(arm == ArmSide::kLeft ? "left" : "right") + ": ready",
-                  why)) {
+    // After a failed trial the hand may be down at the ball or the cup, in
+    // contact with the table or the object: it may leave that contact (a box
+    // around its gripper where it is now), not make another.
+    std::vector<AllowedBox> allowed;
+    if (q.size() == static_cast<size_t>(kArmJointCount)) {
+      const motion::ArmKinematics kinematics(robot_, arm);
+      const auto capsules =
+          motion::arm_capsules(kinematics, body_, Eigen::Map<const motion::JointVector>(q.data()));
+      const motion::Capsule& gripper = capsules.back();
+      const Eigen::Vector3d grow = Eigen::Vector3d::Constant(gripper.radius + kAllowedMargin_m);
+      allowed.push_back({"where the hand is now", gripper.a.cwiseMin(gripper.b) - grow,
+                         gripper.a.cwiseMax(gripper.b) + grow});
+    }
+    if (!move_arm(arm, ready, allowed,
+                  std::string(arm == ArmSide::kLeft ? "left" : "right") + ": ready", why)) {
       return false;
     }
   }
@@ -447,6 +466,10 @@ TrialResult Experiment::run(int index, const Placement& placement) {
   if (!gripper(ArmSide::kRight, true, &why)) return fail(why);
   if (!session_.pause(kDropSettle_s, &why)) return fail(why);
   snapshot("drop");
+  // Fingers closed before the way back: open, the hand is 11 cm wide, more
+  // than ardop-motion's 3.5 cm gripper capsule, and knocked a cup over on its
+  // way to the ready pose. Closed 5 cm above the rim they touch nothing.
+  if (!gripper(ArmSide::kRight, false, &why)) return fail(why);
   if (!move_arm(ArmSide::kRight, plan.drop.before.q, {}, "right: back off", &why) ||
       !move_arm(ArmSide::kRight, ready_[1].q, {}, "right: ready", &why)) {
     return fail(why);
@@ -514,14 +537,31 @@ int main(int argc, char** argv) {
     // At the stand the ball's box is an allowed contact, so the grippers back
     // off only the planner's default distance (further they would reach into
     // the body: the arms meet there with little to spare).
-    const PickPlacePlanner handover_planner(node.robot());
+    // The stand's ways in and out are joint motions, checked by ardop-motion
+    // with its own margin: no extra margin on the way (the arms meet there
+    // with little to spare).
+    PlanParams stand_params;
+    stand_params.way_extra_margin_m = 0.0;
+    const PickPlacePlanner handover_planner(node.robot(), stand_params);
+    // The arms wait at their ready poses while the head looks at the objects:
+    // there they must hide no place an object may stand (a hand over the
+    // table's edge hid balls placed near the robot).
+    const std::vector<SightLine> object_tops = table_sight_lines(
+        node.robot(), planner, geometry, 2 * geometry.ball_radius_m, kSightGridStep_m);
     std::array<ArmPose, 2> ready;
     for (ArmSide arm : {ArmSide::kLeft, ArmSide::kRight}) {
       std::string why;
+      int hidden = 0;
+      // (The planner of the default, short pre-pose: the ready pose is no grasp.)
       const auto pose =
-          ready_pose(planner, arm, scene.table->center.x() - 0.5 * scene.table->size.x(),
-                     geometry.table_top_z_m, kReadyHeight_m, &why);
+          ready_pose(handover_planner, arm, scene.table->center.x() - 0.5 * scene.table->size.x(),
+                     geometry.table_top_z_m, kReadyHeight_m, object_tops, geometry.ball_radius_m,
+                     &hidden, &why);
       if (!pose) throw runtime::StartupError(why);
+      if (hidden > 0) {
+        ARDOP_LOG_WARN("%s ready pose hides %d of %zu places on the table from the camera",
+                       arm == ArmSide::kLeft ? "left" : "right", hidden, object_tops.size());
+      }
       ready[static_cast<int>(arm)] = *pose;
     }
 
