@@ -124,11 +124,12 @@ TEST(ServoPowerHistory, TellsHowLongTheServosHadBeenPoweredAtATime) {
   EXPECT_TRUE(power.seen());
   EXPECT_LT(power.powered_for_s(900'000), 0);    // before the first status
   EXPECT_LT(power.powered_for_s(1'150'000), 0);  // unpowered: limp
-  EXPECT_DOUBLE_EQ(power.powered_for_s(1'200'000), 0.0);
+  EXPECT_LT(power.powered_for_s(1'200'000), 0);  // a status of the same instant: not yet
+  EXPECT_NEAR(power.powered_for_s(1'200'001), 1e-6, 1e-12);
   EXPECT_NEAR(power.powered_for_s(1'700'000), 0.5, 1e-12);  // also after the last status
   power.add(2'000'000, false);                              // disarmed
-  EXPECT_LT(power.powered_for_s(2'000'000), 0);
-  EXPECT_NEAR(power.powered_for_s(1'999'999), 0.799999, 1e-9);
+  EXPECT_LT(power.powered_for_s(2'000'001), 0);
+  EXPECT_NEAR(power.powered_for_s(2'000'000), 0.8, 1e-9);
   power.add(2'500'000, true);  // armed again: the settling starts anew
   EXPECT_NEAR(power.powered_for_s(2'600'000), 0.1, 1e-12);
   EXPECT_FALSE(power.add(2'500'000, false));  // not newer: ignored

@@ -63,8 +63,11 @@ bool ServoPowerHistory::add(int64_t utime, bool armed) {
 }
 
 double ServoPowerHistory::powered_for_s(int64_t utime) const {
-  auto after = std::upper_bound(changes_.begin(), changes_.end(), utime,
-                                [](int64_t t, const Change& c) { return t < c.utime; });
+  // Only statuses strictly before utime count: one of the same instant (in
+  // lock-step the controller's tick and a frame share it) may arrive after
+  // the frame is processed, and the answer must not depend on that.
+  auto after = std::lower_bound(changes_.begin(), changes_.end(), utime,
+                                [](const Change& c, int64_t t) { return c.utime < t; });
   if (after == changes_.begin()) return -1.0;  // before the first status kept
   const Change& state = *(after - 1);
   if (!state.armed) return -1.0;

@@ -62,8 +62,8 @@ class ServoPowerHistory {
   // Some status has arrived (else nothing is known, and nothing is gated).
   bool seen() const { return last_utime_ != INT64_MIN; }
   // s the servos had been powered without a break at utime (since the first
-  // armed status after an unarmed one); negative if unpowered at utime or
-  // no status at or before it.
+  // armed status after an unarmed one), from the statuses strictly before
+  // utime; negative if unpowered then or no status before it.
   double powered_for_s(int64_t utime) const;
 
  private:
