@@ -47,17 +47,9 @@ const vision::VisionConfig& vision_config() {
   return c;
 }
 
-// The planner as ardop-pick-place builds it (its pre-pose clearance, 2.5 cm):
-// the same reach and the same ready poses.
+// The planner as ardop-pick-place builds it: the same reach and the same ready poses.
 pp::PlanParams experiment_params(const pp::TrialGeometry& g) {
-  constexpr double kPrePoseClearance_m = 0.025;  // ardop_pick_place_main.cpp
-  const CollisionDescription& shapes = robot().collision;
-  pp::PlanParams params;
-  params.approach_distance_m =
-      g.ball_radius_m + shapes.gripper_extension + shapes.gripper_radius + kPrePoseClearance_m;
-  params.drop_clearance_m =
-      shapes.gripper_extension + shapes.gripper_radius - g.ball_radius_m + kPrePoseClearance_m;
-  return params;
+  return pp::experiment_plan_params(g, robot().collision);
 }
 
 void run(sim::World& world, double seconds) {
@@ -96,18 +88,17 @@ class PickPlaceView {
     for (size_t id = 0; id < robot().joints.size(); ++id) world_.set_target_rad(int(id), 0.0);
     // The ready poses as ardop-pick-place chooses them (its main: the stand's
     // planner, hiding none of the places an object may stand, 4 cm apart).
-    constexpr double kSightGridStep_m = 0.04, kReadyHeight_m = 0.15;
     pp::PlanParams stand_params;
     stand_params.way_extra_margin_m = 0.0;
     const pp::PickPlacePlanner stand_planner(robot(), stand_params);
     const std::vector<pp::SightLine> object_tops = pp::table_sight_lines(
-        robot(), planner_, geometry_, 2 * geometry_.ball_radius_m, kSightGridStep_m);
+        robot(), planner_, geometry_, 2 * geometry_.ball_radius_m, pp::kSightGridStep_m);
     const scene::Table& table = *pick_place_scene().table;
     for (ArmSide arm : {ArmSide::kLeft, ArmSide::kRight}) {
       std::string why;
       int hidden = 0;
       const auto ready = pp::ready_pose(stand_planner, arm, table.center.x() - 0.5 * table.size.x(),
-                                        geometry_.table_top_z_m, kReadyHeight_m, object_tops,
+                                        geometry_.table_top_z_m, pp::kReadyHeight_m, object_tops,
                                         geometry_.ball_radius_m, &hidden, &why);
       EXPECT_TRUE(ready) << why;
       if (!ready) continue;

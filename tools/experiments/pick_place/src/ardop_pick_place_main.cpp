@@ -46,8 +46,6 @@ constexpr double kPlanTimeout_s = 20.0;  // s for one plan's answer
 // takes the sampling planner a while on a busy machine (in lock-step the
 // simulated world waits for the planner, so this costs no simulated time).
 constexpr double kPlanBudget_s = 5.0;
-constexpr double kSightGridStep_m = 0.04;  // m, between the table places kept in view
-constexpr double kReadyHeight_m = 0.15;    // m, the ready pose's grasp point above the table
 constexpr double kMotionSlack_s = 20.0;    // s beyond a trajectory's duration
 constexpr double kHeadTimeout_s = 10.0;    // s for the head to get there
 constexpr double kHeadSettle_s = 0.4;      // s for the true head to catch up with the estimate
@@ -56,11 +54,6 @@ constexpr double kGripperTimeout_s = 5.0;  // s
 constexpr double kGripperSettle_s = 0.4;   // s for the fingers (servo speed) to close or open
 constexpr double kDropSettle_s = 1.0;      // s for the dropped ball to come to rest
 constexpr double kVelocityScale = 1.0;     // of the joint velocity limits
-// m between the gripper capsule and the ball at a pre-pose: ardop-motion's 5 mm
-// margin, a voxel of the 1 cm map (its cube reaches up to a voxel above the
-// true top) and 1 cm for depth noise and a tilted capsule's round end (at
-// 1.5 cm one random placement's pre-grasp was refused: 2.8 mm from a voxel).
-constexpr double kPrePoseClearance_m = 0.025;
 // m around the ball for its allowed-contact box
 constexpr double kAllowedMargin_m = 0.03;
 // m under the ball's bottom where the gripper may touch (the table top): the
@@ -521,18 +514,7 @@ int main(int argc, char** argv) {
                                   ": needs a table, a ball, a cup and a handover stand");
     }
     const TrialGeometry geometry = geometry_of(scene);
-    // The pre-poses: far enough back along the approach that the gripper's
-    // collision capsule (gripper_radius around the fingertips, gripper_extension
-    // beyond the grasp point) clears the ball by a margin: the way there is
-    // planned around the ball, only the last straight stretch may touch it.
-    PlanParams params;
-    const CollisionDescription& shapes = node.robot().collision;
-    params.approach_distance_m = geometry.ball_radius_m + shapes.gripper_extension +
-                                 shapes.gripper_radius + kPrePoseClearance_m;
-    // Released over the cup where the gripper's capsule clears the rim: the
-    // ball falls the rest (the rim funnels it in from up to a radius off).
-    params.drop_clearance_m = shapes.gripper_extension + shapes.gripper_radius -
-                              geometry.ball_radius_m + kPrePoseClearance_m;
+    const PlanParams params = experiment_plan_params(geometry, node.robot().collision);
     const PickPlacePlanner planner(node.robot(), params);
     // At the stand the ball's box is an allowed contact, so the grippers back
     // off only the planner's default distance (further they would reach into

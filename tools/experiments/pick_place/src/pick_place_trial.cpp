@@ -146,6 +146,16 @@ std::string trial_line(int index, const TrialResult& r) {
   return buffer;
 }
 
+PlanParams experiment_plan_params(const TrialGeometry& geometry,
+                                  const CollisionDescription& shapes) {
+  PlanParams params;
+  params.approach_distance_m = geometry.ball_radius_m + shapes.gripper_extension +
+                               shapes.gripper_radius + kPrePoseClearance_m;
+  params.drop_clearance_m = shapes.gripper_extension + shapes.gripper_radius -
+                            geometry.ball_radius_m + kPrePoseClearance_m;
+  return params;
+}
+
 std::vector<SightLine> table_sight_lines(const RobotDescription& robot,
                                          const PickPlacePlanner& planner,
                                          const TrialGeometry& geometry, double height_m,

@@ -107,6 +107,25 @@ class TrialSummary {
 // "trial 3: ok, e_x=0.12 e_y=-0.05 e_z=0.30 cm" or "trial 3: FAILED (why)".
 std::string trial_line(int index, const TrialResult& result);
 
+// The experiment's procedure values that ardop-pick-place and its tests share.
+// m between the gripper capsule and the ball at a pre-pose: ardop-motion's 5 mm
+// margin, a voxel of the 1 cm map (its cube reaches up to a voxel above the
+// true top) and 1 cm for depth noise and a tilted capsule's round end (at
+// 1.5 cm one random placement's pre-grasp was refused: 2.8 mm from a voxel).
+constexpr double kPrePoseClearance_m = 0.025;
+constexpr double kSightGridStep_m = 0.04;  // m, between the table places kept in view
+constexpr double kReadyHeight_m = 0.15;    // m, the ready pose's grasp point above the table
+
+// The planner parameters of the experiment's grasp and drop: the pre-poses far
+// enough back along the approach that the gripper's collision capsule
+// (gripper_radius around the fingertips, gripper_extension beyond the grasp
+// point) clears the ball by kPrePoseClearance_m (the way there is planned
+// around the ball, only the last straight stretch may touch it), and the
+// release over the cup where the capsule clears the rim by as much (the ball
+// falls the rest; the rim funnels it in from up to a radius off).
+PlanParams experiment_plan_params(const TrialGeometry& geometry,
+                                  const CollisionDescription& shapes);
+
 // A line of sight: from the camera, the head aimed at the target, to the
 // target (base frame, m).
 struct SightLine {
