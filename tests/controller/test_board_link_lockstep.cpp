@@ -34,7 +34,7 @@ constexpr int64_t kEpoch_us = 1000000000000;
 // The simulator's side of the pty: firmware/logic, answered on a thread.
 class SimulatedBoardSide {
  public:
-  enum class Mode { kAtOnce, kDelayed, kSilent, kSimulatedTime };
+  enum class Mode { kDelayed, kSilent, kSimulatedTime };
   explicit SimulatedBoardSide(Mode mode, double delay_s = 0)
       : mode_(mode), delay_s_(delay_s), board_(ardop::sim::make_logic_board()) {
     thread_ = std::thread([this] { run(); });
@@ -126,7 +126,11 @@ class LockstepLink {
 };
 
 TEST(BoardLinkLockstep, EveryReplyIsHandledWithinItsTick) {
-  SimulatedBoardSide board(SimulatedBoardSide::Mode::kAtOnce);
+  // Each reply comes 2 ms of wall time after its request (a fifth of the
+  // period), so it is not yet in when the tick's send returns: the link has
+  // to wait for it. (Answered at once, a reply may already be in, and
+  // whether a wait happened at all depends on scheduling.)
+  SimulatedBoardSide board(SimulatedBoardSide::Mode::kDelayed, 0.002);
   LockstepLink link(board.path());
   for (int i = 0; i < 3 && !link.link().feedback().link_up; ++i) link.tick();
   ASSERT_TRUE(link.link().feedback().link_up);
