@@ -29,23 +29,36 @@ fail() {
 "$spy" --help | grep -q -- '--once' || fail "ardop-spy --help does not list its options"
 if "$spy" --no-such-option >/dev/null 2>&1; then fail "ardop-spy accepted an unknown option"; fi
 
-"$samples" stream --type joint_state_t --channel ARDOP_JOINT_STATE --rate 50 --duration 4.5 >/dev/null &
+# Until every named spy's log says it subscribed ("N catalogue types; ..."):
+# only then is a message sent to it sure to be seen. No fixed wait, which a
+# busy machine could outlast (the spies' --duration runs from that point).
+wait_subscribed() {
+  local log
+  for log in "$@"; do
+    for _ in $(seq 300); do grep -q "catalogue types;" "$log" 2>/dev/null && break; sleep 0.1; done
+    grep -q "catalogue types;" "$log" 2>/dev/null || fail "a spy did not subscribe within 30 s ($log)"
+  done
+}
+
+# The streams run until the spies are done (killed on exit), so the table's
+# rate window is always full of them, however late the spies start.
+"$samples" stream --type joint_state_t --channel ARDOP_JOINT_STATE --rate 50 --duration 120 >/dev/null &
 pids+=($!)
-"$samples" stream --type plan_response_t --channel ARDOP_PLAN_RESPONSE --rate 5 --duration 4.5 >/dev/null &
+"$samples" stream --type plan_response_t --channel ARDOP_PLAN_RESPONSE --rate 5 --duration 120 >/dev/null &
 pids+=($!)
 # A process's heartbeat reporting 15 overwritten joint states and 1 bad IK request.
-"$samples" stream --type heartbeat_t --channel ARDOP_HEALTH --rate 2 --duration 4.5 >/dev/null &
+"$samples" stream --type heartbeat_t --channel ARDOP_HEALTH --rate 2 --duration 120 >/dev/null &
 pids+=($!)
-sleep 0.2
+"$spy" ARDOP_JOINT_STATE --count 2 --duration 30 >"$work/joint_state.txt" 2>"$work/joint_state_log.txt" &
+channel_pid=$!
+"$spy" ARDOP_PLAN_RESPONSE --count 1 --duration 30 >"$work/plan.txt" 2>"$work/plan_log.txt" &
+nested_pid=$!
+"$spy" ARDOP_MALFORMED --count 3 --duration 30 >"$work/malformed.txt" 2>"$work/malformed_log.txt" &
+malformed_pid=$!
+wait_subscribed "$work/malformed_log.txt"
 "$spy" --once --duration 3.5 >"$work/table.txt" 2>"$work/table_log.txt" &
 table_pid=$!
-"$spy" ARDOP_JOINT_STATE --count 2 --duration 4 >"$work/joint_state.txt" 2>/dev/null &
-channel_pid=$!
-"$spy" ARDOP_PLAN_RESPONSE --count 1 --duration 4 >"$work/plan.txt" 2>/dev/null &
-nested_pid=$!
-"$spy" ARDOP_MALFORMED --count 3 --duration 4 >"$work/malformed.txt" 2>/dev/null &
-malformed_pid=$!
-sleep 0.5
+wait_subscribed "$work/table_log.txt"
 "$samples" garbage --channel ARDOP_GARBAGE --count 20 >/dev/null
 "$samples" garbage --channel ARDOP_MALFORMED --count 20 --fingerprint-of joint_state_t >/dev/null
 
@@ -82,9 +95,10 @@ grep -q 'ARDOP_MALFORMED ardop.joint_state_t (.*): malformed' "$work/malformed.t
 
 # A spy alone on the bus: the malformed messages it sees are its DEC_ERR, and
 # its own heartbeat (which counts the same messages) adds nothing to SUB_ERR.
-"$spy" --once --duration 2.5 >"$work/alone.txt" 2>/dev/null &
+for pid in "${pids[@]}"; do kill "$pid" 2>/dev/null || true; done
+"$spy" --once --duration 2.5 >"$work/alone.txt" 2>"$work/alone_log.txt" &
 alone_pid=$!
-sleep 0.5
+wait_subscribed "$work/alone_log.txt"
 "$samples" garbage --channel ARDOP_ALONE --count 6 --fingerprint-of joint_state_t >/dev/null
 wait "$alone_pid" || fail "ardop-spy --once (alone) exited with $?"
 read -r _ _ _ _ msgs dec_err sub_err _ <<<"$(awk '$1 == "ARDOP_ALONE"' "$work/alone.txt")" || fail "no ARDOP_ALONE row"
@@ -94,7 +108,7 @@ read -r _ _ _ _ msgs dec_err sub_err _ <<<"$(awk '$1 == "ARDOP_ALONE"' "$work/al
 # SIGTERM: the live table stops cleanly with exit code 0.
 "$spy" >/dev/null 2>"$work/term_log.txt" &
 term_pid=$!
-sleep 0.5
+wait_subscribed "$work/term_log.txt"
 kill -TERM "$term_pid"
 wait "$term_pid" || fail "ardop-spy exited with $? on SIGTERM"
 grep -q 'stopping on' "$work/term_log.txt" || fail "no clean stop logged on SIGTERM"
