@@ -18,18 +18,29 @@ cleanup() {
 }
 trap cleanup EXIT
 
+# Until lcm-logger has written a marker message on channel $1 to the log (it
+# flushes every 100 ms): it is subscribed, and has everything published
+# before the marker. No fixed wait, which a busy machine could outlast.
+wait_logged() {
+  for _ in $(seq 300); do
+    "$samples" garbage --channel "$1" --count 1 >/dev/null
+    grep -qa "$1" "$log" 2>/dev/null && return 0
+    sleep 0.1
+  done
+  return 1
+}
+
 log=$work/roundtrip.lcm
 lcm-logger -q -f "$log" &
 logger_pid=$!
-for _ in $(seq 100); do [ -f "$log" ] && break; sleep 0.05; done
-[ -f "$log" ] || { echo "FAIL: lcm-logger did not create $log"; exit 1; }
-sleep 0.3  # the logger subscribes just after creating its file
+wait_logged LOGGER_READY || { echo "FAIL: lcm-logger recorded nothing in $log"; exit 1; }
 
 "$samples" receive --prefix RT. --done RT_DONE --timeout 15 &
 receiver_pid=$!
 "$samples" publish --prefix RT. --done RT_DONE --min-rounds 10 --timeout 15
 wait "$receiver_pid"
 
+wait_logged LOGGER_DONE || { echo "FAIL: lcm-logger stopped recording"; exit 1; }
 kill -INT "$logger_pid"
 wait "$logger_pid" || true
 logger_pid=
