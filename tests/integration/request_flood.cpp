@@ -30,10 +30,11 @@ int main(int argc, char** argv) {
   ardop::runtime::CommandLine cli("request_flood", "Flood ardop-motion with IK requests.");
   int count = 10000;
   double rate_hz = 10000.0;
-  double settle_s = 3.0;
+  double settle_s = 60.0;
   cli.add_option("--count", &count, "requests to send");
   cli.add_option("--rate", &rate_hz, "requests per second");
-  cli.add_option("--settle", &settle_s, "s to wait for answers and a fresh heartbeat");
+  cli.add_option("--settle", &settle_s,
+                 "s at most to wait until the answers and a fresh heartbeat add up");
   return ardop::runtime::run_process(cli, argc, argv, [&](Node& node) {
     int64_t answers = 0;
     node.subscribe<ardop::ik_response_t>(ardop::runtime::channels::kIkResponse,
@@ -70,29 +71,37 @@ int main(int argc, char** argv) {
     }
     const auto flood_end = Node::Clock::now();
     const double flood_s = std::chrono::duration<double>(flood_end - start).count();
-    // Answers drain, then a heartbeat from after the flood carries the final counters.
+    // Answers drain, then a heartbeat from after the flood carries the final
+    // counters. On a busy machine ardop-motion may still be working through
+    // its backlog after any fixed pause: wait until the counts add up, up to
+    // --settle (generous: only a loss without a counter never adds up).
+    int64_t received = 0, answered = 0, motion_drops = 0, own_drops = 0;
+    bool in_accounted = false, out_accounted = false;
+    auto account = [&] {
+      received =
+          counter_of(motion_beat, ardop::runtime::channels::kIkRequest, motion_beat.received);
+      answered =
+          counter_of(motion_beat, ardop::runtime::channels::kIkResponse, motion_beat.published);
+      motion_drops = motion_beat.kernel_drops;
+      own_drops = node.kernel_drops();
+      in_accounted = have_beat && received + motion_drops == sent;
+      out_accounted = have_beat && answers + own_drops == answered;
+      return in_accounted && out_accounted;
+    };
     const auto settle_end = flood_end + std::chrono::duration_cast<Node::Clock::duration>(
                                             std::chrono::duration<double>(settle_s));
-    while (Node::Clock::now() < settle_end && node.spin_once(0.05)) {
+    while (!account() && Node::Clock::now() < settle_end && node.spin_once(0.05)) {
     }
     if (!have_beat) {
       std::printf("request_flood: no heartbeat from ardop-motion\n");
       return 1;
     }
-    const int64_t received =
-        counter_of(motion_beat, ardop::runtime::channels::kIkRequest, motion_beat.received);
-    const int64_t answered =
-        counter_of(motion_beat, ardop::runtime::channels::kIkResponse, motion_beat.published);
-    const int64_t motion_drops = motion_beat.kernel_drops;
-    const int64_t own_drops = node.kernel_drops();
     std::printf(
         "request_flood: sent %d in %.2f s; ardop-motion received %lld, kernel dropped %lld, "
         "answered %lld; answers received %lld, our kernel dropped %lld\n",
         sent, flood_s, static_cast<long long>(received), static_cast<long long>(motion_drops),
         static_cast<long long>(answered), static_cast<long long>(answers),
         static_cast<long long>(own_drops));
-    const bool in_accounted = received + motion_drops == sent;
-    const bool out_accounted = answers + own_drops == answered;
     if (!in_accounted) std::printf("request_flood: FAIL: requests lost without a counter\n");
     if (!out_accounted) std::printf("request_flood: FAIL: answers lost without a counter\n");
     return in_accounted && out_accounted ? 0 : 1;

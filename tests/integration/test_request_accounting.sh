@@ -16,7 +16,14 @@ exec "$source_dir/tools/netns-run" bash -c '
   motion=$!
   lcm-logger --quiet "$work/bus.lcm" &
   logger=$!
-  sleep 1
+  # Until ardop-motion is subscribed (its first heartbeat comes after) and the
+  # logger records (ardop-motion'"'"'s heartbeats in its log): no fixed pause,
+  # which a busy machine could outlast, losing requests before anyone listens.
+  if ! "$build/tests/bus_probe" heartbeat ardop-motion --timeout 30 >/dev/null 2>&1; then
+    echo "FAIL: no heartbeat from ardop-motion"; cat "$work/motion.log"; exit 1
+  fi
+  for _ in $(seq 300); do grep -qa ARDOP_HEALTH "$work/bus.lcm" 2>/dev/null && break; sleep 0.1; done
+  grep -qa ARDOP_HEALTH "$work/bus.lcm" || { echo "FAIL: lcm-logger records nothing"; exit 1; }
   "$build/tests/request_flood" --count 10000 --rate 10000 2>"$work/flood.log" | tee "$work/out.txt"
   code=${PIPESTATUS[0]}
   kill -TERM $motion $logger; wait $motion $logger 2>/dev/null
