@@ -14,8 +14,16 @@ fi
 # Host A is this namespace; host B a child namespace held open by a sleeper.
 unshare --net --fork sleep 600 &
 holder=$!
-sleep 0.2
-host_b=$(pgrep -P $holder sleep || echo $holder)
+# Until the holder is in its own namespace (no fixed wait: a busy machine may
+# take longer to run unshare than any chosen pause).
+own_ns=$(readlink /proc/self/ns/net)
+for _ in $(seq 300); do
+  ns=$(readlink "/proc/$holder/ns/net" 2>/dev/null || true)
+  [ -n "$ns" ] && [ "$ns" != "$own_ns" ] && break
+  sleep 0.1
+done
+[ -n "$ns" ] && [ "$ns" != "$own_ns" ] || { echo "FAIL: host B's namespace did not appear"; exit 1; }
+host_b=$holder
 trap 'kill $host_b $holder 2>/dev/null || true' EXIT
 in_b() { nsenter --target "$host_b" --net --preserve-credentials -- "$@"; }
 
@@ -32,11 +40,17 @@ in_b ip route add 224.0.0.0/4 dev veth_b
 url_lan="udpm://239.255.76.67:7667?ttl=1"
 url_host="udpm://239.255.76.67:7667?ttl=0"
 
-in_b "$probe" listen LAN_TEST --count 5 --timeout 5 --lcm-url "$url_lan" &
+# The publisher runs until the listener is done (however late it subscribed),
+# up to the listener's generous timeout.
+in_b "$probe" listen LAN_TEST --count 5 --timeout 30 --lcm-url "$url_lan" &
 listener=$!
-sleep 0.5
-"$probe" publish LAN_TEST --count 40 --period 0.05 --lcm-url "$url_lan" >/dev/null
-wait $listener || { echo "FAIL: ttl=1 did not cross the veth link"; exit 1; }
+"$probe" publish LAN_TEST --count 1000 --period 0.05 --lcm-url "$url_lan" >/dev/null &
+publisher=$!
+crossed=0
+wait $listener && crossed=1
+kill $publisher 2>/dev/null || true
+wait $publisher 2>/dev/null || true
+((crossed)) || { echo "FAIL: ttl=1 did not cross the veth link"; exit 1; }
 echo "ok: ttl=1 crosses from host A to host B"
 
 set +e
