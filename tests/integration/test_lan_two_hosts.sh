@@ -12,18 +12,22 @@ if [ "${1:-}" != inside ]; then
 fi
 
 # Host A is this namespace; host B a child namespace held open by a sleeper.
-unshare --net --fork sleep 600 &
+# --kill-child: the sleeper dies with its holder (it must not outlive the
+# test, holding ctest's output open).
+unshare --net --kill-child sleep 600 &
 holder=$!
-# Until the holder is in its own namespace (no fixed wait: a busy machine may
-# take longer to run unshare than any chosen pause).
+# Until the sleeper runs in its own namespace (no fixed wait: a busy machine
+# may take longer to run unshare than any chosen pause).
 own_ns=$(readlink /proc/self/ns/net)
+host_b=
 for _ in $(seq 300); do
-  ns=$(readlink "/proc/$holder/ns/net" 2>/dev/null || true)
-  [ -n "$ns" ] && [ "$ns" != "$own_ns" ] && break
+  host_b=$(pgrep -P "$holder" sleep || true)
+  ns=$(readlink "/proc/${host_b:-0}/ns/net" 2>/dev/null || true)
+  [ -n "$host_b" ] && [ -n "$ns" ] && [ "$ns" != "$own_ns" ] && break
+  host_b=
   sleep 0.1
 done
-[ -n "$ns" ] && [ "$ns" != "$own_ns" ] || { echo "FAIL: host B's namespace did not appear"; exit 1; }
-host_b=$holder
+[ -n "$host_b" ] || { kill "$holder" 2>/dev/null; echo "FAIL: host B's namespace did not appear"; exit 1; }
 trap 'kill $host_b $holder 2>/dev/null || true' EXIT
 in_b() { nsenter --target "$host_b" --net --preserve-credentials -- "$@"; }
 
