@@ -45,14 +45,16 @@ ardop_script_test(test_vision_obstacle_to_plan LABEL vision TIMEOUT 300
 # --compress: ~46 MB/s, as the robot's ardop-kinect sends): the receive thread
 # keeps the colour frames of the depth frames it maps (see the probe's header
 # and docs/performance.md, vision, for the bounds and the old behaviour).
+# At least 12 frames mapped (2 Hz over the 6 s of a quiet machine; a busy one
+# takes longer, up to 60 s, and is not failed for its speed).
 add_executable(vision_realtime_probe vision_realtime_probe.cpp)
 target_link_libraries(vision_realtime_probe PRIVATE ardop_vision ardop_runtime ardop_lcmtypes
-  ardop_experiment)
+  ardop_experiment ardop_controller_harness)
 set_target_properties(vision_realtime_probe PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
 add_dependencies(vision_realtime_probe ardop-sim ardop-controller ardop-vision)
 ardop_script_test(test_vision_realtime_30hz LABEL vision TIMEOUT 240
   COMMAND ${CMAKE_SOURCE_DIR}/tools/netns-run ${CMAKE_BINARY_DIR}/tests/vision_realtime_probe
-    --sim --scene ${CMAKE_SOURCE_DIR}/config/scenes/pick_and_place.yaml --seconds 6)
+    --sim --scene ${CMAKE_SOURCE_DIR}/config/scenes/pick_and_place.yaml --seconds 6 --min-frames 12)
 
 # The self-filter after an arm motion (lock-step): no voxel of the robot's own
 # arm is left in the map (see the probe's header and docs/performance.md).

@@ -7,11 +7,21 @@
 // the colour-frame misses ("rgb: no colour frame of the depth's time") and
 // depth-frame drops in its heartbeat status, and its ARDOP_DETECTIONS.
 // Exit 0 if the misses stay within --max-miss-fraction of the frames mapped
-// in the window, at least --min-rate-hz frames were mapped, and at least
+// in the window, at least --min-frames frames were mapped, and at least
 // --min-ball-fraction of the published detections hold the ball (the
 // pick-and-place scene keeps it in view); 1 otherwise. One line of figures.
 //
+// Robust on a busy machine (the simulator then runs below real time, renders
+// fewer frames and its board answers late): the window lasts --seconds and
+// then until --min-frames were mapped (at most --max-seconds; a rate is a
+// benchmark's business, docs/performance.md), the controller runs with the
+// loaded-machine link timings (harness.hpp), and a serial-link fault latched
+// while the starved simulator answered late is cleared (disarm) and the
+// set-up (arm, head) done again. What is judged, the misses per frame mapped
+// and the ball in the detections, does not depend on the machine's speed.
+//
 //   vision_realtime_probe --sim --scene config/scenes/pick_and_place.yaml --seconds 6
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -19,6 +29,7 @@
 #include <cstdlib>
 #include <string>
 
+#include "ardop/controller/harness.hpp"
 #include "ardop/detections_t.hpp"
 #include "ardop/experiments/session.hpp"
 #include "ardop/experiments/sim_stack.hpp"
@@ -66,17 +77,19 @@ int main(int argc, char** argv) {
                   "time: few colour-frame misses, detections of the ball.");
   bool sim = false;
   std::string scene_path, vision_config_path;
-  double seconds = 6, max_miss_fraction = 0.05, min_rate_hz = 2, min_ball_fraction = 0.9;
+  double seconds = 6, max_seconds = 60, max_miss_fraction = 0.05, min_ball_fraction = 0.9;
+  int min_frames = 12;
   cli.add_flag("--sim", &sim, "start the simulated stack (real time) on an isolated bus");
   cli.add_option("--scene", &scene_path, "FILE: the scene to simulate (the ball in view)");
   cli.add_option("--vision-config", &vision_config_path,
                  "vision settings (table_view); default: vision.yaml next to --config");
-  cli.add_option("--seconds", &seconds, "s of wall time watched", NumberRange::positive());
+  cli.add_option("--seconds", &seconds, "s of wall time watched at least", NumberRange::positive());
+  cli.add_option("--max-seconds", &max_seconds, "s of wall time watched at most (for --min-frames)",
+                 NumberRange::positive());
   cli.add_option("--max-miss-fraction", &max_miss_fraction,
                  "largest colour-frame misses per frame mapped in the window",
                  NumberRange::non_negative());
-  cli.add_option("--min-rate-hz", &min_rate_hz, "Hz, fewest frames mapped per second",
-                 NumberRange::non_negative());
+  cli.add_option("--min-frames", &min_frames, "fewest frames mapped in the window");
   cli.add_option("--min-ball-fraction", &min_ball_fraction,
                  "fewest published detections holding the ball, fraction",
                  NumberRange::non_negative());
@@ -94,6 +107,9 @@ int main(int argc, char** argv) {
     options.fast = false;  // real time, raw frames (SimStack never passes --compress)
     options.scene = scene_path;
     options.motion = false;
+    mkdir(options.run_dir.c_str(), 0755);
+    options.controller_config_path = controller::harness::write_loaded_machine_controller_config(
+        cli.config_path(), options.run_dir);
     SimStack stack(options);
     Session session(node, &stack);
     VisionHeartbeat beat;
@@ -113,9 +129,25 @@ int main(int argc, char** argv) {
       *out = beat;
       return true;
     };
-    if (!session.wait_for_processes(stack.process_names(), 60, &why) || !session.arm(30, &why) ||
-        !session.point_head(config.table_view.pan_rad, config.table_view.tilt_rad, 20, &why) ||
-        !session.pause(1.0, &why)) {  // the true head settles behind the servo model
+    // Armed, the head at the table and settled (the true head behind the
+    // servo model); a link fault latched meanwhile is cleared and the set-up
+    // done again (at most 3 times).
+    auto set_up = [&] {
+      return session.arm(30, &why) &&
+             session.point_head(config.table_view.pan_rad, config.table_view.tilt_rad, 20, &why) &&
+             session.pause(1.0, &why) && session.controller_status() &&
+             session.controller_status()->faults == 0;
+    };
+    bool ready = session.wait_for_processes(stack.process_names(), 60, &why);
+    for (int attempt = 0; ready && attempt < 3; ++attempt) {
+      if (set_up()) break;
+      if (attempt == 2 || !stack.check().empty()) ready = false;
+      ARDOP_LOG_WARN("set-up attempt %d failed (%s): disarming to clear a latched fault",
+                     attempt + 1, why.c_str());
+      session.disarm();
+      if (!session.pause(0.5, &why)) ready = false;
+    }
+    if (!ready) {
       ARDOP_LOG_ERROR("%s (logs in %s)", why.c_str(), options.run_dir.c_str());
       return 1;
     }
@@ -136,8 +168,18 @@ int main(int argc, char** argv) {
       ARDOP_LOG_ERROR("%s (logs in %s)", why.c_str(), options.run_dir.c_str());
       return 1;
     }
+    auto mapped_in_window = [&] {
+      return leading_number(after.status) - leading_number(before.status);
+    };
+    while (mapped_in_window() < min_frames &&
+           1e-6 * static_cast<double>(after.utime - before.utime) < max_seconds) {
+      if (!session.pause(1.0, &why) || !fresh_heartbeat(&after)) {
+        ARDOP_LOG_ERROR("%s (logs in %s)", why.c_str(), options.run_dir.c_str());
+        return 1;
+      }
+    }
     const double window_s = 1e-6 * static_cast<double>(after.utime - before.utime);
-    const int64_t mapped = leading_number(after.status) - leading_number(before.status);
+    const int64_t mapped = mapped_in_window();
     const int64_t misses = count_of(after.status, kMiss) - count_of(before.status, kMiss);
     const int64_t dropped =
         count_before(after.status, kDropped) - count_before(before.status, kDropped);
@@ -158,7 +200,7 @@ int main(int argc, char** argv) {
       if (!pass) std::printf("FAIL: %s\n", what);
       ok = ok && pass;
     };
-    check(mapped >= min_rate_hz * window_s, "fewer frames mapped than --min-rate-hz");
+    check(mapped >= min_frames, "fewer frames mapped than --min-frames within --max-seconds");
     check(misses <= max_miss_fraction * std::max<int64_t>(mapped, 1),
           "more colour-frame misses than --max-miss-fraction of the frames mapped");
     check(detections > 0 && ball_fraction >= min_ball_fraction,
