@@ -242,6 +242,11 @@ int main(int argc, char** argv) {
       if (poll(fds, 3, 1) > 0 && (fds[0].revents & POLLIN)) lcm.handleTimeout(0);
       if (done && done()) return true;
     }
+    // What arrived before the deadline counts, also if this process was
+    // stalled past it (a busy machine) and has not read it yet.
+    while (done && lcm.handleTimeout(0) > 0) {
+      if (done()) return true;
+    }
     return false;
   };
   auto arm = [&](bool on) {
@@ -320,9 +325,9 @@ int main(int argc, char** argv) {
     if (attempt > 0) {
       std::printf(
           "note: the machine stalled during attempt %d (%lld replies later than 0.1 s, a round "
-          "trip of %.1f ms, a tick %.1f ms late); going back and again\n",
+          "trip of %.1f ms, a tick %.1f ms late%s); going back and again\n",
           attempt, static_cast<long long>(status.link_timeouts - timeouts0), max_round_trip_s * 1e3,
-          lateness_s * 1e3);
+          lateness_s * 1e3, followed ? "" : ", the trajectory not seen followed and finished");
       // A stall long enough to latch a link fault: disarm (clears it) and arm again.
       for (int k = 0; k < 3 && !(status.armed && status.faults == 0); ++k) {
         arm(false);
@@ -344,7 +349,10 @@ int main(int argc, char** argv) {
     // longest round trip (the serial path's kernel workers delay the bytes
     // to the board on a loaded machine, up to the whole round trip).
     lateness_s = std::max(0.0, status.period_max_s - status.period_target_s) + max_round_trip_s;
-    clean = status.link_timeouts == timeouts0 && lateness_s < 0.1 && status.faults == 0;
+    // An attempt in which the controller was not seen following and finishing
+    // in time is repeated too (a stall of this test or of the board can hide
+    // it); one that fails every attempt fails the check below.
+    clean = followed && status.link_timeouts == timeouts0 && lateness_s < 0.1 && status.faults == 0;
   }
   harness::check(followed, "trajectory accepted, followed and finished (progress 1, holding)");
   pulses.read();

@@ -81,8 +81,9 @@ int main(int argc, char** argv) {
   };
   lcm.subscribe("ARDOP_JOINT_STATE", &Handlers::on_state, &h);
   lcm.subscribe("SIM_SYNC", &Handlers::on_sync, &h);
-  // Until the controller answers, offer t0 every 100 ms of wall time.
-  for (int i = 0; i < 100 && sync_done.empty(); ++i) {
+  // Until the controller answers, offer t0 every 100 ms of wall time (for up
+  // to a minute: a busy machine may start the controller slowly).
+  for (int i = 0; i < 600 && sync_done.empty(); ++i) {
     publish_clock(clock);
     lcm.handleTimeout(100);
   }

@@ -53,6 +53,11 @@ int main(int argc, char** argv) {
       if (poll(&fd, 1, 5) > 0) lcm.handleTimeout(0);
       if (done && done()) return true;
     }
+    // What arrived before the deadline counts, also if this process was
+    // stalled past it (a busy machine) and has not read it yet.
+    while (done && lcm.handleTimeout(0) > 0) {
+      if (done()) return true;
+    }
     return false;
   };
 

@@ -167,7 +167,9 @@ TEST(BoardLinkLockstep, ASilentBoardCostsOneBoundedWaitNotOnePerTick) {
   EXPECT_EQ(link.link().stats().lockstep_wait_timeouts, 1);
   for (int i = 0; i < 10; ++i) {
     const Tick t = link.tick();
-    EXPECT_LT(t.before_s + t.after_s, 0.5) << "tick " << i;  // no second wait of 1 s
+    // No second wait: one lasts at least 1 s of wall time; a tick without one
+    // takes microseconds, so this bound holds on any machine that is not hung.
+    EXPECT_LT(t.before_s + t.after_s, 0.9) << "tick " << i;
   }
   EXPECT_EQ(link.link().stats().lockstep_wait_timeouts, 1);
   // The lost reply is counted as on the wall clock (reply_timeout, 20 ms of
@@ -193,7 +195,8 @@ TEST(BoardLinkLockstep, ABoardAnsweringInSimulatedTimeIsAwaitedAtTheNextTick) {
   EXPECT_TRUE(link.link().answers_in_simulated_time());
   for (int i = 0; i < 30; ++i) {
     const Tick t = step();
-    EXPECT_LT(t.after_s, 0.5) << "tick " << i;  // no tick-end wait any more
+    // No tick-end wait any more (one would last 2 s of wall time).
+    EXPECT_LT(t.after_s, 1.5) << "tick " << i;
     // The reply to the previous tick's frame was in before this tick's send.
     EXPECT_TRUE(link.link().feedback().link_up);
     EXPECT_GE(link.link().feedback().status_utime, link.utime() - kPeriod_us) << "tick " << i;
