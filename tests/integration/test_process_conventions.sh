@@ -54,15 +54,17 @@ for binary in "${processes[@]}"; do
   [ $code -eq 1 ] && grep -q "no multicast route" "$tmp/out" && grep -q "Fix:" "$tmp/out" &&
     [ "$(wc -l <"$tmp/out")" -eq 1 ] || fail "$name without route: exit $code: $(cat "$tmp/out")"
 
+  # Generous deadlines (30 s to the first heartbeat, 30 s to exit): they only
+  # detect a hang; a busy machine may start a process slowly.
   for sig in TERM INT; do
     set +e
     "$netns_run" bash -c '
       "$1" "${@:4}" 2>"$2/stderr" &
       pid=$!
-      "$3" heartbeat "$(basename "$1")" --timeout 5 >/dev/null 2>&1 || { echo "no heartbeat"; kill -KILL $pid; exit 3; }
+      "$3" heartbeat "$(basename "$1")" --timeout 30 >/dev/null 2>&1 || { echo "no heartbeat"; kill -KILL $pid; exit 3; }
       kill -'"$sig"' $pid
-      for _ in $(seq 50); do kill -0 $pid 2>/dev/null || break; sleep 0.1; done
-      if kill -0 $pid 2>/dev/null; then echo "still running 5 s after SIG'"$sig"'"; kill -KILL $pid; exit 4; fi
+      for _ in $(seq 300); do kill -0 $pid 2>/dev/null || break; sleep 0.1; done
+      if kill -0 $pid 2>/dev/null; then echo "still running 30 s after SIG'"$sig"'"; kill -KILL $pid; exit 4; fi
       wait $pid' _ "$binary" "$tmp" "$probe" "${args[@]}" >"$tmp/out" 2>&1
     code=$?
     set -e
