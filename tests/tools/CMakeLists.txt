@@ -24,5 +24,5 @@ ardop_gtest(test_spy_table LABEL tools
 
 ardop_script_test(test_ardop_spy LABEL tools TIMEOUT 60
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_ardop_spy.sh)
-ardop_script_test(test_lcm_spy_gui LABEL tools TIMEOUT 90
+ardop_script_test(test_lcm_spy_gui LABEL tools TIMEOUT 300
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_lcm_spy_gui.sh)

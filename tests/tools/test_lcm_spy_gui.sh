@@ -46,17 +46,26 @@ setsid xvfb-run -a bash "$src/tools/lcm-java.sh" "$build" spy >"$work/spy.txt" 2
 spy_pid=$!
 
 found=
-for _ in $(seq 300); do
+# The JVM takes seconds to start on a busy machine: up to 90 s (a hang only).
+for _ in $(seq 900); do
   found=$(sed -n 's/^Found \([0-9][0-9]*\) LCM types.*/\1/p' "$work/spy.txt" | head -1)
   [ -n "$found" ] && break
   kill -0 "$spy_pid" 2>/dev/null || fail "lcm-spy exited before listing its types"
   sleep 0.1
 done
-[ -n "$found" ] || fail "lcm-spy printed no 'Found N LCM types' within 30 s"
+[ -n "$found" ] || fail "lcm-spy printed no 'Found N LCM types' within 90 s"
 ((found >= type_count)) || fail "lcm-spy found $found LCM types, the catalogue has $type_count"
 
 lcm-logger -q -f "$work/traffic.lcm" &
 logger_pid=$!
+# Until the logger records (a marker in its log; it flushes every 0.1 s): no
+# fixed pause, which a busy machine could outlast, leaving the log empty.
+for _ in $(seq 300); do
+  "$samples" garbage --channel LOGGER_READY --count 1 >/dev/null
+  grep -qa LOGGER_READY "$work/traffic.lcm" 2>/dev/null && break
+  sleep 0.1
+done
+grep -qa LOGGER_READY "$work/traffic.lcm" || fail "lcm-logger records nothing"
 "$samples" stream --type joint_state_t --channel ARDOP_JOINT_STATE --rate 50 --duration 3 >/dev/null &
 stream_pid=$!
 "$samples" stream --type image_t --channel KINECT_RGB --rate 10 --duration 3 >/dev/null &
@@ -77,8 +86,9 @@ setsid xvfb-run -a bash "$src/tools/lcm-java.sh" "$build" logplayer "$work/traff
   >"$work/player.txt" 2>&1 &
 player_pid=$!
 # The Java GUI takes seconds to start on a busy machine: wait for the first
-# replayed message (up to 30 s) instead of a fixed window.
-"$build/bin/ardop-spy" ARDOP_JOINT_STATE --count 1 --duration 30 >"$work/replayed.txt" 2>/dev/null
+# replayed message (up to 90 s: seen taking over 30 s at a load of 10)
+# instead of a fixed window.
+"$build/bin/ardop-spy" ARDOP_JOINT_STATE --count 1 --duration 90 >"$work/replayed.txt" 2>/dev/null
 kill -0 "$player_pid" 2>/dev/null || fail "the log player exited"
 grep -q '^[0-9:.]* ARDOP_JOINT_STATE ardop.joint_state_t' "$work/replayed.txt" ||
   fail "the log player did not replay ARDOP_JOINT_STATE"
