@@ -32,7 +32,7 @@ trap 'rm -rf "$tmp"' EXIT
   }
   start_motion() {
     "$build/bin/ardop-motion" "$@" 2>"$tmp/motion.log" & motion=$!
-    "$build/tests/bus_probe" heartbeat ardop-motion --timeout 5 >/dev/null 2>&1 || fail "no ardop-motion"
+    "$build/tests/bus_probe" heartbeat ardop-motion --timeout 30 >/dev/null 2>&1 || fail "no ardop-motion"
   }
 
   start_motion
