@@ -3,6 +3,7 @@
 // stderr, and `ardop-ik -` answers one line per request read from stdin.
 #include <gtest/gtest.h>
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include <cstdio>
 #include <fstream>
@@ -25,8 +26,9 @@ struct ToolRun {
 
 // Runs the tool with args (and optional stdin text), capturing stdout and stderr.
 ToolRun run(const std::string& args, const std::string& input = "") {
-  const std::string dir = ::testing::TempDir();
-  const std::string in = dir + "/ik_in.txt", out = dir + "/ik_out.txt", err = dir + "/ik_err.txt";
+  // This process's own names: test runs of other build trees share /tmp.
+  const std::string dir = ::testing::TempDir() + "/ik_tool_" + std::to_string(getpid());
+  const std::string in = dir + "_in.txt", out = dir + "_out.txt", err = dir + "_err.txt";
   std::ofstream(in) << input;
   const std::string command =
       std::string(ARDOP_IK_TOOL) + " " + args + " <" + in + " >" + out + " 2>" + err;
@@ -37,7 +39,9 @@ ToolRun run(const std::string& args, const std::string& input = "") {
     s << f.rdbuf();
     return s.str();
   };
-  return ToolRun{WIFEXITED(status) ? WEXITSTATUS(status) : -1, slurp(out), slurp(err)};
+  ToolRun result{WIFEXITED(status) ? WEXITSTATUS(status) : -1, slurp(out), slurp(err)};
+  for (const std::string& path : {in, out, err}) std::remove(path.c_str());
+  return result;
 }
 
 std::vector<double> numbers(const std::string& line) {

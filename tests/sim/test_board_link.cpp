@@ -159,7 +159,8 @@ TEST(BoardLink, LogicBoardAndRealFirmwareAgreeOnTheSameExchange) {
 TEST(PtyPort, BytesCrossThePseudoTerminalBothWays) {
   ardop::sim::PtyPort pty;
   ASSERT_EQ(pty.path().rfind("/dev/pts/", 0), 0u);
-  const std::string link = ::testing::TempDir() + "/ardop_sim_pty_link";
+  // This process's own name: test runs of other build trees share /tmp.
+  const std::string link = ::testing::TempDir() + "/ardop_sim_pty_link_" + std::to_string(getpid());
   ardop::sim::write_pty_link(link, pty.path());
   char target[256] = {};
   ASSERT_GT(readlink(link.c_str(), target, sizeof(target) - 1), 0);

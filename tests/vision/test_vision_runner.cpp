@@ -3,10 +3,13 @@
 // caller's thread; free running, the worker maps the newest depth frame when
 // it is free and counts the ones it skipped, and does nothing while held.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <cstdio>
+#include <string>
 #include <thread>
 
 #include "ardop/vision/vision_runner.hpp"
@@ -106,8 +109,9 @@ TEST(VisionRunner, WritesTheMapAskedForAtItsNextStep) {
   runner.inbox().put_joint_state(joint_state(990'000, kTilt));
   runner.inbox().put_depth(std::move(f.depth));
   runner.inbox().put_joint_state(joint_state(1'010'000, kTilt));
-  const std::string path = ::testing::TempDir() + "/vision_runner_" +
-                           std::to_string(reinterpret_cast<uintptr_t>(&runner)) + ".bt";
+  // This process's own name: test runs of other build trees share /tmp.
+  const std::string path =
+      ::testing::TempDir() + "/vision_runner_" + std::to_string(getpid()) + ".bt";
   runner.request_bt(path);
   runner.step(1'011'000, true);
   const RunnerOutputs out = runner.take_outputs();
@@ -115,5 +119,6 @@ TEST(VisionRunner, WritesTheMapAskedForAtItsNextStep) {
   EXPECT_EQ(out.bt_written->first, path);
   EXPECT_TRUE(out.bt_written->second);
   octomap::OcTree tree(path);
+  std::remove(path.c_str());
   EXPECT_GT(tree.size(), 1000u);
 }

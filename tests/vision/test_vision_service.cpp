@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <sstream>
 
@@ -127,9 +128,11 @@ TEST(VisionService, WritesABtFileOctomapCanRead) {
   service.on_depth(f.depth);
   detections_t out;
   ASSERT_TRUE(service.process(1'020'500, &out));
-  const std::string path = ::testing::TempDir() + "/vision_map.bt";
+  // This process's own name: test runs of other build trees share /tmp.
+  const std::string path = ::testing::TempDir() + "/vision_map_" + std::to_string(getpid()) + ".bt";
   ASSERT_TRUE(service.write_bt(path));
   octomap::OcTree tree(path);
+  std::remove(path.c_str());
   EXPECT_GT(tree.size(), 1000u);
   EXPECT_EQ(out.num_detections, 0);  // no colour image: mapped, no detections
 }
