@@ -10,6 +10,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <chrono>
 #include <cstdlib>
 #include <thread>
 #include <vector>
@@ -372,8 +373,11 @@ TEST(SimulatedBoardPty, AnswersAPingThroughThePseudoTerminal) {
   bool answered = false;
   ardop_frame_t reply{};
   // A ping every 100 ms (bytes sent while the firmware still boots are lost, as on the
-  // board), for up to about two seconds; the answer normally comes within milliseconds.
-  for (int i = 0; i < 200 && !answered; ++i) {
+  // board); the answer normally comes within milliseconds. The deadline is generous
+  // (30 s of wall time, not a count of polls): the simulated AVR is paced to the wall
+  // clock and boots late when a busy machine starves it.
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+  for (int i = 0; std::chrono::steady_clock::now() < deadline && !answered; ++i) {
     if (i % 10 == 0) {
       EXPECT_EQ(::write(fd, wire, n), static_cast<ssize_t>(n));
     }
