@@ -3,6 +3,8 @@
 // timers and stopping.
 #include <gtest/gtest.h>
 
+#include <chrono>
+#include <functional>
 #include <vector>
 
 #include "ardop/arm_request_t.hpp"
@@ -36,10 +38,21 @@ ardop::joint_state_t joint_state(double position) {
   return msg;
 }
 
+// Spins for `seconds` of wall time and at least kMinSpins times: a thread
+// starved for the whole window (a busy machine) still handles what is queued
+// and runs the timers that came due.
 void spin_for(Node& node, double seconds) {
+  constexpr int kMinSpins = 5;
   const auto end = Node::Clock::now() + std::chrono::duration_cast<Node::Clock::duration>(
                                             std::chrono::duration<double>(seconds));
-  while (Node::Clock::now() < end) node.spin_once(0.01);
+  for (int spins = 0; spins < kMinSpins || Node::Clock::now() < end; ++spins) node.spin_once(0.01);
+}
+
+// Spins until done() holds, up to 30 s (generous: only a hang takes that long).
+bool spin_until(Node& node, const std::function<bool()>& done) {
+  const auto end = Node::Clock::now() + std::chrono::seconds(30);
+  while (!done() && Node::Clock::now() < end) node.spin_once(0.01);
+  return done();
 }
 
 TEST(Mailbox, NewestWinsAndOverwritesAreCounted) {
@@ -132,9 +145,10 @@ TEST(Node, HeartbeatReportsCountersIncludingMailboxDrops) {
   const std::string junk = "xx";
   node->lcm().publish("ARDOP_JOINT_STATE", junk.data(), junk.size());
   testing::internal::CaptureStderr();
-  spin_for(*node, 1.2);  // the first beat at start, the second after 1 s
+  // The first beat at start, the second after 1 s.
+  const bool second_beat = spin_until(*node, [&] { return beats.size() >= 2; });
   testing::internal::GetCapturedStderr();
-  ASSERT_GE(beats.size(), 2u);
+  ASSERT_TRUE(second_beat);
   const ardop::heartbeat_t& beat = beats.back();
   EXPECT_EQ(beat.process, "ardop-test");
   EXPECT_EQ(beat.state,
@@ -187,8 +201,7 @@ TEST(Node, HeartbeatCountsWhatTheProcessPublished) {
   node->subscribe<ardop::heartbeat_t>("ARDOP_HEALTH",
                                       [&](const ardop::heartbeat_t& b) { beats.push_back(b); });
   for (int i = 0; i < 3; ++i) node->publish("ARDOP_JOINT_STATE", joint_state(i));
-  spin_for(*node, 1.2);
-  ASSERT_GE(beats.size(), 2u);
+  ASSERT_TRUE(spin_until(*node, [&] { return beats.size() >= 2; }));  // the second after 1 s
   const ardop::heartbeat_t& beat = beats.back();
   ASSERT_EQ(beat.published.size(), beat.channel.size());
   bool found = false;
