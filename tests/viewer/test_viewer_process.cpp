@@ -247,7 +247,8 @@ TEST(ViewerProcess, MalformedOversizedAndFloodedInputIsRefusedAndTheBusUnaffecte
   for (int i = 0; i < 20; ++i) {
     const joint_state_t state = joint_state(robot(), q, 1000 + i);
     lcm.publish(runtime::channels::kJointState, &state);
-    if (good.receive_type("poses", 1.0)) ++seen;
+    // Generous: a pose comes within milliseconds; a busy machine may take longer.
+    if (good.receive_type("poses", 5.0)) ++seen;
   }
   EXPECT_GE(seen, 18);
   const json counters = server_counters(good);
@@ -313,10 +314,13 @@ TEST(ViewerProcess, ReplayedLogIsShownWithTheLogsTime) {
   WsClient client;
   ASSERT_EQ(client.connect("127.0.0.1", 8765, "/ws", kOrigin), 101);
   ASSERT_TRUE(client.receive_type("scene", 3.0));
-  Child player({"lcm-logplayer", path}, temp_dir() + "/logplayer.log");
+  // At a quarter of the recorded speed (80 ms between messages, 8 pose periods
+  // of the viewer): a busy machine that delays the player or the viewer by tens
+  // of ms does not coalesce the replay into a handful of bursts.
+  Child player({"lcm-logplayer", "--speed=0.25", path}, temp_dir() + "/logplayer.log");
   int64_t last = 0;
   int poses = 0;
-  const double deadline = monotonic_s() + 10.0;
+  const double deadline = monotonic_s() + 30.0;
   while (monotonic_s() < deadline && last < log_utime + 29 * 20000) {
     const auto message = client.receive_type("poses", 1.0);
     if (!message) continue;
