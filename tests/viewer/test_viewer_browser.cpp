@@ -72,6 +72,8 @@ std::vector<double> full(const motion::JointVector& left, const motion::JointVec
   return q;
 }
 
+// The waits for the page below are generous (30 s): headless Chromium renders
+// in software and a busy machine slows it down; they only end a hung test.
 Image shot(Browser& browser, lcm::LCM& lcm, const std::vector<double>& q, int64_t utime) {
   const joint_state_t msg = joint_state(robot(), q, utime);
   Image image;
@@ -79,7 +81,7 @@ Image shot(Browser& browser, lcm::LCM& lcm, const std::vector<double>& q, int64_
     lcm.publish(runtime::channels::kJointState, &msg);
     if (browser.wait_until("ardopView.lastBusUtime === " + std::to_string(utime), 0.3)) break;
   }
-  EXPECT_TRUE(browser.wait_until("ardopView.lastBusUtime === " + std::to_string(utime), 5.0));
+  EXPECT_TRUE(browser.wait_until("ardopView.lastBusUtime === " + std::to_string(utime), 30.0));
   // Two more frames so the pose is on screen.
   browser.evaluate("new Promise(r => requestAnimationFrame(() => requestAnimationFrame(r)))");
   const auto png = browser.screenshot_png();
@@ -102,7 +104,7 @@ TEST(ViewerBrowser, ScreenshotShowsEachArmWhereTheDescriptionProjectsIt) {
       << browser.error();
   browser.wait_until(
       "innerWidth === " + std::to_string(kWidth) + " && innerHeight === " + std::to_string(kHeight),
-      5.0);
+      30.0);
   const auto size = browser.evaluate("[innerWidth, innerHeight]");
   ASSERT_TRUE(size);
   ASSERT_EQ((*size)[0], kWidth);
@@ -155,7 +157,7 @@ TEST(ViewerBrowser, OneClickOnTheEstopPublishesIt) {
   const double x = (*rect)["x"].get<double>() + (*rect)["width"].get<double>() / 2;
   const double y = (*rect)["y"].get<double>() + (*rect)["height"].get<double>() / 2;
   ASSERT_TRUE(browser.click(x, y)) << browser.error();
-  ASSERT_TRUE(estops.wait(1, 5.0));
+  ASSERT_TRUE(estops.wait(1, 30.0));
   EXPECT_TRUE(estops.messages[0].engaged);
   EXPECT_EQ(estops.messages[0].source, "ardop-view");
   EXPECT_EQ(estops.messages.size(), 1u);
@@ -204,7 +206,7 @@ TEST(ViewerBrowser, DraggingTheGoalMarkerRequestsAPlanThatIsDrawnButNotExecuted)
   // The voxel map: only the slab's outer faces, merged.
   const octomap_t map = slab_map();
   lcm.publish(runtime::channels::kOctomap, &map);
-  ASSERT_TRUE(browser.wait_until("ardopView.voxelCount === 100 && ardopView.voxelQuads", 10.0));
+  ASSERT_TRUE(browser.wait_until("ardopView.voxelCount === 100 && ardopView.voxelQuads", 30.0));
   EXPECT_EQ(browser.evaluate("ardopView.voxelQuads")->get<int>(), 6);
 
   // The left arm at rest; the goal marker sits on its gripper.
@@ -213,14 +215,14 @@ TEST(ViewerBrowser, DraggingTheGoalMarkerRequestsAPlanThatIsDrawnButNotExecuted)
   for (int i = 0; i < 20 && !browser.wait_until("ardopView.posesApplied > 0", 0.3); ++i) {
     lcm.publish(runtime::channels::kJointState, &state);
   }
-  ASSERT_TRUE(browser.wait_until("ardopView.goal && ardopView.goal.placed", 5.0));
+  ASSERT_TRUE(browser.wait_until("ardopView.goal && ardopView.goal.placed", 30.0));
   const auto at = project(gripper, eye, target, 40.0, kPageWidth, kPageHeight);
   ASSERT_TRUE(at);
   ASSERT_LT(at->x(), kPageWidth - 340) << "the marker is under the panel";
   // Drag the marker's centre handle (it moves in the view plane) up and left.
-  browser.wait_until("new Promise(r => requestAnimationFrame(() => r(true)))", 5.0);
+  browser.wait_until("new Promise(r => requestAnimationFrame(() => r(true)))", 30.0);
   ASSERT_TRUE(browser.drag(at->x(), at->y(), at->x() - 40, at->y() - 30)) << browser.error();
-  ASSERT_TRUE(requests.wait(1, 5.0)) << "no plan request after the drag";
+  ASSERT_TRUE(requests.wait(1, 30.0)) << "no plan request after the drag";
   const plan_request_t& request = requests.messages.back();
   EXPECT_FALSE(request.execute);
   EXPECT_EQ(int(request.arm), int(plan_request_t::ARM_LEFT));
@@ -246,7 +248,7 @@ TEST(ViewerBrowser, DraggingTheGoalMarkerRequestsAPlanThatIsDrawnButNotExecuted)
   for (int i = 0; i < 20 && !browser.wait_until("ardopView.plan", 0.3); ++i) {
     lcm.publish(runtime::channels::kPlanResponse, &response);
   }
-  ASSERT_TRUE(browser.wait_until("ardopView.plan && ardopView.plan.trajectory_id === 4711", 5.0));
+  ASSERT_TRUE(browser.wait_until("ardopView.plan && ardopView.plan.trajectory_id === 4711", 30.0));
   EXPECT_TRUE(browser.evaluate("ardopView.plan.executable")->get<bool>());
   EXPECT_TRUE(browser.evaluate("document.getElementById('execute').disabled")->get<bool>());
   const auto button =
