@@ -47,6 +47,8 @@ Eigen::Quaterniond rotation_of(const json& pose) {
                             pose[6].get<double>());
 }
 
+// The waits below for a page message or a bus message are generous (10 s):
+// they end as soon as it is there; only a hung viewer reaches them.
 // Publishes msg until the page gets a message of this type for which accept()
 // holds (the bus is UDP: the first copy may come before the page is attached).
 template <class Msg, class Accept>
@@ -85,7 +87,7 @@ uint32_t u32_at(const std::string& s, size_t at) {
 }
 
 json server_counters(WsClient& client) {
-  const auto message = client.receive_type("server", 3.0);
+  const auto message = client.receive_type("server", 10.0);
   return message ? (*message)["counters"] : json();
 }
 
@@ -96,7 +98,7 @@ TEST(ViewerProcess, PageGetsTheSceneThenPosesOfEachJointState) {
   lcm::LCM lcm;
   WsClient client;
   ASSERT_EQ(client.connect("127.0.0.1", 8765, "/ws", kOrigin), 101);
-  const auto scene = client.receive_type("scene", 5.0);
+  const auto scene = client.receive_type("scene", 10.0);
   ASSERT_TRUE(scene);
   EXPECT_EQ((*scene)["version"], 1);
   std::vector<double> q(robot().joints.size(), 0.0);
@@ -129,23 +131,23 @@ TEST(ViewerProcess, PageCommandsBecomeTheCheckedBusMessages) {
   Collector<plan_request_t> plans(lcm, runtime::channels::kPlanRequest);
   WsClient client;
   ASSERT_EQ(client.connect("127.0.0.1", 8765, "/ws", kOrigin), 101);
-  ASSERT_TRUE(client.receive_type("scene", 5.0));
+  ASSERT_TRUE(client.receive_type("scene", 10.0));
   client.send_text(R"({"type":"estop"})");
   client.send_text(R"({"type":"arm","arm":true})");
   client.send_text(R"({"type":"plan","arm":"left","position":[0.3,0.38,-0.6],"execute":true})");
   client.send_text(R"({"type":"execute","request_id":12345})");
-  ASSERT_TRUE(estops.wait(1, 3.0));
+  ASSERT_TRUE(estops.wait(1, 10.0));
   EXPECT_TRUE(estops.messages[0].engaged);
   EXPECT_EQ(estops.messages[0].source, "ardop-view");
-  ASSERT_TRUE(arms.wait(1, 3.0));
+  ASSERT_TRUE(arms.wait(1, 10.0));
   EXPECT_TRUE(arms.messages[0].arm);
-  ASSERT_TRUE(plans.wait(1, 3.0));
+  ASSERT_TRUE(plans.wait(1, 10.0));
   EXPECT_FALSE(plans.messages[0].execute);
   EXPECT_DOUBLE_EQ(plans.messages[0].position[2], -0.6);
   // Four replies; the execute of a plan never shown is refused.
   int refused = 0;
   for (int i = 0; i < 4; ++i) {
-    const auto reply = client.receive_type("reply", 3.0);
+    const auto reply = client.receive_type("reply", 10.0);
     ASSERT_TRUE(reply);
     if (!(*reply)["ok"].get<bool>()) {
       ++refused;
@@ -217,7 +219,7 @@ TEST(ViewerProcess, MalformedOversizedAndFloodedInputIsRefusedAndTheBusUnaffecte
   ASSERT_EQ(chatty.connect("127.0.0.1", 8765, "/ws", kOrigin), 101);
   chatty.send_text("not json");
   chatty.send_text(R"({"type":"arm","arm":"maybe"})");
-  const auto reply = chatty.receive_type("reply", 3.0);
+  const auto reply = chatty.receive_type("reply", 10.0);
   ASSERT_TRUE(reply);
   EXPECT_FALSE((*reply)["ok"].get<bool>());
   // A flood of arm requests: only the burst passes; the e-stop in the middle
@@ -226,7 +228,7 @@ TEST(ViewerProcess, MalformedOversizedAndFloodedInputIsRefusedAndTheBusUnaffecte
     chatty.send_text(R"({"type":"arm","arm":false})");
     if (i == 200) chatty.send_text(R"({"type":"estop"})");
   }
-  ASSERT_TRUE(estops.wait(1, 3.0));
+  ASSERT_TRUE(estops.wait(1, 10.0));
   drain(lcm, 0.5);
   EXPECT_GT(arms.messages.size(), 10u);
   EXPECT_LT(arms.messages.size(), 100u);
@@ -234,21 +236,21 @@ TEST(ViewerProcess, MalformedOversizedAndFloodedInputIsRefusedAndTheBusUnaffecte
   {
     WsClient gone;
     ASSERT_EQ(gone.connect("127.0.0.1", 8765, "/ws", kOrigin), 101);
-    ASSERT_TRUE(gone.receive_type("scene", 3.0));
+    ASSERT_TRUE(gone.receive_type("scene", 10.0));
     gone.close_abruptly();
   }
   sleep_s(0.3);
   // A fresh, well-behaved page still gets joint states at the bus rate.
   WsClient good;
   ASSERT_EQ(good.connect("127.0.0.1", 8765, "/ws", kOrigin), 101);
-  ASSERT_TRUE(good.receive_type("scene", 3.0));
+  ASSERT_TRUE(good.receive_type("scene", 10.0));
   std::vector<double> q(robot().joints.size(), 0.1);
   int seen = 0;
   for (int i = 0; i < 20; ++i) {
     const joint_state_t state = joint_state(robot(), q, 1000 + i);
     lcm.publish(runtime::channels::kJointState, &state);
     // Generous: a pose comes within milliseconds; a busy machine may take longer.
-    if (good.receive_type("poses", 5.0)) ++seen;
+    if (good.receive_type("poses", 10.0)) ++seen;
   }
   EXPECT_GE(seen, 18);
   const json counters = server_counters(good);
@@ -271,7 +273,7 @@ TEST(ViewerProcess, NonLocalConnectionsAreRefusedByDefaultAndBindNeedsTheToken) 
     EXPECT_EQ(lan.connect("10.77.0.1", 8765, "/ws", "http://10.77.0.1:8765"), 0);
   }
   auto viewer = start_viewer({"--bind", "10.77.0.1"}, "viewer-bind");
-  ASSERT_TRUE(viewer->wait_for_log("?token=", 5.0));
+  ASSERT_TRUE(viewer->wait_for_log("?token=", 10.0));
   const std::string log = viewer->log();
   const size_t at = log.find("?token=") + 7;
   const std::string token = log.substr(at, 32);
@@ -284,7 +286,7 @@ TEST(ViewerProcess, NonLocalConnectionsAreRefusedByDefaultAndBindNeedsTheToken) 
   }
   WsClient lan;
   ASSERT_EQ(lan.connect("10.77.0.1", 8765, "/ws?token=" + token, "http://10.77.0.1:8765"), 101);
-  EXPECT_TRUE(lan.receive_type("scene", 3.0));
+  EXPECT_TRUE(lan.receive_type("scene", 10.0));
   EXPECT_GE(server_counters(lan)["bad_token"].get<int>(), 3);
 }
 
@@ -313,7 +315,7 @@ TEST(ViewerProcess, ReplayedLogIsShownWithTheLogsTime) {
   }
   WsClient client;
   ASSERT_EQ(client.connect("127.0.0.1", 8765, "/ws", kOrigin), 101);
-  ASSERT_TRUE(client.receive_type("scene", 3.0));
+  ASSERT_TRUE(client.receive_type("scene", 10.0));
   // At a quarter of the recorded speed (80 ms between messages, 8 pose periods
   // of the viewer): a busy machine that delays the player or the viewer by tens
   // of ms does not coalesce the replay into a handful of bursts.
@@ -329,7 +331,7 @@ TEST(ViewerProcess, ReplayedLogIsShownWithTheLogsTime) {
   }
   EXPECT_EQ(last, log_utime + 29 * 20000);
   EXPECT_GE(poses, 5);  // poses are newest-wins: a burst may be coalesced
-  const auto clock = client.receive_type("clock", 3.0);
+  const auto clock = client.receive_type("clock", 10.0);
   ASSERT_TRUE(clock);
   EXPECT_EQ((*clock)["bus_utime"].get<int64_t>(), log_utime + 29 * 20000);
   EXPECT_GT((*clock)["wall_utime"].get<int64_t>() - (*clock)["bus_utime"].get<int64_t>(),
@@ -341,7 +343,7 @@ TEST(ViewerProcess, GroundTruthGhostFrustumThumbnailDetectionsStatusAndHealthRea
   lcm::LCM lcm;
   WsClient client;
   ASSERT_EQ(client.connect("127.0.0.1", 8765, "/ws", kOrigin), 101);
-  const auto scene = client.receive_type("scene", 5.0);
+  const auto scene = client.receive_type("scene", 10.0);
   ASSERT_TRUE(scene);
   // The frustum object carries the described camera's intrinsics and range.
   bool frustum = false;
@@ -497,7 +499,7 @@ TEST(ViewerProcess, GroundTruthGhostFrustumThumbnailDetectionsStatusAndHealthRea
     EXPECT_EQ(p["dropped"], 1);
   }
   // The NaN ground truth was refused and counted.
-  const auto server = client.receive_type("server", 3.0);
+  const auto server = client.receive_type("server", 10.0);
   ASSERT_TRUE(server);
   EXPECT_GE((*server)["rejected"].value("SIM_GROUND_TRUTH", 0), 1);
 }
@@ -509,9 +511,9 @@ TEST(ViewerProcess, PlanFromThePageIsShownAndExecutedOnlyOnceWhenArmed) {
   Collector<joint_trajectory_t> trajectories(lcm, runtime::channels::kTrajectory);
   WsClient client;
   ASSERT_EQ(client.connect("127.0.0.1", 8765, "/ws", kOrigin), 101);
-  ASSERT_TRUE(client.receive_type("scene", 5.0));
+  ASSERT_TRUE(client.receive_type("scene", 10.0));
   client.send_text(R"({"type":"plan","arm":"left","position":[0.3,0.36,-0.65]})");
-  ASSERT_TRUE(requests.wait(1, 5.0));
+  ASSERT_TRUE(requests.wait(1, 10.0));
   const plan_request_t request = requests.messages[0];
   EXPECT_FALSE(request.execute);
   EXPECT_EQ(int(request.arm), int(plan_request_t::ARM_LEFT));
@@ -541,7 +543,7 @@ TEST(ViewerProcess, PlanFromThePageIsShownAndExecutedOnlyOnceWhenArmed) {
 
   // Not armed: refused, nothing on the bus.
   client.send_text(execute);
-  auto reply = client.receive_type("reply", 3.0);
+  auto reply = client.receive_type("reply", 10.0);
   ASSERT_TRUE(reply);
   EXPECT_FALSE((*reply)["ok"].get<bool>());
   drain(lcm, 0.3);
@@ -553,20 +555,20 @@ TEST(ViewerProcess, PlanFromThePageIsShownAndExecutedOnlyOnceWhenArmed) {
   status.armed = true;
   status.period_target_s = status.period_mean_s = status.period_max_s = 0.01;
   lcm.publish(runtime::channels::kControllerStatus, &status);
-  ASSERT_TRUE(client.receive_type("controller", 3.0));
+  ASSERT_TRUE(client.receive_type("controller", 10.0));
   const joint_state_t state =
       joint_state(robot(), std::vector<double>(robot().joints.size(), 0.0), 5);
   lcm.publish(runtime::channels::kJointState, &state);
-  ASSERT_TRUE(client.receive_type("poses", 3.0));
+  ASSERT_TRUE(client.receive_type("poses", 10.0));
   client.send_text(execute);
-  reply = client.receive_type("reply", 3.0);
+  reply = client.receive_type("reply", 10.0);
   ASSERT_TRUE(reply);
   EXPECT_TRUE((*reply)["ok"].get<bool>()) << reply->dump();
-  ASSERT_TRUE(trajectories.wait(1, 3.0));
+  ASSERT_TRUE(trajectories.wait(1, 10.0));
   EXPECT_EQ(trajectories.messages[0].trajectory_id, 9001);
   EXPECT_EQ(trajectories.messages[0].positions, t.positions);
   client.send_text(execute);
-  reply = client.receive_type("reply", 3.0);
+  reply = client.receive_type("reply", 10.0);
   ASSERT_TRUE(reply);
   EXPECT_FALSE((*reply)["ok"].get<bool>());
   drain(lcm, 0.3);

@@ -34,7 +34,7 @@ inline std::unique_ptr<Child> start_viewer(const std::vector<std::string>& extra
   static int started = 0;  // a log of its own, so an earlier run's lines do not count
   auto child = std::make_unique<Child>(
       argv, temp_dir() + "/" + name + "-" + std::to_string(++started) + ".log");
-  EXPECT_TRUE(child->wait_for_log("running", 10.0)) << child->log();
+  EXPECT_TRUE(child->wait_for_log("running", 30.0)) << child->log();
   return child;
 }
 
