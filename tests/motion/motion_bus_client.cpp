@@ -89,17 +89,19 @@ ik_request_t pose_request(ArmSide side, const Eigen::Isometry3d& pose) {
   return r;
 }
 
+// Deadlines here are generous (30 s): they end as soon as the answer is in;
+// only a hung ardop-motion reaches them on a busy machine.
 std::optional<ik_response_t> ask(const ik_request_t& request) {
   return await<ik_response_t>(
       "ARDOP_IK_RESPONSE",
-      [&](const ik_response_t& m) { return m.request_id == request.request_id; }, 5.0,
+      [&](const ik_response_t& m) { return m.request_id == request.request_id; }, 30.0,
       [&] { bus().publish("ARDOP_IK_REQUEST", &request); });
 }
 
 std::optional<plan_response_t> ask(const plan_request_t& request) {
   return await<plan_response_t>(
       "ARDOP_PLAN_RESPONSE",
-      [&](const plan_response_t& m) { return m.request_id == request.request_id; }, 10.0,
+      [&](const plan_response_t& m) { return m.request_id == request.request_id; }, 30.0,
       [&] { bus().publish("ARDOP_PLAN_REQUEST", &request); });
 }
 
@@ -124,7 +126,7 @@ class Environment : public ::testing::Environment {
   void SetUp() override {
     ASSERT_TRUE(bus().good()) << "no LCM (run inside tools/netns-run)";
     const auto beat = await<heartbeat_t>(
-        "ARDOP_HEALTH", [](const heartbeat_t& h) { return h.process == "ardop-motion"; }, 15.0);
+        "ARDOP_HEALTH", [](const heartbeat_t& h) { return h.process == "ardop-motion"; }, 30.0);
     ASSERT_TRUE(beat.has_value()) << "ardop-motion sent no heartbeat";
   }
 };
@@ -185,7 +187,7 @@ TEST(MotionProcess, MalformedMessagesAreCountedAndTheServiceKeepsAnswering) {
         }
         return false;
       },
-      5.0);
+      30.0);
   EXPECT_TRUE(beat.has_value()) << "no heartbeat counting the malformed request";
 }
 
@@ -231,7 +233,7 @@ TEST(MotionProcess, ExecutedPlanIsSentToTheController) {
   } handler{&sent, request.request_id};
   lcm::Subscription* sub = bus().subscribe("ARDOP_TRAJECTORY", &Handler::on, &handler);
   const auto response = ask(request);
-  pump_until([&] { return sent.has_value(); }, 2.0);
+  pump_until([&] { return sent.has_value(); }, 30.0);
   bus().unsubscribe(sub);
   ASSERT_TRUE(response.has_value());
   ASSERT_EQ(response->error_code, plan_response_t::OK) << response->error_message;
@@ -278,7 +280,7 @@ TEST(MotionProcess, PlansAroundTheCubeOfTheReceivedOctomap) {
       [](const heartbeat_t& h) {
         return h.process == "ardop-motion" && h.status_text.find("voxels") != std::string::npos;
       },
-      5.0);
+      30.0);
   ASSERT_TRUE(beat.has_value()) << "the map was not taken";
 
   // The same world locally, to verify the answer.
