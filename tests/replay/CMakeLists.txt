@@ -18,9 +18,10 @@ set_target_properties(replay_session_driver PROPERTIES RUNTIME_OUTPUT_DIRECTORY
 # tests/data/ (ardop-replay --core), and a changed behaviour failing with the
 # first difference.
 if(TARGET ardop-replay)
-  ardop_script_test(vision_core_replay LABEL replay TIMEOUT 120
+  # Generous timeouts (CPU-bound replays; 48 s quiet, over 120 s at a load of 30).
+  ardop_script_test(vision_core_replay LABEL replay TIMEOUT 600
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_vision_replay.sh)
-  ardop_script_test(controller_core_replay LABEL replay TIMEOUT 120
+  ardop_script_test(controller_core_replay LABEL replay TIMEOUT 600
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_controller_replay.sh)
 endif()
 

@@ -19,7 +19,8 @@ ardop_script_test(test_viewer_process LABEL viewer TIMEOUT 120
 viewer_bus_program(viewer_browser_client test_viewer_browser.cpp)
 target_include_directories(viewer_browser_client SYSTEM PRIVATE ${OCTOMAP_INCLUDE_DIRS})
 target_link_libraries(viewer_browser_client PRIVATE ${OCTOMAP_LIBRARIES})
-ardop_script_test(test_viewer_browser LABEL viewer TIMEOUT 300
+# (TIMEOUT generous: 55 s quiet, 193 s seen at a load of 30.)
+ardop_script_test(test_viewer_browser LABEL viewer TIMEOUT 900
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_viewer_browser.sh)
 set_tests_properties(test_viewer_browser PROPERTIES SKIP_RETURN_CODE 77)
 ardop_gtest(test_viewer_testing LABEL viewer SOURCES test_viewer_testing.cpp LIBS ardop_viewer_testing)

@@ -63,7 +63,8 @@ target_link_libraries(self_filter_probe PRIVATE ardop_vision ardop_scene ardop_r
   ardop_lcmtypes ardop_experiment ardop_tictactoe_play ardop_planning ardop_ik)
 set_target_properties(self_filter_probe PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
 add_dependencies(self_filter_probe ardop-sim ardop-controller ardop-vision)
-ardop_script_test(test_vision_self_filter_after_motion LABEL vision TIMEOUT 300
+# (TIMEOUT generous: 63 s quiet, 200 s seen at a load of 30.)
+ardop_script_test(test_vision_self_filter_after_motion LABEL vision TIMEOUT 900
   COMMAND ${CMAKE_SOURCE_DIR}/tools/netns-run ${CMAKE_BINARY_DIR}/tests/self_filter_probe
     --sim --fast --scene ${CMAKE_SOURCE_DIR}/config/scenes/tictactoe.yaml --moves 2
     --max-remnants 0)
