@@ -70,6 +70,13 @@ TEST(RandomPlacements, AreReachableOnTheirArmsHalvesClearOfTheStandAndRepeatPerS
       EXPECT_NE(pa->ball_m, pc->ball_m);
     }
     EXPECT_TRUE(planner.plan(planner_scene(g, pa->ball_m, pa->cup_base_m)).plan);
+    // Reached with a margin for vision's error: either object moved by it.
+    const double m = RandomPlacements::kReachMargin_m;
+    for (const Eigen::Vector3d& shift : {Eigen::Vector3d(m, 0, 0), Eigen::Vector3d(-m, 0, 0),
+                                         Eigen::Vector3d(0, m, 0), Eigen::Vector3d(0, -m, 0)}) {
+      EXPECT_TRUE(planner.plan(planner_scene(g, pa->ball_m + shift, pa->cup_base_m)).plan);
+      EXPECT_TRUE(planner.plan(planner_scene(g, pa->ball_m, pa->cup_base_m + shift)).plan);
+    }
     const Eigen::Vector2d ball = pa->ball_m.head<2>(), cup = pa->cup_base_m.head<2>();
     EXPECT_GT(ball.y(), 0.0);
     EXPECT_LT(cup.y(), 0.0);
@@ -153,15 +160,43 @@ TEST(LevelFingers, KeepsPositionAndApproachAndLevelsTheFingerAxis) {
     const auto a = planner.best_approach(arm, stand, {approach}, -1e9, &why);
     ASSERT_TRUE(a) << why;
     const motion::ArmKinematics kinematics(robot(), arm);
-    const auto level = level_fingers(kinematics, a->at.q);
+    // The planner's pose is level already; rolled away from it, level_fingers
+    // brings it back without moving the point or the approach.
+    EXPECT_LT(std::fabs(kinematics.forward(a->at.q).linear().col(1).z()), 1e-6);
+    motion::JointVector rolled = a->at.q;
+    rolled[5] += rolled[5] > 0 ? -0.7 : 0.7;
+    ASSERT_GT(std::fabs(kinematics.forward(rolled).linear().col(1).z()), 0.1);
+    const auto level = level_fingers(kinematics, rolled);
     ASSERT_TRUE(level);
-    const Eigen::Isometry3d before = kinematics.forward(a->at.q),
-                            after = kinematics.forward(*level);
+    const Eigen::Isometry3d before = kinematics.forward(rolled), after = kinematics.forward(*level);
     EXPECT_LT((after.translation() - before.translation()).norm(), 1e-9);
     EXPECT_LT((after.linear().col(2) - before.linear().col(2)).norm(), 1e-9);
     EXPECT_LT(std::fabs(after.linear().col(1).z()), 1e-6);
     EXPECT_TRUE(kinematics.within_limits(*level, 1e-9));
   }
+}
+
+TEST(LevelFingers, EveryGraspAndDropOfRandomPlacementsClosesTheFingersHorizontally) {
+  // Tilted with a finger lowest, the open fingers reach into the table under
+  // the ball (and the simulator's table stopped the arm short of the ball).
+  const TrialGeometry g = geometry();
+  const PickPlacePlanner planner(robot(), experiment_plan_params(g, robot().collision));
+  RandomPlacements draws(g, 7);
+  int tilted = 0;
+  for (int i = 0; i < 40; ++i) {
+    const auto p = draws.next(planner);
+    ASSERT_TRUE(p);
+    const PlanResult r = planner.plan(planner_scene(g, p->ball_m, p->cup_base_m));
+    ASSERT_TRUE(r.plan) << r.reason;
+    for (const ArmPose* pose :
+         {&r.plan->grasp.at, &r.plan->grasp.before, &r.plan->drop.at, &r.plan->drop.before}) {
+      const Eigen::Matrix3d frame =
+          motion::ArmKinematics(robot(), pose->arm).forward(pose->q).linear();
+      EXPECT_LT(std::fabs(frame.col(1).z()), 1e-6) << "placement " << i;
+      if (frame.col(2).z() > -0.99) ++tilted;
+    }
+  }
+  EXPECT_GT(tilted, 0);  // the draws include tilted approaches, where it matters
 }
 
 TEST(ReadyPose, IsAboveTheTopBesideTheBodyAndHidesNoPlaceOnTheTable) {

@@ -133,7 +133,8 @@ class Experiment {
   bool go_ready(std::string* why);
   void snapshot(const std::string& label);
   std::optional<Eigen::Vector3d> true_cup_base() const;
-  bool note_truth(const std::string& what);  // logs the true ball position; true
+  // Logs the true ball position, also in the frame of `hand`; true.
+  bool note_truth(const std::string& what, ArmSide hand = ArmSide::kLeft);
 
   Session& session_;
   const Options& options_;
@@ -305,14 +306,26 @@ void Experiment::snapshot(const std::string& label) {
               label.c_str());
 }
 
-bool Experiment::note_truth(const std::string& what) {
-  // The log only: where the ball truly is at each stage (never used to act).
+bool Experiment::note_truth(const std::string& what, ArmSide hand_side) {
+  // The log only: where the ball truly is at each stage, and where it is in
+  // the gripper's frame 6 (the point between the fingers; never used to act).
   if (!simulated_) return true;
   std::string ignored;
   session_.fresh_ground_truth(1.0, &ignored);
-  if (const auto ball = session_.true_position(scene_.ball->name)) {
-    ARDOP_LOG_INFO("ground truth, %s: ball at %s", what.c_str(), format_point(*ball).c_str());
+  const auto ball = session_.true_position(scene_.ball->name);
+  if (!ball) return true;
+  std::vector<std::string> names;
+  for (int id : robot_.arm(hand_side).joint_ids) names.push_back(robot_.joints[id].name);
+  const std::vector<double> q = session_.true_joints(names);
+  std::string in_hand;
+  if (q.size() == static_cast<size_t>(kArmJointCount)) {
+    const Eigen::Isometry3d hand = motion::ArmKinematics(robot_, hand_side)
+                                       .forward(Eigen::Map<const motion::JointVector>(q.data()));
+    in_hand = std::string(", in the ") + (hand_side == ArmSide::kLeft ? "left" : "right") +
+              " hand's frame " + format_point(hand.inverse() * *ball);
   }
+  ARDOP_LOG_INFO("ground truth, %s: ball at %s%s", what.c_str(), format_point(*ball).c_str(),
+                 in_hand.c_str());
   return true;
 }
 
@@ -383,7 +396,8 @@ TrialResult Experiment::run(int index, const Placement& placement) {
   // planner's own search is the fallback.
   // The left arm lets go of the ball kDropOnStand_m above its resting point, so
   // the ball's bottom clears the stand's edge on the way in; both arms close
-  // their fingers horizontally there (a finger below the ball would hit the stand).
+  // their fingers horizontally there, as at every pose of the planner
+  // (level_fingers: a finger below the ball would hit the stand).
   std::optional<Handover> stand;
   {
     const Eigen::Vector3d release = handover + Eigen::Vector3d(0, 0, kDropOnStand_m);
@@ -398,19 +412,29 @@ TrialResult Experiment::run(int index, const Placement& placement) {
         right = stand->right;
       }
     }
-    if (left && right) {
-      for (Approach* a : {&*left, &*right}) {
-        const motion::ArmKinematics kinematics(robot_, a->at.arm);
-        const auto at = level_fingers(kinematics, a->at.q);
-        const auto before = level_fingers(kinematics, a->before.q);
-        if (!at || !before) return fail("handover: no level roll of the gripper within its limits");
-        a->at.q = *at;
-        a->before.q = *before;
-      }
-      stand = Handover{handover, *left, *right};
-    }
+    if (left && right) stand = Handover{handover, *left, *right};
   }
   if (!stand) return fail(handover_why);
+  // An empty hand comes to the ball on the stand, and leaves it, in a straight
+  // line along its approach from a pre-pose as far back as at the table (the
+  // experiment planner's): there its gripper keeps ardop-motion's margin from
+  // the ball, so the way from the ready pose allows no contact. (A joint
+  // motion to the short pre-pose, with the ball's box allowed, swept the ball
+  // off the stand.) Without such a pre-pose the short one is used, with the
+  // ball's box allowed on the way.
+  std::string ignored;
+  const std::optional<Approach> left_clear = planner_.best_approach(
+      ArmSide::kLeft, stand->left.at.position_m, {stand->left.at.approach}, -1e9, &ignored);
+  const std::optional<Approach> right_clear = planner_.best_approach(
+      ArmSide::kRight, stand->right.at.position_m, {stand->right.at.approach}, -1e9, &ignored);
+  if (left_clear) stand->left = *left_clear;
+  if (right_clear) stand->right = *right_clear;
+  if (!left_clear || !right_clear) {
+    ARDOP_LOG_WARN(
+        "handover: no clear pre-pose for the %s arm; its short one is used, the "
+        "ball's box allowed on the way",
+        !left_clear ? (!right_clear ? "left and the right" : "left") : "right");
+  }
   const Plan& plan = *planned.plan;
 
   // 3. Left arm: pick the ball, set it on the stand.
@@ -419,29 +443,37 @@ TrialResult Experiment::run(int index, const Placement& placement) {
       ball_box("ball and the table under it", ball_at, r, kTableContactDepth_m);
   const AllowedBox at_stand =
       ball_box("ball and the stand top under it", handover, r, kTableContactDepth_m);
+  // On the way from and to a clear stand pre-pose nothing may be touched.
+  const std::vector<AllowedBox> left_leaving =
+      left_clear ? std::vector<AllowedBox>{} : std::vector<AllowedBox>{at_stand};
+  const std::vector<AllowedBox> right_coming =
+      right_clear ? std::vector<AllowedBox>{} : std::vector<AllowedBox>{at_stand};
   if (!move_arm(ArmSide::kLeft, plan.grasp.before.q, {}, "left: over the ball", &why) ||
       !move_arm_line(ArmSide::kLeft, plan.grasp.at.q, {at_ball}, "left: down to the ball", &why) ||
-      !gripper(ArmSide::kLeft, false, &why) ||
+      !note_truth("down at the ball") || !gripper(ArmSide::kLeft, false, &why) ||
       !move_arm_line(ArmSide::kLeft, plan.grasp.before.q, {at_ball}, "left: lift the ball", &why) ||
       !note_truth("lifted") ||
       !move_arm(ArmSide::kLeft, stand->left.before.q, {at_ball, at_stand}, "left: to the stand",
                 &why) ||
-      !move_arm(ArmSide::kLeft, stand->left.at.q, {at_ball, at_stand}, "left: set it on the stand",
-                &why) ||
+      !move_arm_line(ArmSide::kLeft, stand->left.at.q, {at_ball, at_stand},
+                     "left: set it on the stand", &why) ||
       !note_truth("set on the stand") || !gripper(ArmSide::kLeft, true, &why) ||
       !note_truth("released on the stand") ||
-      !move_arm(ArmSide::kLeft, stand->left.before.q, {at_stand}, "left: back off", &why) ||
-      !move_arm(ArmSide::kLeft, ready_[0].q, {at_stand}, "left: ready", &why)) {
+      !move_arm_line(ArmSide::kLeft, stand->left.before.q, {at_stand}, "left: back off", &why) ||
+      !move_arm(ArmSide::kLeft, ready_[0].q, left_leaving, "left: ready", &why)) {
     return fail(why);
   }
   snapshot("handover");
 
   // 4. Right arm: take it from the stand, drop it into the cup.
-  if (!move_arm(ArmSide::kRight, stand->right.before.q, {at_stand}, "right: to the stand", &why) ||
-      !move_arm(ArmSide::kRight, stand->right.at.q, {at_stand}, "right: grasp the ball", &why) ||
-      !gripper(ArmSide::kRight, false, &why) ||
-      !move_arm(ArmSide::kRight, stand->right.before.q, {at_stand}, "right: take it off the stand",
+  if (!move_arm(ArmSide::kRight, stand->right.before.q, right_coming, "right: to the stand",
                 &why) ||
+      !note_truth("right at the stand", ArmSide::kRight) ||
+      !move_arm_line(ArmSide::kRight, stand->right.at.q, {at_stand}, "right: grasp the ball",
+                     &why) ||
+      !gripper(ArmSide::kRight, false, &why) || !note_truth("taken", ArmSide::kRight) ||
+      !move_arm_line(ArmSide::kRight, stand->right.before.q, {at_stand},
+                     "right: take it off the stand", &why) ||
       !move_arm(ArmSide::kRight, plan.drop.before.q, {at_stand}, "right: over the cup", &why) ||
       !move_arm(ArmSide::kRight, plan.drop.at.q, {at_stand}, "right: down to the release point",
                 &why)) {

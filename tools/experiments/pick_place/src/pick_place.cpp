@@ -36,6 +36,29 @@ double tilt_of(const Eigen::Vector3d& approach) {
 
 }  // namespace
 
+std::optional<motion::JointVector> level_fingers(const motion::ArmKinematics& arm,
+                                                 const motion::JointVector& q) {
+  auto finger_axis_z = [&](double roll) {
+    motion::JointVector r = q;
+    r[5] += roll;
+    return arm.forward(r).linear().col(1).z();
+  };
+  // y6.z as a function of the added roll: a cos(roll) + b sin(roll).
+  const double a = finger_axis_z(0.0), b = finger_axis_z(kPi / 2);
+  if (std::fabs(a) <= 1e-9 && std::fabs(b) <= 1e-9) return q;  // straight down: level at any roll
+  const double root = std::atan2(-a, b);
+  const JointVector lo = arm.lower_limits(), hi = arm.upper_limits();
+  std::optional<motion::JointVector> best;
+  for (double roll : {root, root + kPi, root - kPi}) {
+    motion::JointVector r = q;
+    r[5] = q[5] + roll;
+    if (r[5] < lo[5] || r[5] > hi[5]) continue;
+    if (std::fabs(arm.forward(r).linear().col(1).z()) > 1e-6) continue;
+    if (!best || std::fabs(r[5] - q[5]) < std::fabs((*best)[5] - q[5])) best = r;
+  }
+  return best;
+}
+
 PickPlacePlanner::PickPlacePlanner(const RobotDescription& robot, PlanParams params)
     : robot_(robot),
       params_(params),
@@ -81,11 +104,21 @@ std::vector<ArmPose> PickPlacePlanner::reach(ArmSide arm, const Eigen::Vector3d&
   const auto& checker = body_checkers_[static_cast<int>(arm)];
   const auto& kinematics = kinematics_[static_cast<int>(arm)];
   const JointVector lo = kinematics.lower_limits(), hi = kinematics.upper_limits();
+  int rolled_out = 0;                          // solutions with no level roll within limits
   for (int k = 0; k < solutions.count; ++k) {  // nearest the seed first
-    if (!checker.valid(solutions.q[k], params_.body_margin_m)) continue;
-    ArmPose pose{arm, position_m, approach.normalized(), solutions.q[k], 0};
+    const std::optional<JointVector> level = level_fingers(kinematics, solutions.q[k]);
+    if (!level) {
+      ++rolled_out;
+      continue;
+    }
+    if (!checker.valid(*level, params_.body_margin_m)) continue;
+    ArmPose pose{arm, position_m, approach.normalized(), *level, 0};
     pose.limit_margin_rad = std::min((pose.q - lo).minCoeff(), (hi - pose.q).minCoeff());
     poses.push_back(pose);
+  }
+  if (poses.empty() && rolled_out == solutions.count) {
+    *why = IkResult::kJointLimits;  // reached, but not with level fingers
+    return poses;
   }
   *touches_body = poses.empty();
   return poses;

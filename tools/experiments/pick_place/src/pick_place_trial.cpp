@@ -100,7 +100,15 @@ std::optional<Placement> RandomPlacements::next(const PickPlacePlanner& planner,
     }
     const Placement p =
         placement_from(geometry_, {ball.x(), ball.y(), 0}, false, {cup.x(), cup.y(), 0}, false);
-    if (planner.plan(planner_scene(geometry_, p.ball_m, p.cup_base_m)).plan) return p;
+    bool reached = planner.plan(planner_scene(geometry_, p.ball_m, p.cup_base_m)).plan.has_value();
+    for (const Eigen::Vector3d& shift :
+         {Eigen::Vector3d(kReachMargin_m, 0, 0), Eigen::Vector3d(-kReachMargin_m, 0, 0),
+          Eigen::Vector3d(0, kReachMargin_m, 0), Eigen::Vector3d(0, -kReachMargin_m, 0)}) {
+      reached = reached &&
+                planner.plan(planner_scene(geometry_, p.ball_m + shift, p.cup_base_m)).plan &&
+                planner.plan(planner_scene(geometry_, p.ball_m, p.cup_base_m + shift)).plan;
+    }
+    if (reached) return p;
   }
   return std::nullopt;
 }
@@ -228,29 +236,6 @@ std::optional<ArmPose> ready_pose(const PickPlacePlanner& planner, ArmSide arm, 
     return std::nullopt;
   }
   *hidden = best_hidden;
-  return best;
-}
-
-std::optional<motion::JointVector> level_fingers(const motion::ArmKinematics& arm,
-                                                 const motion::JointVector& q) {
-  constexpr double kPi = 3.14159265358979323846;
-  auto finger_axis_z = [&](double roll) {
-    motion::JointVector r = q;
-    r[5] += roll;
-    return arm.forward(r).linear().col(1).z();
-  };
-  // y6.z as a function of the added roll: a cos(roll) + b sin(roll).
-  const double a = finger_axis_z(0.0), b = finger_axis_z(kPi / 2);
-  const double root = std::atan2(-a, b);
-  const JointVector lo = arm.lower_limits(), hi = arm.upper_limits();
-  std::optional<motion::JointVector> best;
-  for (double roll : {root, root + kPi, root - kPi}) {
-    motion::JointVector r = q;
-    r[5] = q[5] + roll;
-    if (r[5] < lo[5] || r[5] > hi[5]) continue;
-    if (std::fabs(arm.forward(r).linear().col(1).z()) > 1e-6) continue;
-    if (!best || std::fabs(r[5] - q[5]) < std::fabs((*best)[5] - q[5])) best = r;
-  }
   return best;
 }
 

@@ -100,6 +100,17 @@ struct PlanResult {
   std::string reason;  // why not, when plan is empty
 };
 
+// q with its roll (the last joint, about the approach axis: the position and
+// approach stay) turned so that the fingers close horizontally (frame 6's y
+// axis level). Every pose the planner returns has it: tilted with a finger
+// lowest, the open fingers reach below the ball into the table (a 30 degree
+// grasp was stopped by the table 1.9 cm short of the ball and held it off
+// centre), and at the handover stand a finger below the ball would hit the
+// stand. The level roll within the joint's limits closest to q's; empty if
+// neither of the two is within them.
+std::optional<motion::JointVector> level_fingers(const motion::ArmKinematics& arm,
+                                                 const motion::JointVector& q);
+
 class PickPlacePlanner {
  public:
   PickPlacePlanner(const RobotDescription& robot, PlanParams params = {});

@@ -62,10 +62,14 @@ Scene planner_scene(const TrialGeometry& g, const Eigen::Vector3d& ball_m,
 // the table (y > 0), the cup on the right arm's (y < 0), each wholly on the
 // top and kFootprintGap_m clear of the stand and of each other. The planner
 // keeps those both arms reach, so the trials cover every reachable placement,
-// not a square around the scene's.
+// not a square around the scene's; reach with a margin: also with either
+// object kReachMargin_m away in x or y, since the experiment plans from where
+// vision sees the objects (a placement reached from its true position by a
+// millimetre was refused from vision's).
 class RandomPlacements {
  public:
   static constexpr double kFootprintGap_m = 0.01;
+  static constexpr double kReachMargin_m = 0.01;
   RandomPlacements(const TrialGeometry& geometry, uint32_t seed);
   std::optional<Placement> next(const PickPlacePlanner& planner, int max_draws = 5000);
 
@@ -162,14 +166,6 @@ std::optional<ArmPose> ready_pose(const PickPlacePlanner& planner, ArmSide arm,
                                   double table_near_edge_x_m, double table_top_z_m,
                                   double ready_height_m, const std::vector<SightLine>& keep_in_view,
                                   double clearance_m, int* hidden, std::string* why);
-
-// q with its roll (the last joint, about the approach axis: the position and
-// approach stay) turned so that the fingers close horizontally (frame 6's y
-// axis level): at the handover stand a finger below the ball would hit the
-// stand. The level roll within the joint's limits closest to q's; empty if
-// neither of the two is within them.
-std::optional<motion::JointVector> level_fingers(const motion::ArmKinematics& arm,
-                                                 const motion::JointVector& q);
 
 // Pan and tilt (rad, within the head's limits) that point the camera's
 // optical axis closest to `target_m` (base frame); searched on a grid refined
