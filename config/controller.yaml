@@ -50,10 +50,14 @@ reply_timeout: 0.02            # s
 # controller's SIM_SYNC): a tick waits for the board's reply to its command
 # before its SIM_SYNC, so the status is never stale in simulated time however
 # starved the process is; this is the longest such wait, in seconds of wall
-# time the controller ran. Far above any starvation seen on the loaded 2-core
-# VM (~1 s), far below ardop-sim's --sync-timeout (10 s). On the robot (wall
-# clock) the tick never waits for the board.
-lockstep_reply_wait: 2.0       # s of wall time
+# time the controller ran. Above the starvation seen on the loaded 2-core VM:
+# at load 10-14, with ardop-sim niced below CPU hogs (real-time factor 0.26),
+# the simulator's board went unanswered for more than 2 s three times in a
+# minute, and the controller faulted on a stale status; below ardop-sim's
+# --sync-timeout (10 s), after which the simulator stops a silent run. A dead
+# board costs one such wait (board_link.hpp). On the robot (wall clock) the
+# tick never waits for the board.
+lockstep_reply_wait: 6.0       # s of wall time
 
 # Seconds between attempts to open a lost port.
 reconnect_interval: 0.5        # s
