@@ -22,7 +22,8 @@ ardop_gtest(test_sim_realtime_pacer LABEL sim SOURCES test_realtime_pacer.cpp LI
 # ardop-sim in real time with ardop-controller on its pty and ardop-vision on its frames.
 if(TARGET ardop-controller AND TARGET ardop-vision)
   add_executable(test_sim_realtime_stack test_sim_realtime_stack.cpp)
-  target_link_libraries(test_sim_realtime_stack PRIVATE ardop_lcmtypes GTest::gtest_main)
+  target_link_libraries(test_sim_realtime_stack PRIVATE ardop_lcmtypes ardop_controller_harness
+    GTest::gtest_main)
   target_compile_definitions(test_sim_realtime_stack PRIVATE
     ARDOP_BIN_DIR="${CMAKE_BINARY_DIR}/bin" ARDOP_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
   set_target_properties(test_sim_realtime_stack PROPERTIES

@@ -11,12 +11,14 @@
 #include <gtest/gtest.h>
 #include <signal.h>
 #include <spawn.h>
+#include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <fstream>
 #include <functional>
@@ -27,6 +29,7 @@
 #include <vector>
 
 #include "ardop/arm_request_t.hpp"
+#include "ardop/controller/harness.hpp"
 #include "ardop/controller_status_t.hpp"
 #include "ardop/detections_t.hpp"
 #include "ardop/heartbeat_t.hpp"
@@ -207,12 +210,13 @@ class RealtimeStack : public ::testing::Test {
     arm.source = "test_sim_realtime_stack";
     lcm_.publish("ARDOP_ARM", &arm);
   }
+  bool holding() const {
+    return seen_.statuses > 0 && seen_.status.armed &&
+           (seen_.status.mode == ardop::controller_status_t::MODE_HOLDING ||
+            seen_.status.mode == ardop::controller_status_t::MODE_FOLLOWING);
+  }
   bool arm_and_hold(double timeout_s) {
-    auto held = [this] {
-      return seen_.statuses > 0 && seen_.status.armed &&
-             (seen_.status.mode == ardop::controller_status_t::MODE_HOLDING ||
-              seen_.status.mode == ardop::controller_status_t::MODE_FOLLOWING);
-    };
+    auto held = [this] { return holding(); };
     const auto end = Clock::now() + std::chrono::duration<double>(timeout_s);
     while (Clock::now() < end && !held()) {
       // A serial-link fault (the simulator starved on a loaded machine) is
@@ -225,6 +229,18 @@ class RealtimeStack : public ::testing::Test {
       spin_until(0.5, held);
     }
     return held();
+  }
+  // Until ardop-vision publishes detections; it maps only while the
+  // controller is armed, so a serial-link fault latched meanwhile (the
+  // simulator starved on a busy machine) is cleared, the arm re-armed and the
+  // head pointed again.
+  bool detections_while_armed(double timeout_s) {
+    const auto end = Clock::now() + std::chrono::duration<double>(timeout_s);
+    while (Clock::now() < end) {
+      if (spin_until(1.0, [&] { return seen_.detections > 0; })) return true;
+      if (!holding() && arm_and_hold(10.0)) look_at_table();
+    }
+    return seen_.detections > 0;
   }
   void look_at_table() {
     ardop::joint_target_t target;
@@ -264,14 +280,23 @@ TEST_F(RealtimeStack, VisionMapsEveryFrameAtItsWallClockTimeAlsoAfterTheSimulato
     std::this_thread::sleep_for(std::chrono::milliseconds(50));
   }
   ASSERT_EQ(access(link.c_str(), F_OK), 0) << sim.log();
-  Process controller("ardop-controller", {"--port", link, "--no-realtime"}, "controller");
+  // The loaded-machine link timings (harness.hpp): the starved simulator's
+  // board answers late; the stop below is longer than them still.
+  const std::string config_dir = temp_path("config");
+  ASSERT_EQ(mkdir(config_dir.c_str(), 0755), 0);
+  const std::string controller_config =
+      ardop::controller::harness::write_loaded_machine_controller_config(
+          ARDOP_SOURCE_DIR "/config/ardop.yaml", config_dir);
+  Process controller("ardop-controller",
+                     {"--port", link, "--no-realtime", "--controller-config", controller_config},
+                     "controller");
   Process vision("ardop-vision", {}, "vision");
 
   ASSERT_TRUE(arm_and_hold(30.0)) << "controller: " << controller.log();
   look_at_table();
   // (Which objects are found is vision's business, tested elsewhere: the limp
   // arm may knock the ball off the table before the controller arms.)
-  ASSERT_TRUE(spin_until(30.0, [&] { return seen_.detections > 0; })) << vision.log();
+  ASSERT_TRUE(detections_while_armed(60.0)) << vision.log();
   // Frames rendered before the controller's first joint state are older than
   // all of them, rightly: the count starts a second after the first detections.
   spin_for(1.0);
@@ -320,6 +345,8 @@ TEST_F(RealtimeStack, VisionMapsEveryFrameAtItsWallClockTimeAlsoAfterTheSimulato
   EXPECT_EQ(vision.stop(10.0), 0);
   EXPECT_EQ(controller.stop(10.0), 0);
   EXPECT_EQ(sim.stop(10.0), 0);
+  std::remove(controller_config.c_str());
+  rmdir(config_dir.c_str());
   const std::string sim_log = sim.log();
   // The stop was seen as what it was: a schedule slip, counted and logged.
   const size_t summary = sim_log.find("INFO: real time: ");
