@@ -3,6 +3,8 @@
 //   bus_probe listen CHANNEL    exit 0 once --count joint_state_t messages arrived, 1 at --timeout
 //   bus_probe heartbeat NAME    exit 0 once a heartbeat of process NAME arrived, 1 at --timeout
 // SIGINT/SIGTERM end it cleanly with exit 0, like every process.
+#include <unistd.h>
+
 #include <cstdio>
 #include <string>
 
@@ -42,11 +44,12 @@ int main(int argc, char** argv) {
         if (++seen >= count) node.stop();
       });
     } else if (mode == "heartbeat") {
-      node.subscribe<ardop::heartbeat_t>(ardop::runtime::channels::kHealth,
-                                         [&](const ardop::heartbeat_t& beat) {
-                                           if (beat.process == target && ++seen >= count)
-                                             node.stop();
-                                         });
+      node.subscribe<ardop::heartbeat_t>(
+          ardop::runtime::channels::kHealth, [&](const ardop::heartbeat_t& beat) {
+            // Never its own heartbeat (bus_probe heartbeat
+            // bus_probe must wait for the other one).
+            if (beat.process == target && beat.pid != getpid() && ++seen >= count) node.stop();
+          });
     } else {
       std::fprintf(stderr, "bus_probe: unknown mode '%s'\n", mode.c_str());
       return 2;
