@@ -9,6 +9,7 @@
 #include <gtest/gtest.h>
 
 #include <cstdio>
+#include <optional>
 #include <random>
 
 #include "ardop/experiments/tictactoe_play.hpp"
@@ -50,12 +51,14 @@ struct SimulatedView {
   vision::Intrinsics intrinsics = vision::Intrinsics::from(robot().camera);
   vision::Detector detector{vision_config().detection, vision_config().depth_noise, intrinsics};
 
-  explicit SimulatedView(uint64_t seed) : renderer(robot().camera, seed) {
+  // aim: where the head looks (the board's centre unless given).
+  explicit SimulatedView(uint64_t seed, std::optional<Eigen::Vector3d> aim_at = std::nullopt)
+      : renderer(robot().camera, seed) {
     for (const sim::ObjectSpec& spec : sim::scene_objects(ttt_scene()))
       EXPECT_EQ(world.add_object(spec), sim::ObjectResult::kOk) << spec.name;
     for (size_t id = 0; id < robot().joints.size(); ++id) world.set_target_rad(int(id), 0.0);
-    const ttt::HeadAim aim =
-        ttt::aim_head_at(motion::HeadKinematics(robot()), ttt_scene().board->to_base({0, 0}));
+    const ttt::HeadAim aim = ttt::aim_head_at(motion::HeadKinematics(robot()),
+                                              aim_at.value_or(ttt_scene().board->to_base({0, 0})));
     world.set_target_rad(robot().head_joint_ids[0], aim.pan_rad);
     world.set_target_rad(robot().head_joint_ids[1], aim.tilt_rad);
     run(world, 2.0);
@@ -235,4 +238,41 @@ TEST(TicTacToeBoardRead, TheArmAtRestHidesNoCell) {
   const vision::DetectionResult r = view.look();
   ASSERT_TRUE(r.board.complete);
   for (int i = 0; i < 9; ++i) EXPECT_EQ(r.board.cells[i], expected[i]) << "cell " << i;
+}
+
+// Two O discs in neighbouring rows, each laid as far towards the other as the
+// simulated human lays them (1 cm: they touch across the row line) or a few
+// millimetres farther (they overlap): one colour blob in the image. Both are
+// read, each in its own cell, from the head's view of a game (game_view), in
+// every column and for both pairs of rows. (Read as one O between them, the
+// new O in the far row went unseen: 2 errors in 40 games of --seed 12.)
+TEST(TicTacToeBoardRead, OsTouchingAcrossARowLineAreBothRead) {
+  const scene::Scene& s = ttt_scene();
+  const Eigen::Vector3d up(0, 0, 0.5 * s.tokens.thickness + 0.001);
+  const Eigen::Vector3d aim = ttt::game_view(s, ttt::kSupplyNearBoard_m).target_m;
+  int seed = 300;
+  for (double toward : {0.010, 0.012}) {
+    for (int near_row = 0; near_row < 2; ++near_row) {
+      for (int col = 0; col < 3; ++col) {
+        SimulatedView view(seed++, aim);
+        const Eigen::Vector3d shift(toward, 0,
+                                    0);  // board x is along the rows, away from the robot
+        view.world.add_object(sim::token_object(
+            s, scene::TokenType::kO, "near",
+            flat_at(s.board->cell_center(near_row, col) + up + shift, 0.3 * col)));
+        view.world.add_object(sim::token_object(
+            s, scene::TokenType::kO, "far",
+            flat_at(s.board->cell_center(near_row + 1, col) + up - shift, -0.2 * col)));
+        run(view.world, 0.3);
+        const vision::DetectionResult r = view.look();
+        ASSERT_TRUE(r.board.complete);
+        const int a = ttt::cell_of(near_row, col), b = ttt::cell_of(near_row + 1, col);
+        for (int i = 0; i < 9; ++i) {
+          EXPECT_EQ(r.board.cells[i], i == a || i == b ? 2 : 0)
+              << "cell " << i << ", Os in cells " << a << " and " << b << " each " << toward * 100
+              << " cm towards the other";
+        }
+      }
+    }
+  }
 }

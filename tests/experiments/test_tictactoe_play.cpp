@@ -199,3 +199,99 @@ TEST(TicTacToePlay, APlacementCountsOnlyInsideItsCellFlatOnTheBoard) {
   EXPECT_NE(check_placement(board, t, cell_of(2, 0), rest, tilted).find("tilted"),
             std::string::npos);
 }
+
+namespace {
+// A fake clock for await_move: each read takes read_s of it.
+struct ReadClock {
+  double now_s = 100.0;
+  double read_s = 1.5;
+};
+}  // namespace
+
+// The human's O never shows (vision reads the board as it was, trusted, again
+// and again): the wait ends at the timeout with what the reads showed, not an
+// empty reason (2 games of --seed 12 ended with "...was seen: " and nothing).
+TEST(TicTacToePlay, AMoveNeverSeenFailsSayingWhatTheReadsShowed) {
+  GameLoop game;  // the human first
+  ReadClock clock;
+  int reads = 0;
+  EXPECT_FALSE(await_move(
+      game, "the human's O in cell 6", 15.0, [&] { return clock.now_s; },
+      [&](double timeout_s, std::string*) -> std::optional<Board> {
+        ++reads;
+        clock.now_s += std::min(clock.read_s, timeout_s + 1e-6);
+        return Board();  // trusted, and unchanged
+      }));
+  EXPECT_EQ(game.phase(), GameLoop::Phase::kError);
+  EXPECT_EQ(reads, 10);
+  EXPECT_EQ(game.error(),
+            "the human's O in cell 6 was not seen in 15.0 s: 10 trusted reads showed the board "
+            "unchanged (.........)");
+}
+
+// The last read timed out (no trusted read) after some unchanged ones; a
+// read failing with no reason still says so.
+TEST(TicTacToePlay, AMoveNeverSeenNamesTheLastFailedRead) {
+  GameLoop game;
+  ReadClock clock;
+  int reads = 0;
+  await_move(
+      game, "the human's O in cell 8", 15.0, [&] { return clock.now_s; },
+      [&](double timeout_s, std::string* why) -> std::optional<Board> {
+        if (++reads <= 9) {
+          clock.now_s += clock.read_s;
+          return Board();
+        }
+        clock.now_s += timeout_s + 0.01;
+        *why = "no trusted board read: timed out";
+        return std::nullopt;
+      });
+  EXPECT_EQ(game.error(),
+            "the human's O in cell 8 was not seen in 15.0 s: 9 trusted reads showed the board "
+            "unchanged (.........); the last read: no trusted board read: timed out");
+  GameLoop silent;
+  clock.now_s = 0;
+  await_move(
+      silent, "the human's move", 2.0, [&] { return clock.now_s; },
+      [&](double timeout_s, std::string*) -> std::optional<Board> {
+        clock.now_s += timeout_s + 0.01;
+        return std::nullopt;  // and no reason
+      });
+  EXPECT_EQ(silent.error(), "the human's move was not seen in 2.0 s: no reason given");
+}
+
+TEST(TicTacToePlay, AwaitMoveTakesTheMoveOrStopsAtAFailedStackOrAnIllegalBoard) {
+  ReadClock clock;
+  // Unchanged twice, then the O: the move is made and the robot is to move.
+  GameLoop game;
+  int reads = 0;
+  EXPECT_TRUE(await_move(
+      game, "the human's O in cell 4", 15.0, [&] { return clock.now_s; },
+      [&](double, std::string*) -> std::optional<Board> {
+        clock.now_s += clock.read_s;
+        return ++reads < 3 ? Board() : Board::parse("....O....");
+      }));
+  EXPECT_EQ(game.phase(), GameLoop::Phase::kRobotToMove);
+  EXPECT_EQ(reads, 3);
+  // A read that fails with time left (the stack died): no waiting on.
+  GameLoop dead;
+  reads = 0;
+  EXPECT_FALSE(await_move(
+      dead, "the human's O in cell 4", 15.0, [&] { return clock.now_s; },
+      [&](double, std::string* why) -> std::optional<Board> {
+        ++reads;
+        *why = "ardop-vision: no heartbeat";
+        return std::nullopt;
+      }));
+  EXPECT_EQ(reads, 1);
+  EXPECT_EQ(dead.error(),
+            "the human's O in cell 4 was not seen in 15.0 s: ardop-vision: no heartbeat");
+  // Two Os at once: the referee's reason, not a timeout.
+  GameLoop illegal;
+  EXPECT_FALSE(await_move(
+      illegal, "the human's O in cell 4", 15.0, [&] { return clock.now_s; },
+      [&](double, std::string*) -> std::optional<Board> { return Board::parse("O...O...."); }));
+  EXPECT_EQ(illegal.phase(), GameLoop::Phase::kError);
+  EXPECT_NE(illegal.error().find("illegal human move: 2 new O at once"), std::string::npos)
+      << illegal.error();
+}

@@ -3,6 +3,9 @@
 // empty table gives no detections.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
+#include <functional>
 #include <random>
 
 #include "detect_helpers.hpp"
@@ -205,4 +208,84 @@ TEST(CardCorners, RefusesACornerWhoseRayIsParallelToThePlane) {
   std::array<Eigen::Vector3d, 4> corners;
   EXPECT_FALSE(card_corners(f.k, f.cam, outline, f.cam.translation(), normal, 0.0, &corners));
   EXPECT_FALSE(card_corners(f.k, f.cam, outline, f.cam.translation(), normal, 0.002, &corners));
+}
+
+namespace {
+// Points filling a disc of radius_m around centre on a 2 mm grid (a flat
+// token's visible top); only those with keep(p) (a view cut by an arm).
+std::vector<Eigen::Vector3d> disc_points(
+    const Eigen::Vector2d& centre, double radius_m,
+    const std::function<bool(const Eigen::Vector2d&)>& keep = [](const Eigen::Vector2d&) {
+      return true;
+    }) {
+  std::vector<Eigen::Vector3d> out;
+  for (double x = -radius_m; x <= radius_m; x += 0.002) {
+    for (double y = -radius_m; y <= radius_m; y += 0.002) {
+      const Eigen::Vector2d p = centre + Eigen::Vector2d(x, y);
+      if (std::hypot(x, y) <= radius_m && keep(p)) out.emplace_back(p.x(), p.y(), -0.757);
+    }
+  }
+  return out;
+}
+// The centroid (x, y) of the points of group g.
+Eigen::Vector2d group_centre(const std::vector<Eigen::Vector3d>& points,
+                             const std::vector<int>& group, int g) {
+  Eigen::Vector2d sum = Eigen::Vector2d::Zero();
+  int n = 0;
+  for (size_t i = 0; i < points.size(); ++i) {
+    if (group[i] != g) continue;
+    sum += points[i].head<2>();
+    ++n;
+  }
+  return sum / std::max(n, 1);
+}
+int group_count(const std::vector<int>& group) {
+  return group.empty() ? 0 : 1 + *std::max_element(group.begin(), group.end());
+}
+constexpr double kORadius = 0.035;
+constexpr double kOReach = 1.25 * kORadius;  // the detector's reach for an O
+}  // namespace
+
+TEST(GroupFlatTokens, OneDiscIsOneTokenEvenWithStrayPointsOrCutByAnArm) {
+  auto points = disc_points({0.3, 0.4}, kORadius);
+  EXPECT_EQ(group_count(group_flat_tokens(points, kOReach, 5)), 1);
+  // A few stray points far off (noise) do not make a second token.
+  for (int i = 0; i < 3; ++i) points.emplace_back(0.3 + 0.06 + 0.002 * i, 0.4, -0.757);
+  EXPECT_EQ(group_count(group_flat_tokens(points, kOReach, 5)), 1);
+  // Half the disc hidden (an arm across it): its points still one token.
+  const auto half =
+      disc_points({0.3, 0.4}, kORadius, [](const Eigen::Vector2d& p) { return p.x() < 0.3; });
+  EXPECT_EQ(group_count(group_flat_tokens(half, kOReach, 5)), 1);
+}
+
+TEST(GroupFlatTokens, DiscsTouchingOrOverlappingAreToldApartAtTheirCentres) {
+  for (double overlap : {0.0, 0.004, 0.015}) {
+    const Eigen::Vector2d a(0.30, 0.40), b(0.30 + 2 * kORadius - overlap, 0.40);
+    auto points = disc_points(a, kORadius);
+    const auto other = disc_points(b, kORadius, [&](const Eigen::Vector2d& p) {
+      return (p - a).norm() > kORadius;  // the tops of both: where they overlap, a's
+    });
+    points.insert(points.end(), other.begin(), other.end());
+    const std::vector<int> group = group_flat_tokens(points, kOReach, 5);
+    ASSERT_EQ(group_count(group), 2) << "overlap " << overlap;
+    const Eigen::Vector2d c0 = group_centre(points, group, 0), c1 = group_centre(points, group, 1);
+    const Eigen::Vector2d near_a = (c0 - a).norm() < (c1 - a).norm() ? c0 : c1;
+    const Eigen::Vector2d near_b = (c0 - a).norm() < (c1 - a).norm() ? c1 : c0;
+    // Each within the overlap plus a few mm of its disc's centre: in its own cell.
+    EXPECT_LT((near_a - a).norm(), 0.004 + overlap) << "overlap " << overlap;
+    EXPECT_LT((near_b - b).norm(), 0.004 + overlap) << "overlap " << overlap;
+  }
+}
+
+TEST(GroupFlatTokens, ThreeInARowAreThreeAndMoreThanTheLimitStaysOne) {
+  std::vector<Eigen::Vector3d> points;
+  for (int k = 0; k < 3; ++k) {
+    const auto disc = disc_points({0.20 + k * 2 * kORadius, 0.40}, kORadius);
+    points.insert(points.end(), disc.begin(), disc.end());
+  }
+  EXPECT_EQ(group_count(group_flat_tokens(points, kOReach, 5)), 3);
+  // Not explained by max_groups tokens: left as one (the caller's old reading).
+  EXPECT_EQ(group_count(group_flat_tokens(points, kOReach, 2)), 1);
+  // No reach (a blob of any shape): never split.
+  EXPECT_EQ(group_count(group_flat_tokens(points, 0.0, 5)), 1);
 }

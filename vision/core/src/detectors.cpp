@@ -13,6 +13,15 @@
 namespace ardop::vision {
 namespace {
 
+// A token's points reach this many times its own farthest point from its
+// centre (an O's radius, an X's half diagonal) before its blob counts as
+// several tokens (group_flat_tokens): depth noise and a view cut by an arm
+// (half a disc: 1.09) stay within it; two discs touching reach 2.
+constexpr double kTokenReach = 1.25;
+// At most this many tokens of one colour told apart in one blob (a board
+// holds five O at most).
+constexpr int kMaxTokensInABlob = 5;
+
 Eigen::Vector3d mean(const std::vector<Eigen::Vector3d>& points) {
   Eigen::Vector3d sum = Eigen::Vector3d::Zero();
   for (const auto& p : points) sum += p;
@@ -235,6 +244,93 @@ bool quadrilateral(const std::vector<cv::Point>& contour, cv::Point2f corners[4]
 }
 
 }  // namespace
+
+namespace {
+// The q-quantile (0..1) of values (reordered).
+double quantile(std::vector<double>& values, double q) {
+  const size_t i = std::min(values.size() - 1, static_cast<size_t>(q * values.size()));
+  std::nth_element(values.begin(), values.begin() + static_cast<std::ptrdiff_t>(i), values.end());
+  return values[i];
+}
+}  // namespace
+
+std::vector<int> group_flat_tokens(const std::vector<Eigen::Vector3d>& points, double reach_m,
+                                   int max_groups) {
+  // The fraction of a group's points that must lie within reach_m (the rest
+  // may be noise); also where the start of each new centre is taken, so one
+  // stray point does not become a group.
+  constexpr double kInlierFraction = 0.99;
+  constexpr int kMaxIterations = 50;
+  std::vector<int> group(points.size(), 0);
+  if (points.size() < 2 || !(reach_m > 0)) return group;
+  std::vector<Eigen::Vector2d> xy;
+  xy.reserve(points.size());
+  for (const Eigen::Vector3d& p : points) xy.push_back(p.head<2>());
+  auto nearest = [&](const std::vector<Eigen::Vector2d>& centres, const Eigen::Vector2d& p,
+                     double* distance) {
+    int best = 0;
+    *distance = std::numeric_limits<double>::infinity();
+    for (size_t k = 0; k < centres.size(); ++k) {
+      const double d = (p - centres[k]).norm();
+      if (d < *distance) {
+        *distance = d;
+        best = static_cast<int>(k);
+      }
+    }
+    return best;
+  };
+  // Every group non-empty and compact enough for one token.
+  auto fits = [&](const std::vector<int>& g, const std::vector<Eigen::Vector2d>& centres) {
+    for (size_t k = 0; k < centres.size(); ++k) {
+      std::vector<double> distances;
+      for (size_t i = 0; i < xy.size(); ++i)
+        if (g[i] == static_cast<int>(k)) distances.push_back((xy[i] - centres[k]).norm());
+      if (distances.empty() || quantile(distances, kInlierFraction) > reach_m) return false;
+    }
+    return true;
+  };
+  Eigen::Vector2d centroid = Eigen::Vector2d::Zero();
+  for (const Eigen::Vector2d& p : xy) centroid += p;
+  centroid /= static_cast<double>(xy.size());
+  if (fits(group, {centroid})) return group;
+  for (int k = 2; k <= max_groups; ++k) {
+    // Start: each new centre the point at the inlier quantile of the
+    // distances from the centres chosen (far from them, but not a stray point).
+    std::vector<Eigen::Vector2d> centres{centroid};
+    std::vector<double> distance(xy.size());
+    for (int c = 1; c <= k; ++c) {
+      for (size_t i = 0; i < xy.size(); ++i) nearest(centres, xy[i], &distance[i]);
+      std::vector<double> sorted = distance;
+      const double far = quantile(sorted, kInlierFraction);
+      size_t pick = 0;
+      for (size_t i = 0; i < xy.size(); ++i)
+        if (std::fabs(distance[i] - far) < std::fabs(distance[pick] - far)) pick = i;
+      centres.push_back(xy[pick]);
+    }
+    centres.erase(centres.begin());  // the centroid was only the seed of the first pick
+    std::vector<int> g(xy.size(), -1);
+    for (int iteration = 0; iteration < kMaxIterations; ++iteration) {
+      bool changed = false;
+      for (size_t i = 0; i < xy.size(); ++i) {
+        double d;
+        const int best = nearest(centres, xy[i], &d);
+        changed = changed || best != g[i];
+        g[i] = best;
+      }
+      if (!changed) break;
+      std::vector<Eigen::Vector2d> sum(centres.size(), Eigen::Vector2d::Zero());
+      std::vector<int> count(centres.size(), 0);
+      for (size_t i = 0; i < xy.size(); ++i) {
+        sum[g[i]] += xy[i];
+        ++count[g[i]];
+      }
+      for (size_t c = 0; c < centres.size(); ++c)
+        if (count[c] > 0) centres[c] = sum[c] / count[c];
+    }
+    if (fits(g, centres)) return g;
+  }
+  return group;
+}
 
 Detector::Detector(const DetectionConfig& config, const DepthNoiseConfig& noise,
                    const Intrinsics& camera)
@@ -469,18 +565,46 @@ void Detector::detect(const cv::Mat& rgb, const DepthView& depth,
     d.size = Eigen::Vector3d(2 * config_.cup_radius_m, 2 * config_.cup_radius_m, 0);
     out->detections.push_back(d);
   }
-  auto flat = [&](const std::string& name, const HsvRange& range, double extent) {
-    for (const Blob& b : blobs(hsv, range, depth, base_from_optical, min_area)) {
+  // reach_m: a token's farthest point from its centre (group_flat_tokens);
+  // 0 for a blob of a configured colour (any shape: never split).
+  auto flat = [&](const std::string& name, const HsvRange& range, double extent, double reach_m) {
+    const auto report = [&](const Blob& b) {
       Detection d = base(name, b);
       d.position = mean(b.points);
       d.covariance = covariance(b, base_from_optical, b.points.size());
       d.size = Eigen::Vector3d(extent, extent, 0);
       out->detections.push_back(d);
+    };
+    for (const Blob& b : blobs(hsv, range, depth, base_from_optical, min_area)) {
+      const std::vector<int> group = group_flat_tokens(b.points, reach_m, kMaxTokensInABlob);
+      const int groups = group.empty() ? 1 : 1 + *std::max_element(group.begin(), group.end());
+      if (groups == 1) {
+        report(b);
+        continue;
+      }
+      // Each token of the blob alone, its box from its points seen in the image.
+      const Eigen::Isometry3d optical_from_base = base_from_optical.inverse();
+      for (int k = 0; k < groups; ++k) {
+        Blob part;
+        cv::Rect2d box;
+        for (size_t i = 0; i < group.size(); ++i) {
+          if (group[i] != k) continue;
+          part.points.push_back(b.points[i]);
+          part.depths.push_back(b.depths[i]);
+          const Eigen::Vector2d px = project_optical(camera_, optical_from_base * b.points[i]);
+          const cv::Rect2d pixel(px.x(), px.y(), 1, 1);
+          box = part.points.size() == 1 ? pixel : (box | pixel);
+        }
+        part.box = cv::Rect(box) & b.box;
+        report(part);
+      }
     }
   };
-  flat("token_o", config_.token_o, 2 * config_.token_o_radius_m);
-  flat("token_x", config_.token_x, config_.token_x_side_m);
-  for (const NamedColour& colour : config_.blobs) flat("blob:" + colour.name, colour.hsv, 0);
+  flat("token_o", config_.token_o, 2 * config_.token_o_radius_m,
+       kTokenReach * config_.token_o_radius_m);
+  flat("token_x", config_.token_x, config_.token_x_side_m,
+       kTokenReach * config_.token_x_side_m / std::sqrt(2.0));
+  for (const NamedColour& colour : config_.blobs) flat("blob:" + colour.name, colour.hsv, 0, 0);
 
   // The board: the largest sheet of its colour.
   std::vector<Blob> sheets = blobs(hsv, config_.board, depth, base_from_optical, 4 * min_area);

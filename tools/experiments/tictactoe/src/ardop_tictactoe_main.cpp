@@ -105,9 +105,6 @@ constexpr double kPlanBudget_s = 3.0;  // s of planning per request (the default
 // The handed-over X is looked for this far around x_supply (a hand holds it
 // roughly there), in kLookFrames frames of which kLookHits must show it.
 constexpr double kSupplySearch_m = 0.08;
-// x_supply within this of the board (m, across the table) is kept in the
-// head's one view of the game (the default scene's is 4 cm off the board).
-constexpr double kSupplyNearBoard_m = 0.15;
 constexpr int kLookFrames = 4;
 constexpr int kLookHits = 2;
 constexpr double kLookTimeout_s = 10.0;
@@ -145,7 +142,9 @@ struct BoardWatch {
   int64_t after_utime = 0;  // frames taken before this do not count
   StableBoardReader reader{kTrustedReads};
   std::optional<Board> trusted;
-  int64_t frames = 0, bad_codes = 0;
+  // Frames of the current read (read_board resets them): all, those without
+  // the whole board in view, those with a cell code out of range.
+  int64_t frames = 0, incomplete = 0, bad_codes = 0;
 
   void on_detections(const detections_t& d) {
     if (!active || d.utime < after_utime || trusted) return;
@@ -157,7 +156,9 @@ struct BoardWatch {
       ++bad_codes;
       return;
     }
-    trusted = reader.add(*board, d.board_found && d.board_complete);
+    const bool complete = d.board_found && d.board_complete;
+    incomplete += !complete;
+    trusted = reader.add(*board, complete);
   }
 };
 
@@ -194,13 +195,16 @@ class Robot {
   std::optional<Board> read_board(int64_t after_utime, double timeout_s, std::string* why) {
     watch_.trusted.reset();
     watch_.reader.reset();
+    watch_.frames = watch_.incomplete = watch_.bad_codes = 0;
     watch_.after_utime = after_utime;
     watch_.active = true;
     const bool ok = session_.wait_until([&] { return watch_.trusted.has_value(); }, timeout_s, why);
     watch_.active = false;
     if (!ok) {
-      *why = "no trusted board read (" + std::to_string(watch_.frames) +
-             " frames seen; is the whole board in view?): " + *why;
+      *why = "no trusted board read (" + std::to_string(watch_.frames) + " frames, " +
+             std::to_string(watch_.incomplete) + " without the whole board in view, " +
+             std::to_string(watch_.bad_codes) + " with bad cell codes; " +
+             std::to_string(kTrustedReads) + " agreeing in a row needed): " + *why;
       return std::nullopt;
     }
     return watch_.trusted;
@@ -213,19 +217,8 @@ class Robot {
   // left out: the head then looks at the board alone (the whole board must be
   // in view) and turns to the supply to find the X.
   bool look_at_game(std::string* why) {
-    const scene::Board& board = *scene_.board;
-    Eigen::AlignedBox3d span;
-    for (double sx : {-0.5, 0.5}) {
-      for (double sy : {-0.5, 0.5}) {
-        span.extend(board.to_base(Eigen::Vector2d(sx * board.size.x(), sy * board.size.y())));
-      }
-    }
-    const Eigen::Vector3d supply = scene_.x_supply->position;
-    Eigen::AlignedBox2d sheet(span.min().head<2>(), span.max().head<2>());
-    const bool near =
-        sheet.exteriorDistance(Eigen::Vector2d(supply.head<2>())) <= kSupplyNearBoard_m;
-    if (near) span.extend(supply);
-    return look_at(span.center(), near ? "the board and x_supply" : "the board", why);
+    const GameView view = game_view(scene_, kSupplyNearBoard_m);
+    return look_at(view.target_m, view.with_supply ? "the board and x_supply" : "the board", why);
   }
 
   // The X token the human holds out, as vision sees it: the centre of the
@@ -771,19 +764,13 @@ GameResult play(Session& session, Robot& robot, SimulatedHuman& human, MoveWatch
       }
       if (opponent) on_board.emplace_back(human.place_o(cell), cell);
       const int64_t placed = session.now_utime() + static_cast<int64_t>(kSettle_s * 1e6);
-      const double timeout_s = opponent ? kHumanMoveTimeout_s : kRealHumanTurn_s;
-      const int64_t give_up = session.now_utime() + static_cast<int64_t>(timeout_s * 1e6);
-      while (game.phase() == GameLoop::Phase::kHumanToMove) {
-        const double left_s = static_cast<double>(give_up - session.now_utime()) * 1e-6;
-        const auto seen = left_s > 0 ? robot.read_board(placed, left_s, &why) : std::nullopt;
-        if (!seen) {
-          game.fail(
-              (opponent ? "the human's O in cell " + std::to_string(cell) : std::string("no O")) +
-              " was seen: " + why);
-          break;
-        }
-        game.observe(*seen);
-      }
+      await_move(
+          game, opponent ? "the human's O in cell " + std::to_string(cell) : "the human's move",
+          opponent ? kHumanMoveTimeout_s : kRealHumanTurn_s,
+          [&] { return static_cast<double>(session.now_utime()) * 1e-6; },
+          [&](double timeout_s, std::string* reason) {
+            return robot.read_board(placed, timeout_s, reason);
+          });
       continue;
     }
     // The robot's move: the X where vision sees it in the human's hand.

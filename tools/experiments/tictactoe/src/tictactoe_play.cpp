@@ -143,6 +143,43 @@ bool GameLoop::observe(const Board& seen) {
   return false;
 }
 
+bool await_move(GameLoop& game, const std::string& what, double timeout_s,
+                const std::function<double()>& now_s, const BoardRead& read) {
+  const GameLoop::Phase waiting = game.phase();
+  if (waiting != GameLoop::Phase::kHumanToMove && waiting != GameLoop::Phase::kRobotPlacing)
+    return false;
+  const double give_up_s = now_s() + timeout_s;
+  int unchanged = 0;
+  std::string last_failure;
+  for (;;) {
+    const double left_s = give_up_s - now_s();
+    if (left_s <= 0) break;
+    std::string why;
+    const std::optional<Board> seen = read(left_s, &why);
+    if (!seen) {
+      last_failure = why.empty() ? "no reason given" : why;
+      // A read that gave up with time left (the stack failed, a stop): no use waiting on.
+      if (give_up_s - now_s() > 0) break;
+      continue;
+    }
+    game.observe(*seen);
+    if (game.phase() != waiting) return game.phase() != GameLoop::Phase::kError;
+    ++unchanged;
+  }
+  char waited[64];
+  std::snprintf(waited, sizeof waited, "%.1f s", timeout_s);
+  std::string reason = what + " was not seen in " + waited + ": ";
+  if (unchanged > 0) {
+    reason += std::to_string(unchanged) + " trusted read" + (unchanged == 1 ? "" : "s") +
+              " showed the board unchanged (" + game.board().to_string() + ")";
+    if (!last_failure.empty()) reason += "; the last read: " + last_failure;
+  } else {
+    reason += last_failure.empty() ? "no board read" : last_failure;
+  }
+  game.fail(reason);
+  return false;
+}
+
 const char* to_string(GameLoop::Phase phase) {
   switch (phase) {
     case GameLoop::Phase::kHumanToMove:
@@ -238,6 +275,23 @@ HeadAim aim_head_at(const motion::HeadKinematics& head, const Eigen::Vector3d& t
     }
   }
   return best;
+}
+
+GameView game_view(const scene::Scene& scene, double supply_near_m) {
+  const scene::Board& board = *scene.board;
+  Eigen::AlignedBox3d span;
+  for (double sx : {-0.5, 0.5}) {
+    for (double sy : {-0.5, 0.5}) {
+      span.extend(board.to_base(Eigen::Vector2d(sx * board.size.x(), sy * board.size.y())));
+    }
+  }
+  const Eigen::Vector3d supply = scene.x_supply->position;
+  const Eigen::AlignedBox2d sheet(span.min().head<2>(), span.max().head<2>());
+  GameView view;
+  view.with_supply = sheet.exteriorDistance(Eigen::Vector2d(supply.head<2>())) <= supply_near_m;
+  if (view.with_supply) span.extend(supply);
+  view.target_m = span.center();
+  return view;
 }
 
 std::optional<Eigen::Vector3d> handed_over_x(const detections_t& detections,

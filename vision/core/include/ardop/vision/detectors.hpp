@@ -8,7 +8,8 @@
 //   cup      top of the cup (its highest points): the rim centre
 //   (a ball or cup blob whose surface rises less than half the radius is a flat
 //   card of the same hue, e.g. a Tic-Tac-Toe token, and is not reported)
-//   token_o, token_x, blob:<name>   centroid of the visible surface
+//   token_o, token_x, blob:<name>   centroid of the visible surface (tokens
+//            touching in the image told apart first: group_flat_tokens)
 //   board    plane fitted to the sheet, image corners intersected with it: the centre
 //   strip, strip_corner   the same for the strip: its centre and its four corners,
 //            corrected for the card's thickness (card_corners)
@@ -70,6 +71,19 @@ bool card_corners(const Intrinsics& camera, const Eigen::Isometry3d& base_from_o
                   const std::array<cv::Point2f, 4>& outline, const Eigen::Vector3d& top_point,
                   const Eigen::Vector3d& up_normal, double thickness_m,
                   std::array<Eigen::Vector3d, 4>* corners);
+
+// The points (base frame, z up) of one colour blob grouped one group per flat
+// token: tokens of one colour that touch in the image (two O discs in
+// neighbouring cells, each laid a centimetre towards the other) make one
+// blob, whose centroid would put one token between them and lose the other.
+// The fewest groups (k-means on x, y from a farthest-point start) in each of
+// which the 99th percentile of the points' distances from their centroid is
+// within reach_m (a token's farthest point from its centre, with room for
+// noise and a view cut by an arm: half a disc reaches 1.09 radii). Each
+// point's group, 0..k-1; all 0 when one token explains the points or when
+// max_groups do not.
+std::vector<int> group_flat_tokens(const std::vector<Eigen::Vector3d>& points, double reach_m,
+                                   int max_groups);
 
 class Detector {
  public:

@@ -12,7 +12,10 @@
 //    was meant to go, or an error naming what is wrong (a token added where it
 //    must not be, a token gone, two moves at once, an X misplaced).
 //  - aim_head_at: the pan and tilt that put a point (the board's centre) on
-//    the camera's optical axis, within the head's joint limits.
+//    the camera's optical axis, within the head's joint limits; game_view:
+//    the point the head aims at during a game.
+//  - await_move: the wait for a move, with what the reads showed when it
+//    is not seen in time.
 //  - The X token the human hands over, found among vision's token_x
 //    detections (handed_over_x), and the finger gaps that fit it.
 //  - The scorer's helpers on SIM_GROUND_TRUTH (simulation only, never for
@@ -23,6 +26,7 @@
 #include <Eigen/Geometry>
 #include <array>
 #include <cstdint>
+#include <functional>
 #include <optional>
 #include <string>
 #include <utility>
@@ -122,6 +126,21 @@ class GameLoop {
 };
 const char* to_string(GameLoop::Phase phase);
 
+// One board read for await_move: a trusted board within timeout_s, or
+// nullopt with *why saying what happened instead.
+using BoardRead = std::function<std::optional<Board>(double timeout_s, std::string* why)>;
+
+// Waits for the move `game` waits for (kHumanToMove: the human's O;
+// kRobotPlacing: the robot's X) for at most timeout_s of now_s() (s, any
+// clock): trusted reads are observed by `game` until one makes the move or
+// ends the game in error. A read that shows the board unchanged waits on.
+// When the time runs out the game fails with `what` ("the human's O in cell
+// 6") and what the reads showed: how many trusted reads had the board
+// unchanged (and the board), and the last failed read's reason; never an
+// empty reason. True when the move was seen.
+bool await_move(GameLoop& game, const std::string& what, double timeout_s,
+                const std::function<double()>& now_s, const BoardRead& read);
+
 // Where a token must end up to count as placed in `cell` of `board`: its
 // centre within kPlaceTolerance_m of the cell's centre across the board (a 3
 // cm X, or a 7 cm O, then lies inside its 9 x 13 cm cell, clear of the grid
@@ -155,6 +174,20 @@ struct HeadAim {
   double error_rad = 0;
 };
 HeadAim aim_head_at(const motion::HeadKinematics& head, const Eigen::Vector3d& target);
+
+// Where the head looks during a game: the middle of the box spanning the
+// board's corners and the scene's x_supply, so one view holds the whole board
+// and the X in the human's hand; a supply farther than supply_near_m from the
+// board's rectangle (across the table) is left out and the head looks at the
+// board alone. The scene must have a board and an x_supply.
+struct GameView {
+  Eigen::Vector3d target_m = Eigen::Vector3d::Zero();  // base frame
+  bool with_supply = false;
+};
+GameView game_view(const scene::Scene& scene, double supply_near_m);
+// ardop-tictactoe's supply_near_m: x_supply within 15 cm of the board is kept
+// in the head's one view of the game (the default scene's is 4 cm off it).
+constexpr double kSupplyNearBoard_m = 0.15;
 
 // The X token the human holds out, in one frame of ardop-vision: the token_x
 // detection that lies on no board cell (cell -1: the X tokens already played
