@@ -98,6 +98,23 @@ TEST(TicTacToeHandling, ApproachesStartStraightDownAndTiltAsAsked) {
   EXPECT_EQ(approach_candidates(down, {0.0, -1.0}, 8).size(), 1u);
 }
 
+// Every approach from the first height before any from the next (the X held up
+// with a noise voxel over it is taken from 8 cm only when 6 cm plans nothing).
+TEST(TicTacToeHandling, DescentsTryEveryApproachFromALowerHeightFirst) {
+  const Eigen::Vector3d down(0, 0, -1);
+  const auto approaches = approach_candidates(down, {0.15, 0.25}, 12);
+  const auto descents = descent_candidates(down, {0.06, 0.08}, {0.15, 0.25}, 12);
+  ASSERT_EQ(descents.size(), 2 * approaches.size());
+  for (size_t i = 0; i < descents.size(); ++i) {
+    const bool first = i < approaches.size();
+    EXPECT_EQ(descents[i].height_m, first ? 0.06 : 0.08) << i;
+    EXPECT_NEAR((descents[i].approach - approaches[i % approaches.size()]).norm(), 0.0, 1e-12) << i;
+  }
+  // No height (or none above the point) gives nothing to try.
+  EXPECT_TRUE(descent_candidates(down, {}, {0.15}, 12).empty());
+  EXPECT_TRUE(descent_candidates(down, {0.0, -0.02}, {0.15}, 12).empty());
+}
+
 TEST(TicTacToeHandling, TiltedFingersDipByTheirFootprint) {
   const GripperDescription& g = robot().gripper;
   EXPECT_DOUBLE_EQ(tilted_fingers_drop(g, 0.05, 0.0), 0.0);

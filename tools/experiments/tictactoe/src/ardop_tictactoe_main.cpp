@@ -72,9 +72,13 @@ constexpr double kReleaseHeight_m = 0.012;
 // Over a cell: clear of the tokens on the board. Over the X in the hand: the
 // gripper's collision capsule (its round end 3.5 cm beyond the fingertips)
 // clear of the card's voxels by the planner's margin (at 4 cm it was not, and
-// every grasp was refused).
+// every grasp was refused). Over the X, when no approach plans from 6 cm, from
+// 8 cm: the card held up to 5 mm high, with depth noise, can leave a voxel a
+// centimetre over its centre, and then every tilted approach's capsule was
+// within the margin of it (0.1-0.7 mm inside) while straight down put the
+// upper arm in the shoulder bar (1 error in the first 6 games of --seed 21).
 constexpr double kCellApproach_m = 0.06;
-constexpr double kSupplyApproach_m = 0.06;
+constexpr double kSupplyApproaches_m[] = {0.06, 0.08};
 // Where the straight-down approach is out of reach (near the edge of the
 // arm's reach, a token held off x_supply), the gripper tilts: these angles
 // from vertical, in kApproachAzimuths directions each, in order. The arm's
@@ -300,15 +304,16 @@ class Robot {
     if (!gripper(open_gap, why)) return false;
     const auto take =
         plan_descent([&](const Eigen::Vector3d& a) { return hold(x_at, a); }, supply.approach,
-                     kSupplyApproach_m, {std::begin(kSupplyTilts_rad), std::end(kSupplyTilts_rad)},
-                     {}, {at_supply}, "over the X token", why);
+                     {std::begin(kSupplyApproaches_m), std::end(kSupplyApproaches_m)},
+                     {std::begin(kSupplyTilts_rad), std::end(kSupplyTilts_rad)}, {}, {at_supply},
+                     "over the X token", why);
     if (!take || !descend(*take, {at_supply}, "the X token", why)) return false;
     if ((hand_over_wait_s_ > 0 && !session_.pause(hand_over_wait_s_, why)) || !gripper(0.0, why) ||
         !session_.pause(0.3, why) ||
         !line_to(take->above, {at_supply}, "lifting the X token", why)) {
       return false;
     }
-    const auto lay = plan_descent(release_for, -Eigen::Vector3d::UnitZ(), kCellApproach_m,
+    const auto lay = plan_descent(release_for, -Eigen::Vector3d::UnitZ(), {kCellApproach_m},
                                   {std::begin(kCellTilts_rad), std::end(kCellTilts_rad)},
                                   {at_supply}, {at_cell}, "over " + in_cell, why);
     return lay && descend(*lay, {at_cell}, in_cell, why) && gripper(open_gap, why) &&
@@ -463,21 +468,27 @@ class Robot {
     plan_response_t reach;
   };
 
-  // Plans the whole descent before anything moves: for each approach of
-  // approach_candidates (straight down first, then tilted by `tilts`), the
-  // reach to `above` (approach_m over the bottom), then the straight line down
-  // to `bottom_of(approach)` (planned from the reach's end). The first
-  // approach whose both parts plan wins; else the straight-down approach's reason.
+  // Plans the whole descent before anything moves: for each height of
+  // approach_heights_m in order and each approach of approach_candidates
+  // (straight down first, then tilted by `tilts`), the reach to `above` (that
+  // height over the bottom), then the straight line down to
+  // `bottom_of(approach)` (planned from the reach's end). The first whose both
+  // parts plan wins; else the reasons of the straight-down approach and of
+  // the first tilted one, from the first height.
   std::optional<Descent> plan_descent(
       const std::function<Eigen::Vector3d(const Eigen::Vector3d&)>& bottom_of,
-      const Eigen::Vector3d& down, double approach_m, const std::vector<double>& tilts,
-      const std::vector<AllowedBox>& reach_allowed, const std::vector<AllowedBox>& line_allowed,
-      const std::string& what, std::string* why) {
-    std::string first_reason;
-    for (const Eigen::Vector3d& approach : approach_candidates(down, tilts, kApproachAzimuths)) {
+      const Eigen::Vector3d& down, const std::vector<double>& approach_heights_m,
+      const std::vector<double>& tilts, const std::vector<AllowedBox>& reach_allowed,
+      const std::vector<AllowedBox>& line_allowed, const std::string& what, std::string* why) {
+    std::string first_reason, first_tilted_reason;
+    int tried = 0;
+    for (const auto& [approach_m, approach] :
+         descent_candidates(down, approach_heights_m, tilts, kApproachAzimuths)) {
+      const bool tilted = approach != down.normalized();
       Descent d{approach, bottom_of(approach), Eigen::Vector3d::Zero(), {}};
       d.above = d.bottom + approach_m * Eigen::Vector3d::UnitZ();
       std::string reason = "nothing planned";
+      ++tried;
       if (plan_to(reach_request(d.above, approach, reach_allowed), &d.reach, &reason)) {
         // The line down keeps the roll the reach chose (from its end joints).
         const auto q = last_point(d.reach.trajectory);
@@ -485,20 +496,23 @@ class Robot {
             q ? line_request(d.bottom, line_allowed, what, q, &reason) : std::nullopt;
         plan_response_t line;
         if (line_down && plan_to(*line_down, &line, &reason)) {
-          if (approach != down.normalized()) {
-            ARDOP_LOG_INFO("%s: the gripper tilted %.0f degrees (straight down: %s)", what.c_str(),
-                           std::acos(approach.dot(down.normalized())) * 180 / M_PI,
-                           first_reason.c_str());
+          if (tilted || approach_m != approach_heights_m.front()) {
+            ARDOP_LOG_INFO("%s: the gripper tilted %.0f degrees, from %.0f cm over (first: %s)",
+                           what.c_str(), std::acos(approach.dot(down.normalized())) * 180 / M_PI,
+                           approach_m * 100, first_reason.c_str());
           }
           return d;
         }
       }
-      ARDOP_LOG_DEBUG("%s: approach (%.2f, %.2f, %.2f) not planned: %s", what.c_str(), approach.x(),
-                      approach.y(), approach.z(), reason.c_str());
+      ARDOP_LOG_DEBUG("%s: approach (%.2f, %.2f, %.2f) from %.0f cm not planned: %s", what.c_str(),
+                      approach.x(), approach.y(), approach.z(), approach_m * 100, reason.c_str());
       if (first_reason.empty()) first_reason = reason;
+      if (tilted && first_tilted_reason.empty()) first_tilted_reason = reason;
       if (session_.node().stopping()) break;
     }
-    *why = what + ": ardop-motion: " + first_reason;
+    *why = what + ": ardop-motion: no approach of " + std::to_string(tried) +
+           " planned; straight down: " + first_reason +
+           (first_tilted_reason.empty() ? "" : "; the first tilted: " + first_tilted_reason);
     return std::nullopt;
   }
 

@@ -341,6 +341,19 @@ std::vector<Eigen::Vector3d> approach_candidates(const Eigen::Vector3d& down,
   return out;
 }
 
+std::vector<DescentCandidate> descent_candidates(const Eigen::Vector3d& down,
+                                                 const std::vector<double>& heights_m,
+                                                 const std::vector<double>& tilts_rad,
+                                                 int azimuths) {
+  std::vector<DescentCandidate> out;
+  const std::vector<Eigen::Vector3d> approaches = approach_candidates(down, tilts_rad, azimuths);
+  for (double height : heights_m) {
+    if (!(height > 0)) continue;
+    for (const Eigen::Vector3d& approach : approaches) out.push_back({height, approach});
+  }
+  return out;
+}
+
 double tilted_fingers_drop(const GripperDescription& gripper, double gap_m, double tilt_rad) {
   const double across = 0.5 * gripper.finger_width;
   const double along = 0.5 * gap_m + gripper.finger_thickness;

@@ -213,6 +213,20 @@ std::vector<Eigen::Vector3d> approach_candidates(const Eigen::Vector3d& down,
                                                  const std::vector<double>& tilts_rad,
                                                  int azimuths);
 
+// The descents tried for taking or laying a token, in order: for each height
+// of heights_m (m over the point where the token is taken or let go, from
+// where the hand moves vertically), every approach of approach_candidates.
+// A lower height is tried with every approach before a higher one (a higher
+// one costs a longer slow line each way).
+struct DescentCandidate {
+  double height_m = 0.0;
+  Eigen::Vector3d approach = Eigen::Vector3d::Zero();  // unit gripper z axis
+};
+std::vector<DescentCandidate> descent_candidates(const Eigen::Vector3d& down,
+                                                 const std::vector<double>& heights_m,
+                                                 const std::vector<double>& tilts_rad,
+                                                 int azimuths);
+
 // m, how far the lowest point of the open fingers lies below their tips'
 // centre when the gripper is tilted tilt_rad from vertical: the corners of
 // the fingers' footprint (finger_width across, gap_m + 2 finger_thickness
