@@ -72,9 +72,13 @@ constexpr double kReleaseHeight_m = 0.012;
 // Over a cell: clear of the tokens on the board. Over the X in the hand: the
 // gripper's collision capsule (its round end 3.5 cm beyond the fingertips)
 // clear of the card's voxels by the planner's margin (at 4 cm it was not, and
-// every grasp was refused).
+// every grasp was refused). Over the X, when no approach plans from 6 cm, from
+// 8 cm: the card held up to 5 mm high, with depth noise, can leave a voxel a
+// centimetre over its centre, and then every tilted approach's capsule was
+// within the margin of it (0.1-0.7 mm inside) while straight down put the
+// upper arm in the shoulder bar (1 error in the first 6 games of --seed 21).
 constexpr double kCellApproach_m = 0.06;
-constexpr double kSupplyApproach_m = 0.06;
+constexpr double kSupplyApproaches_m[] = {0.06, 0.08};
 // Where the straight-down approach is out of reach (near the edge of the
 // arm's reach, a token held off x_supply), the gripper tilts: these angles
 // from vertical, in kApproachAzimuths directions each, in order. The arm's
@@ -105,9 +109,6 @@ constexpr double kPlanBudget_s = 3.0;  // s of planning per request (the default
 // The handed-over X is looked for this far around x_supply (a hand holds it
 // roughly there), in kLookFrames frames of which kLookHits must show it.
 constexpr double kSupplySearch_m = 0.08;
-// x_supply within this of the board (m, across the table) is kept in the
-// head's one view of the game (the default scene's is 4 cm off the board).
-constexpr double kSupplyNearBoard_m = 0.15;
 constexpr int kLookFrames = 4;
 constexpr int kLookHits = 2;
 constexpr double kLookTimeout_s = 10.0;
@@ -145,7 +146,9 @@ struct BoardWatch {
   int64_t after_utime = 0;  // frames taken before this do not count
   StableBoardReader reader{kTrustedReads};
   std::optional<Board> trusted;
-  int64_t frames = 0, bad_codes = 0;
+  // Frames of the current read (read_board resets them): all, those without
+  // the whole board in view, those with a cell code out of range.
+  int64_t frames = 0, incomplete = 0, bad_codes = 0;
 
   void on_detections(const detections_t& d) {
     if (!active || d.utime < after_utime || trusted) return;
@@ -157,7 +160,9 @@ struct BoardWatch {
       ++bad_codes;
       return;
     }
-    trusted = reader.add(*board, d.board_found && d.board_complete);
+    const bool complete = d.board_found && d.board_complete;
+    incomplete += !complete;
+    trusted = reader.add(*board, complete);
   }
 };
 
@@ -194,13 +199,16 @@ class Robot {
   std::optional<Board> read_board(int64_t after_utime, double timeout_s, std::string* why) {
     watch_.trusted.reset();
     watch_.reader.reset();
+    watch_.frames = watch_.incomplete = watch_.bad_codes = 0;
     watch_.after_utime = after_utime;
     watch_.active = true;
     const bool ok = session_.wait_until([&] { return watch_.trusted.has_value(); }, timeout_s, why);
     watch_.active = false;
     if (!ok) {
-      *why = "no trusted board read (" + std::to_string(watch_.frames) +
-             " frames seen; is the whole board in view?): " + *why;
+      *why = "no trusted board read (" + std::to_string(watch_.frames) + " frames, " +
+             std::to_string(watch_.incomplete) + " without the whole board in view, " +
+             std::to_string(watch_.bad_codes) + " with bad cell codes; " +
+             std::to_string(kTrustedReads) + " agreeing in a row needed): " + *why;
       return std::nullopt;
     }
     return watch_.trusted;
@@ -213,19 +221,8 @@ class Robot {
   // left out: the head then looks at the board alone (the whole board must be
   // in view) and turns to the supply to find the X.
   bool look_at_game(std::string* why) {
-    const scene::Board& board = *scene_.board;
-    Eigen::AlignedBox3d span;
-    for (double sx : {-0.5, 0.5}) {
-      for (double sy : {-0.5, 0.5}) {
-        span.extend(board.to_base(Eigen::Vector2d(sx * board.size.x(), sy * board.size.y())));
-      }
-    }
-    const Eigen::Vector3d supply = scene_.x_supply->position;
-    Eigen::AlignedBox2d sheet(span.min().head<2>(), span.max().head<2>());
-    const bool near =
-        sheet.exteriorDistance(Eigen::Vector2d(supply.head<2>())) <= kSupplyNearBoard_m;
-    if (near) span.extend(supply);
-    return look_at(span.center(), near ? "the board and x_supply" : "the board", why);
+    const GameView view = game_view(scene_, kSupplyNearBoard_m);
+    return look_at(view.target_m, view.with_supply ? "the board and x_supply" : "the board", why);
   }
 
   // The X token the human holds out, as vision sees it: the centre of the
@@ -307,15 +304,16 @@ class Robot {
     if (!gripper(open_gap, why)) return false;
     const auto take =
         plan_descent([&](const Eigen::Vector3d& a) { return hold(x_at, a); }, supply.approach,
-                     kSupplyApproach_m, {std::begin(kSupplyTilts_rad), std::end(kSupplyTilts_rad)},
-                     {}, {at_supply}, "over the X token", why);
+                     {std::begin(kSupplyApproaches_m), std::end(kSupplyApproaches_m)},
+                     {std::begin(kSupplyTilts_rad), std::end(kSupplyTilts_rad)}, {}, {at_supply},
+                     "over the X token", why);
     if (!take || !descend(*take, {at_supply}, "the X token", why)) return false;
     if ((hand_over_wait_s_ > 0 && !session_.pause(hand_over_wait_s_, why)) || !gripper(0.0, why) ||
         !session_.pause(0.3, why) ||
         !line_to(take->above, {at_supply}, "lifting the X token", why)) {
       return false;
     }
-    const auto lay = plan_descent(release_for, -Eigen::Vector3d::UnitZ(), kCellApproach_m,
+    const auto lay = plan_descent(release_for, -Eigen::Vector3d::UnitZ(), {kCellApproach_m},
                                   {std::begin(kCellTilts_rad), std::end(kCellTilts_rad)},
                                   {at_supply}, {at_cell}, "over " + in_cell, why);
     return lay && descend(*lay, {at_cell}, in_cell, why) && gripper(open_gap, why) &&
@@ -470,21 +468,27 @@ class Robot {
     plan_response_t reach;
   };
 
-  // Plans the whole descent before anything moves: for each approach of
-  // approach_candidates (straight down first, then tilted by `tilts`), the
-  // reach to `above` (approach_m over the bottom), then the straight line down
-  // to `bottom_of(approach)` (planned from the reach's end). The first
-  // approach whose both parts plan wins; else the straight-down approach's reason.
+  // Plans the whole descent before anything moves: for each height of
+  // approach_heights_m in order and each approach of approach_candidates
+  // (straight down first, then tilted by `tilts`), the reach to `above` (that
+  // height over the bottom), then the straight line down to
+  // `bottom_of(approach)` (planned from the reach's end). The first whose both
+  // parts plan wins; else the reasons of the straight-down approach and of
+  // the first tilted one, from the first height.
   std::optional<Descent> plan_descent(
       const std::function<Eigen::Vector3d(const Eigen::Vector3d&)>& bottom_of,
-      const Eigen::Vector3d& down, double approach_m, const std::vector<double>& tilts,
-      const std::vector<AllowedBox>& reach_allowed, const std::vector<AllowedBox>& line_allowed,
-      const std::string& what, std::string* why) {
-    std::string first_reason;
-    for (const Eigen::Vector3d& approach : approach_candidates(down, tilts, kApproachAzimuths)) {
+      const Eigen::Vector3d& down, const std::vector<double>& approach_heights_m,
+      const std::vector<double>& tilts, const std::vector<AllowedBox>& reach_allowed,
+      const std::vector<AllowedBox>& line_allowed, const std::string& what, std::string* why) {
+    std::string first_reason, first_tilted_reason;
+    int tried = 0;
+    for (const auto& [approach_m, approach] :
+         descent_candidates(down, approach_heights_m, tilts, kApproachAzimuths)) {
+      const bool tilted = approach != down.normalized();
       Descent d{approach, bottom_of(approach), Eigen::Vector3d::Zero(), {}};
       d.above = d.bottom + approach_m * Eigen::Vector3d::UnitZ();
       std::string reason = "nothing planned";
+      ++tried;
       if (plan_to(reach_request(d.above, approach, reach_allowed), &d.reach, &reason)) {
         // The line down keeps the roll the reach chose (from its end joints).
         const auto q = last_point(d.reach.trajectory);
@@ -492,20 +496,23 @@ class Robot {
             q ? line_request(d.bottom, line_allowed, what, q, &reason) : std::nullopt;
         plan_response_t line;
         if (line_down && plan_to(*line_down, &line, &reason)) {
-          if (approach != down.normalized()) {
-            ARDOP_LOG_INFO("%s: the gripper tilted %.0f degrees (straight down: %s)", what.c_str(),
-                           std::acos(approach.dot(down.normalized())) * 180 / M_PI,
-                           first_reason.c_str());
+          if (tilted || approach_m != approach_heights_m.front()) {
+            ARDOP_LOG_INFO("%s: the gripper tilted %.0f degrees, from %.0f cm over (first: %s)",
+                           what.c_str(), std::acos(approach.dot(down.normalized())) * 180 / M_PI,
+                           approach_m * 100, first_reason.c_str());
           }
           return d;
         }
       }
-      ARDOP_LOG_DEBUG("%s: approach (%.2f, %.2f, %.2f) not planned: %s", what.c_str(), approach.x(),
-                      approach.y(), approach.z(), reason.c_str());
+      ARDOP_LOG_DEBUG("%s: approach (%.2f, %.2f, %.2f) from %.0f cm not planned: %s", what.c_str(),
+                      approach.x(), approach.y(), approach.z(), approach_m * 100, reason.c_str());
       if (first_reason.empty()) first_reason = reason;
+      if (tilted && first_tilted_reason.empty()) first_tilted_reason = reason;
       if (session_.node().stopping()) break;
     }
-    *why = what + ": ardop-motion: " + first_reason;
+    *why = what + ": ardop-motion: no approach of " + std::to_string(tried) +
+           " planned; straight down: " + first_reason +
+           (first_tilted_reason.empty() ? "" : "; the first tilted: " + first_tilted_reason);
     return std::nullopt;
   }
 
@@ -771,19 +778,13 @@ GameResult play(Session& session, Robot& robot, SimulatedHuman& human, MoveWatch
       }
       if (opponent) on_board.emplace_back(human.place_o(cell), cell);
       const int64_t placed = session.now_utime() + static_cast<int64_t>(kSettle_s * 1e6);
-      const double timeout_s = opponent ? kHumanMoveTimeout_s : kRealHumanTurn_s;
-      const int64_t give_up = session.now_utime() + static_cast<int64_t>(timeout_s * 1e6);
-      while (game.phase() == GameLoop::Phase::kHumanToMove) {
-        const double left_s = static_cast<double>(give_up - session.now_utime()) * 1e-6;
-        const auto seen = left_s > 0 ? robot.read_board(placed, left_s, &why) : std::nullopt;
-        if (!seen) {
-          game.fail(
-              (opponent ? "the human's O in cell " + std::to_string(cell) : std::string("no O")) +
-              " was seen: " + why);
-          break;
-        }
-        game.observe(*seen);
-      }
+      await_move(
+          game, opponent ? "the human's O in cell " + std::to_string(cell) : "the human's move",
+          opponent ? kHumanMoveTimeout_s : kRealHumanTurn_s,
+          [&] { return static_cast<double>(session.now_utime()) * 1e-6; },
+          [&](double timeout_s, std::string* reason) {
+            return robot.read_board(placed, timeout_s, reason);
+          });
       continue;
     }
     // The robot's move: the X where vision sees it in the human's hand.
