@@ -6,6 +6,7 @@
 
 #include <cstdio>
 #include <functional>
+#include <set>
 
 #include "ardop/experiments/tictactoe.hpp"
 
@@ -135,7 +136,7 @@ TEST(TicTacToe, PerfectXWinsEveryWinnablePositionAndTakesImmediateWins) {
 
 TEST(TicTacToe, PerfectAgainstPerfectIsAlwaysADraw) {
   for (Mark first : {Mark::kX, Mark::kO}) {
-    PerfectOpponent o;
+    PerfectOpponent o(1);
     const GameRecord game = play_game(o, first);
     EXPECT_EQ(game.outcome, Outcome::kDraw);
     EXPECT_EQ(game.moves.size(), 9u);
@@ -154,6 +155,32 @@ TEST(TicTacToe, RandomOpponentNeverWinsAndLegalMovesOnly) {
     x_wins += game.outcome == Outcome::kXWins;
   }
   EXPECT_GT(x_wins, 100);  // a random human loses most games
+}
+
+TEST(TicTacToe, PerfectOpponentVariesItsGamesAndNeverLoses) {
+  std::set<std::vector<int>> games;
+  for (uint64_t seed = 0; seed < 100; ++seed) {
+    PerfectOpponent o(seed);
+    const GameRecord game = play_game(o, seed % 2 ? Mark::kX : Mark::kO);
+    EXPECT_EQ(game.outcome, Outcome::kDraw) << "seed " << seed;
+    EXPECT_TRUE(game.error.empty()) << game.error;
+    games.insert(game.moves);
+  }
+  EXPECT_GT(games.size(), 20u);  // not one game repeated
+}
+
+TEST(TicTacToe, PerfectMovesAreTheEquallyGoodOnes) {
+  // The empty board: every opening draws with perfect play.
+  EXPECT_EQ(perfect_moves(Board(), Mark::kX).size(), 9u);
+  // X in a corner: O draws only in the centre.
+  Board corner;
+  corner.place(0, Mark::kX);
+  EXPECT_EQ(perfect_moves(corner, Mark::kO), std::vector<int>{4});
+  EXPECT_EQ(perfect_move(corner, Mark::kO), 4);
+  // A finished game has no move.
+  Board won;
+  for (int c : {0, 1, 2}) won.place(c, Mark::kX);
+  EXPECT_TRUE(perfect_moves(won, Mark::kO).empty());
 }
 
 TEST(TicTacToe, SameSeedSameGames) {

@@ -853,7 +853,8 @@ int main(int argc, char** argv) {
   Options o;
   cli.add_option("--games", &o.games, "games to play (1..1000)");
   cli.add_option("--opponent", &o.opponent,
-                 "the simulated human: random, perfect or script:CELL,CELL,... (cells "
+                 "the simulated human: random, perfect (seeded among its equally good moves) or "
+                 "script:CELL,CELL,... (cells "
                  "row * 3 + col, row 0 nearest the robot, col 0 on its right); human: a "
                  "real one (on the robot: its moves are seen, it hands X over at x_supply)");
   cli.add_option("--first", &o.first, "who opens each game: human, robot or alternate");

@@ -146,9 +146,9 @@ Value evaluate(const Board& board, Mark player) {
   return negamax(board, player, shared_memo());
 }
 
-int perfect_move(const Board& board, Mark player) {
-  if (board.outcome() != Outcome::kOngoing) return -1;
-  int best_cell = -1;
+std::vector<int> perfect_moves(const Board& board, Mark player) {
+  std::vector<int> cells;
+  if (board.outcome() != Outcome::kOngoing) return cells;
   Value best{-2, 0};
   for (int cell : board.empty_cells()) {
     Board next = board;
@@ -157,16 +157,31 @@ int perfect_move(const Board& board, Mark player) {
     const Value mine{-reply.score, reply.plies + 1};
     if (better_value(mine, best)) {
       best = mine;
-      best_cell = cell;
+      cells.clear();
     }
+    if (!better_value(best, mine)) cells.push_back(cell);
   }
-  return best_cell;
+  return cells;
+}
+
+int perfect_move(const Board& board, Mark player) {
+  const std::vector<int> cells = perfect_moves(board, player);
+  return cells.empty() ? -1 : cells.front();
 }
 
 int RandomOpponent::choose(const Board& board, Mark) {
   const std::vector<int> cells = board.empty_cells();
   if (cells.empty()) {
     reason_ = "no empty cell";
+    return -1;
+  }
+  return cells[std::uniform_int_distribution<size_t>(0, cells.size() - 1)(rng_)];
+}
+
+int PerfectOpponent::choose(const Board& board, Mark me) {
+  const std::vector<int> cells = perfect_moves(board, me);
+  if (cells.empty()) {
+    reason_ = "the game is over";
     return -1;
   }
   return cells[std::uniform_int_distribution<size_t>(0, cells.size() - 1)(rng_)];
@@ -194,7 +209,7 @@ std::string ScriptOpponent::name() const {
 
 std::unique_ptr<Opponent> make_opponent(const std::string& spec, uint64_t seed) {
   if (spec == "random") return std::make_unique<RandomOpponent>(seed);
-  if (spec == "perfect") return std::make_unique<PerfectOpponent>();
+  if (spec == "perfect") return std::make_unique<PerfectOpponent>(seed);
   if (spec.rfind("script:", 0) == 0) {
     std::vector<int> cells;
     const std::string list = spec.substr(7);

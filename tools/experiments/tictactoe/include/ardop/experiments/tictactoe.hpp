@@ -67,6 +67,9 @@ Value evaluate(const Board& board, Mark player);
 // the quickest win, among losing (impossible for X from a fair start) the
 // longest; ties broken by the lowest cell. -1 if the game is over.
 int perfect_move(const Board& board, Mark player);
+// Every move as good as the perfect one (same game value and length), in cell
+// order; empty if the game is over.
+std::vector<int> perfect_moves(const Board& board, Mark player);
 
 // A simulated human.
 class Opponent {
@@ -95,10 +98,16 @@ class RandomOpponent : public Opponent {
   std::mt19937_64 rng_;
 };
 
+// Plays perfectly, choosing at random (seeded) among the equally good moves,
+// so that a batch of games against it is not one game repeated.
 class PerfectOpponent : public Opponent {
  public:
-  int choose(const Board& board, Mark me) override { return perfect_move(board, me); }
+  explicit PerfectOpponent(uint64_t seed) : rng_(seed) {}
+  int choose(const Board& board, Mark me) override;
   std::string name() const override { return "perfect"; }
+
+ private:
+  std::mt19937_64 rng_;
 };
 
 // Plays the listed cells in order (the human's moves of a scripted game).
