@@ -41,9 +41,24 @@ double ms_since(Clock::time_point t0) {
   return Clock::now() - t0;
 }
 
+// A running map is timed over kTimedFrames frames (one second of the
+// Kinect): the first frame builds the tree from nothing (OctoMap allocates
+// every node), frames 2-5 still move the free space towards its clamp (4
+// misses), later frames are the steady state. OctoMap's own insert is timed
+// and compared over the same frames at 2 cm, over the first 10 at 1 cm (a
+// second a frame).
+constexpr int kTimedFrames = 30;
+
 struct MapFigures {
-  double fast_ms = 0, octomap_ms = 0, octomap_exact_ms = 0, agreement = 0, agreement_exact = 0;
-  double first_frame_ms = 0, later_frames_ms = 0;  // the first frame builds the tree
+  double running_ms = 0;      // mean of frames 2..kTimedFrames: the goal's figure
+  double running_max_ms = 0;  // the slowest of them
+  double first_frame_ms = 0;  // the map built from empty
+  double steady_ms = 0;       // mean of frames 6..kTimedFrames
+  double first_10_ms = 0;     // mean of frames 1..10 (the figure before 2026-12-16 night)
+  int reference_frames = 0;   // OctoMap's run: frames 1..reference_frames
+  double running_ms_reference_frames = 0;  // ours, mean of frames 2..reference_frames
+  double octomap_ms = 0, octomap_exact_ms = 0, agreement = 0, agreement_exact = 0;
+  std::vector<double> frame_ms;
   size_t points = 0;
   MapUpdateStats last_stats;  // of our last frame
 };
@@ -73,7 +88,8 @@ __attribute__((noipa)) MapUpdateStats map_later_frame(const FrameView& depth, co
 }
 
 MapFigures bench_map(const RobotDescription& robot, const VisionConfig& config, double resolution,
-                     int frames, bool with_exact_reference, bool with_reference = true) {
+                     int reference_frames, bool with_exact_reference, bool with_reference = true) {
+  const int frames = kTimedFrames;
   MapConfig map = config.map;
   map.resolution_m = resolution;
   const Intrinsics k = Intrinsics::from(robot.camera);
@@ -103,19 +119,26 @@ MapFigures bench_map(const RobotDescription& robot, const VisionConfig& config, 
   // Ours: deprojection + self-filter + map update, all timed.
   FastMapper mapper(map);
   FramePoints points;
-  double total = 0;
   for (int i = 0; i < frames; ++i) {
     const auto t0 = Clock::now();
     figures.last_stats =
         i == 0 ? map_first_frame(view(rendered[i]), rays, cam, filter, &points, &mapper)
                : map_later_frame(view(rendered[i]), rays, cam, filter, &points, &mapper);
-    const double ms = ms_since(t0);
-    if (i == 0) figures.first_frame_ms = ms;
-    total += ms;
+    figures.frame_ms.push_back(ms_since(t0));
     figures.points = points.size();
   }
-  figures.fast_ms = total / frames;
-  figures.later_frames_ms = (total - figures.first_frame_ms) / (frames - 1);
+  auto mean = [&](int first, int last) {  // frames first..last, counted from 1
+    double sum = 0;
+    for (int i = first; i <= last; ++i) sum += figures.frame_ms[i - 1];
+    return sum / (last - first + 1);
+  };
+  figures.first_frame_ms = figures.frame_ms[0];
+  figures.running_ms = mean(2, frames);
+  figures.running_max_ms = *std::max_element(figures.frame_ms.begin() + 1, figures.frame_ms.end());
+  figures.steady_ms = mean(6, frames);
+  figures.first_10_ms = mean(1, 10);
+  figures.reference_frames = reference_frames;
+  figures.running_ms_reference_frames = mean(2, reference_frames);
   if (!with_reference) return figures;
   // OctoMap: insertPointCloud of the same points (deprojection not timed).
   auto reference = [&](bool discretize, int n, double* ms_out) {
@@ -124,7 +147,7 @@ MapFigures bench_map(const RobotDescription& robot, const VisionConfig& config, 
     tree.setProbMiss(map.prob_miss);
     tree.setClampingThresMin(map.clamping_min);
     tree.setClampingThresMax(map.clamping_max);
-    double sum = 0;
+    double sum = 0;  // frames 2..n: the tree exists, as for ours
     for (int i = 0; i < n; ++i) {
       deproject_frame(view(rendered[i]), rays, cam, &filter, &points);
       octomap::Pointcloud cloud;
@@ -136,22 +159,28 @@ MapFigures bench_map(const RobotDescription& robot, const VisionConfig& config, 
       const octomap::point3d origin(points.origin.x(), points.origin.y(), points.origin.z());
       const auto t0 = Clock::now();
       tree.insertPointCloud(cloud, origin, map.max_range_m, false, discretize);
-      sum += ms_since(t0);
+      if (i > 0 || n == 1) sum += ms_since(t0);
     }
-    *ms_out = sum / n;
+    *ms_out = sum / std::max(1, n - 1);
     return tree;
   };
-  // The ours-vs-OctoMap agreement is over the same number of frames.
+  // The ours-vs-OctoMap agreement is over the same frames.
   FastMapper fast_n(map);
-  const int compare_frames = with_exact_reference ? 2 : frames;
+  const int compare_frames = with_exact_reference ? 2 : reference_frames;
   for (int i = 0; i < compare_frames; ++i) {
     deproject_frame(view(rendered[i]), rays, cam, &filter, &points);
     fast_n.insert(points.xyz.data(), points.size(), points.origin);
   }
   double discretized_ms = 0;
-  octomap::OcTree discretized = reference(true, frames, &discretized_ms);
+  octomap::OcTree discretized = reference(true, reference_frames, &discretized_ms);
   figures.octomap_ms = discretized_ms;
-  figures.agreement = map_agreement(discretized, mapper.tree(), map.bounds_min, map.bounds_max);
+  FastMapper fast_reference_frames(map);
+  for (int i = 0; i < reference_frames; ++i) {
+    deproject_frame(view(rendered[i]), rays, cam, &filter, &points);
+    fast_reference_frames.insert(points.xyz.data(), points.size(), points.origin);
+  }
+  figures.agreement =
+      map_agreement(discretized, fast_reference_frames.tree(), map.bounds_min, map.bounds_max);
   if (with_exact_reference) {
     double exact_ms = 0;
     octomap::OcTree exact = reference(false, compare_frames, &exact_ms);
@@ -177,17 +206,20 @@ int write_figures(const std::map<std::string, double>& figures, const std::strin
   return out ? 0 : 1;
 }
 
-// --profile-map RES: only our map pipeline on 10 frames at RES m (no OctoMap
+// --profile-map RES: only our map pipeline on kTimedFrames frames at RES m (no OctoMap
 // reference, no detectors), for valgrind --tool=callgrind or perf.
 int profile_map(const RobotDescription& robot, const VisionConfig& config, double resolution) {
-  const MapFigures m = bench_map(robot, config, resolution, 10, false, false);
+  const MapFigures m = bench_map(robot, config, resolution, kTimedFrames, false, false);
   const MapUpdateStats& s = m.last_stats;
+  std::printf("frame ms:");
+  for (double ms : m.frame_ms) std::printf(" %.1f", ms);
+  std::printf("\n");
   std::printf(
-      "map_ms_per_frame %.3f first_frame_ms %.3f later_frames_ms %.3f points %zu endpoint_voxels "
+      "map_ms_per_frame %.3f first_frame_ms %.3f steady_ms %.3f points %zu endpoint_voxels "
       "%zu occupied_updates %zu "
       "free_updates %zu traversal_steps %zu tree_updates %zu state_changes %zu\n",
-      m.fast_ms, m.first_frame_ms, m.later_frames_ms, m.points, s.endpoint_voxels,
-      s.occupied_updates, s.free_updates, s.traversal_steps, s.tree_updates, s.state_changes);
+      m.running_ms, m.first_frame_ms, m.steady_ms, m.points, s.endpoint_voxels, s.occupied_updates,
+      s.free_updates, s.traversal_steps, s.tree_updates, s.state_changes);
   return 0;
 }
 
@@ -198,10 +230,27 @@ int main(int argc, char** argv) {
   double profile_resolution = 0;
   bool only_detect = false;  // --only-detect: the detection figures alone (no map runs)
   for (int i = 1; i < argc; ++i) {
-    if (std::strcmp(argv[i], "--only-detect") == 0) only_detect = true;
-    if (i + 1 >= argc) continue;
-    if (std::strcmp(argv[i], "--out") == 0) out_path = argv[i + 1];
-    if (std::strcmp(argv[i], "--profile-map") == 0) profile_resolution = std::atof(argv[i + 1]);
+    const bool has_value = i + 1 < argc;
+    if (std::strcmp(argv[i], "--only-detect") == 0) {
+      only_detect = true;
+    } else if (std::strcmp(argv[i], "--out") == 0 && has_value) {
+      out_path = argv[++i];
+    } else if (std::strcmp(argv[i], "--profile-map") == 0 && has_value) {
+      profile_resolution = std::atof(argv[++i]);
+    } else {
+      const bool help = std::strcmp(argv[i], "--help") == 0;
+      std::fprintf(help ? stdout : stderr,
+                   "%s%s%s"
+                   "usage: bench_vision [--out FILE] [--only-detect] [--profile-map RES]\n"
+                   "The vision figures of issue 11 as one JSON object (default "
+                   "build/bench/vision.json).\n"
+                   "  --only-detect      the detection and localisation figures only\n"
+                   "  --profile-map RES  only our map pipeline at RES m, per-frame times "
+                   "(for callgrind or perf)\n",
+                   help ? "" : "bench_vision: unknown or incomplete option ", help ? "" : argv[i],
+                   help ? "" : "\n");
+      return help ? 0 : 2;
+    }
   }
   const RobotDescription robot = load_robot_description(ARDOP_ROBOT_DESCRIPTION);
   const VisionConfig config = load_vision_config(ARDOP_SOURCE_DIR "/config/vision.yaml");
@@ -211,24 +260,25 @@ int main(int argc, char** argv) {
     bench_detection(robot, config, &figures);
     return write_figures(figures, out_path);
   }
-  const MapFigures m2 = bench_map(robot, config, 0.02, 10, true);
+  const MapFigures m2 = bench_map(robot, config, 0.02, kTimedFrames, true);
   const MapFigures m1 = bench_map(robot, config, 0.01, 10, false);
   figures["map_points_per_frame"] = static_cast<double>(m2.points);
-  figures["map_ms_per_frame_2cm"] = m2.fast_ms;
-  figures["map_ms_per_frame_1cm"] = m1.fast_ms;
-  figures["map_first_frame_ms_1cm"] = m1.first_frame_ms;
-  // The first frame builds the tree (OctoMap allocates every node); frames 2-10
-  // update it, as every frame of a running map does.
-  figures["map_later_frames_ms_2cm"] = m2.later_frames_ms;
-  figures["map_later_frames_ms_1cm"] = m1.later_frames_ms;
-  figures["octomap_insert_ms_per_frame_2cm"] = m2.octomap_ms;
-  figures["octomap_insert_ms_per_frame_1cm"] = m1.octomap_ms;
+  for (const auto& [suffix, m] : {std::pair<const char*, const MapFigures&>{"2cm", m2},
+                                  std::pair<const char*, const MapFigures&>{"1cm", m1}}) {
+    const std::string r = suffix;
+    figures["map_ms_per_frame_" + r] = m.running_ms;
+    figures["map_frame_max_ms_" + r] = m.running_max_ms;
+    figures["map_first_frame_ms_" + r] = m.first_frame_ms;
+    figures["map_steady_ms_" + r] = m.steady_ms;
+    figures["map_mean_ms_first_10_frames_" + r] = m.first_10_ms;
+    figures["octomap_insert_ms_per_frame_" + r] = m.octomap_ms;
+    figures["map_agreement_" + r] = m.agreement;
+  }
   figures["octomap_insert_undiscretized_ms_per_frame_2cm"] = m2.octomap_exact_ms;
-  figures["map_speedup_vs_octomap"] = m2.octomap_ms / m2.fast_ms;
-  figures["map_speedup_vs_octomap_1cm"] = m1.octomap_ms / m1.fast_ms;
+  // Like for like: both means over the same frames, 2..30 at 2 cm, 2..10 at 1 cm.
+  figures["map_speedup_vs_octomap"] = m2.octomap_ms / m2.running_ms_reference_frames;
+  figures["map_speedup_vs_octomap_1cm"] = m1.octomap_ms / m1.running_ms_reference_frames;
   figures["map_agreement"] = std::min(m2.agreement, m1.agreement);
-  figures["map_agreement_2cm"] = m2.agreement;
-  figures["map_agreement_1cm"] = m1.agreement;
   figures["map_agreement_vs_undiscretized_2cm"] = m2.agreement_exact;
   bench_detection(robot, config, &figures);
   return write_figures(figures, out_path);
