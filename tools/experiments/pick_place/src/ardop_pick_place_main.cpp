@@ -401,10 +401,12 @@ TrialResult Experiment::run(int index, const Placement& placement) {
   std::optional<Handover> stand;
   {
     const Eigen::Vector3d release = handover + Eigen::Vector3d(0, 0, kDropOnStand_m);
-    auto left = handover_planner_.best_approach(
-        ArmSide::kLeft, release, {scene_.handover->approach_left}, -1e9, &handover_why);
-    auto right = handover_planner_.best_approach(
-        ArmSide::kRight, handover, {scene_.handover->approach_right}, -1e9, &handover_why);
+    auto left =
+        handover_planner_.best_approach(ArmSide::kLeft, release, {scene_.handover->approach_left},
+                                        PickPlacePlanner::kNoTableUnder, &handover_why);
+    auto right = handover_planner_.best_approach(ArmSide::kRight, handover,
+                                                 {scene_.handover->approach_right},
+                                                 PickPlacePlanner::kNoTableUnder, &handover_why);
     if (!left || !right) {
       stand = handover_planner_.handover_at(handover, &handover_why);
       if (stand) {
@@ -423,10 +425,12 @@ TrialResult Experiment::run(int index, const Placement& placement) {
   // off the stand.) Without such a pre-pose the short one is used, with the
   // ball's box allowed on the way.
   std::string ignored;
-  const std::optional<Approach> left_clear = planner_.best_approach(
-      ArmSide::kLeft, stand->left.at.position_m, {stand->left.at.approach}, -1e9, &ignored);
-  const std::optional<Approach> right_clear = planner_.best_approach(
-      ArmSide::kRight, stand->right.at.position_m, {stand->right.at.approach}, -1e9, &ignored);
+  const std::optional<Approach> left_clear =
+      planner_.best_approach(ArmSide::kLeft, stand->left.at.position_m, {stand->left.at.approach},
+                             PickPlacePlanner::kNoTableUnder, &ignored);
+  const std::optional<Approach> right_clear =
+      planner_.best_approach(ArmSide::kRight, stand->right.at.position_m,
+                             {stand->right.at.approach}, PickPlacePlanner::kNoTableUnder, &ignored);
   if (left_clear) stand->left = *left_clear;
   if (right_clear) stand->right = *right_clear;
   if (!left_clear || !right_clear) {

@@ -230,7 +230,6 @@ std::optional<Handover> PickPlacePlanner::handover_at(const Eigen::Vector3d& poi
   // sagittal plane; the pair with the largest joint margin over both arms wins.
   std::optional<Handover> best;
   double best_margin = -1;
-  const double no_table = -1e9;  // the stand holds the ball above the table: no floor check
   for (double tilt = kTiltStep_rad; tilt < kPi / 2 - 1e-9; tilt += kTiltStep_rad) {
     for (double azimuth_deg = -150; azimuth_deg <= -30 + 1e-9; azimuth_deg += 15) {
       const double a = azimuth_deg / kRadToDeg;
@@ -238,9 +237,9 @@ std::optional<Handover> PickPlacePlanner::handover_at(const Eigen::Vector3d& poi
                                     -std::cos(tilt));
       const Eigen::Vector3d right_in(left_in.x(), -left_in.y(), left_in.z());
       std::string ignored;
-      const auto left = best_approach(ArmSide::kLeft, point, {left_in}, no_table, &ignored);
+      const auto left = best_approach(ArmSide::kLeft, point, {left_in}, kNoTableUnder, &ignored);
       if (!left) continue;
-      const auto right = best_approach(ArmSide::kRight, point, {right_in}, no_table, &ignored);
+      const auto right = best_approach(ArmSide::kRight, point, {right_in}, kNoTableUnder, &ignored);
       if (!right) continue;
       const double margin = std::min({left->at.limit_margin_rad, left->before.limit_margin_rad,
                                       right->at.limit_margin_rad, right->before.limit_margin_rad});

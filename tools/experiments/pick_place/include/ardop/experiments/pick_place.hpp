@@ -123,7 +123,10 @@ class PickPlacePlanner {
   // the largest joint margin over both arms; reason on failure.
   std::optional<Handover> handover_at(const Eigen::Vector3d& point_m, std::string* reason) const;
 
-  // The best approach of `arm` to a point, most downward first; reason on failure.
+  // The best approach of `arm` to a point, most downward first; reason on
+  // failure. table_top_z_m keeps the wrist above a table under the point;
+  // kNoTableUnder: none (the handover stand holds the ball above the table).
+  static constexpr double kNoTableUnder = -1e9;
   std::optional<Approach> best_approach(ArmSide arm, const Eigen::Vector3d& point_m,
                                         const std::vector<Eigen::Vector3d>& approaches,
                                         double table_top_z_m, std::string* reason) const;
