@@ -191,6 +191,35 @@ TEST(SelfFilter, RemovesTheArmInFrontOfTheCameraAndKeepsTheTable) {
   EXPECT_EQ(points.self_removed, 0u);
 }
 
+TEST(SelfFilter, BodyVolumeIsEveryShapeButTheGrippersUnpadded) {
+  RobotJoints joints;
+  joints.left[1] = -1.2;
+  SelfFilter filter(robot(), 0.04);
+  filter.set_joints(joints);
+  const BodyVolume& body = filter.body_volume();
+  const motion::RobotBody shapes = motion::robot_body(robot());
+  EXPECT_EQ(body.capsules.size(), 2 * (motion::kArmCapsuleCount - 1) + shapes.body_capsules.size());
+  EXPECT_EQ(body.boxes.size(), shapes.body_boxes.size() + 1);  // and the head
+  const motion::ArmKinematics left(robot(), ArmSide::kLeft);
+  const auto arm = motion::arm_capsules(left, shapes, joints.left);
+  auto in_body = [&](const Eigen::Vector3d& p) {
+    for (const motion::Capsule& c : body.capsules) {
+      const Eigen::Vector3d ab = c.b - c.a;
+      const double t = std::clamp((p - c.a).dot(ab) / ab.squaredNorm(), 0.0, 1.0);
+      if ((p - c.a - t * ab).norm() <= c.radius) return true;
+    }
+    return false;
+  };
+  const motion::Capsule& forearm = arm[2];
+  const motion::Capsule& gripper = arm[3];
+  EXPECT_TRUE(in_body(0.5 * (forearm.a + forearm.b)));
+  // Unpadded: just outside the forearm's radius is not the body.
+  const Eigen::Vector3d side = (forearm.b - forearm.a).unitOrthogonal();
+  EXPECT_FALSE(in_body(0.5 * (forearm.a + forearm.b) + (forearm.radius + 0.005) * side));
+  // Between the fingers (the gripper's far end) is not the body.
+  EXPECT_FALSE(in_body(gripper.b));
+}
+
 TEST(VisionConfig, LoadsTheShippedFile) {
   const VisionConfig c = load_vision_config(ARDOP_SOURCE_DIR "/config/vision.yaml");
   EXPECT_DOUBLE_EQ(c.map.resolution_m, 0.01);

@@ -186,3 +186,44 @@ TEST(FastMapper, ClearForgetsTheMapAndTheNextFrameRebuildsIt) {
   EXPECT_EQ(again.tree_updates, first.tree_updates);
   EXPECT_EQ(again.state_changes, first.state_changes);
 }
+
+TEST(FastMapper, VoxelsInsideTheRobotsBodyAreSetFreeAndUnseenOnesStayUnknown) {
+  const MapConfig c = map_config(0.01, false);
+  FastMapper mapper(c);
+  // Remnants of an arm the self-filter missed: hits that the forearm, back
+  // at rest, now fills; and a table point beside it (voxel centres, 1 cm).
+  const Eigen::Vector3f origin(0.055f, 0.005f, 0.105f);
+  const std::vector<float> hits{0.305f, 0.205f, -0.505f, 0.325f, 0.205f, -0.505f,
+                                0.345f, 0.205f, -0.505f, 0.305f, 0.305f, -0.805f};
+  auto node = [](const octomap::OcTree& tree, const std::vector<float>& p, size_t i) {
+    return tree.search(p[3 * i], p[3 * i + 1], p[3 * i + 2]);
+  };
+  for (int frame = 0; frame < 3; ++frame) mapper.insert(hits.data(), 4, origin);
+  const octomap::OcTree& tree = mapper.tree();
+  for (size_t i = 0; i < 4; ++i) ASSERT_TRUE(tree.isNodeOccupied(node(tree, hits, i))) << i;
+  EXPECT_EQ(tree.search(0.365, 0.205, -0.525), nullptr);  // never seen
+  BodyVolume forearm;
+  forearm.capsules.push_back(
+      {Eigen::Vector3d(0.25, 0.205, -0.505), Eigen::Vector3d(0.40, 0.205, -0.505), 0.03});
+  // A frame that sees nothing new, with the forearm where the remnants are.
+  const MapUpdateStats stats = mapper.insert(nullptr, 0, origin, &forearm);
+  EXPECT_GT(stats.body_voxels, 400u);  // the capsule's voxels: 540 cm^3
+  EXPECT_EQ(stats.state_changes, 3u);  // the three remnants, at once
+  for (size_t i = 0; i < 3; ++i) {
+    const octomap::OcTreeNode* n = node(tree, hits, i);
+    ASSERT_NE(n, nullptr);
+    EXPECT_FALSE(tree.isNodeOccupied(n)) << "remnant " << i;
+    EXPECT_FLOAT_EQ(n->getLogOdds(), tree.getClampingThresMinLog());
+  }
+  EXPECT_TRUE(tree.isNodeOccupied(node(tree, hits, 3)));  // outside the body: kept
+  EXPECT_EQ(tree.search(0.365, 0.205, -0.525), nullptr);  // inside it but never seen: unknown
+  // A box of the body works the same way.
+  FastMapper boxed(c);
+  for (int frame = 0; frame < 3; ++frame) boxed.insert(hits.data(), 4, origin);
+  BodyVolume torso;
+  torso.boxes.push_back({Eigen::Isometry3d(Eigen::Translation3d(0.325, 0.205, -0.505)),
+                         Eigen::Vector3d(0.03, 0.02, 0.02)});
+  boxed.insert(nullptr, 0, origin, &torso);
+  EXPECT_FALSE(boxed.tree().isNodeOccupied(node(boxed.tree(), hits, 1)));
+  EXPECT_TRUE(boxed.tree().isNodeOccupied(node(boxed.tree(), hits, 3)));
+}

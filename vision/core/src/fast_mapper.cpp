@@ -84,6 +84,7 @@ FastMapper::FastMapper(const MapConfig& config)
   const size_t blocks = block_stride_[2] * static_cast<size_t>(blocks_[2]);
   free_words_.assign(blocks, 0);
   occupied_words_.assign(blocks, 0);
+  body_words_.assign(blocks, 0);
   log_odds_.assign(64 * blocks, std::numeric_limits<float>::quiet_NaN());
 }
 
@@ -230,7 +231,8 @@ size_t FastMapper::cast_back(const double start[3], const int start_key[3], cons
   return steps;
 }
 
-MapUpdateStats FastMapper::insert(const float* xyz, size_t count, const Eigen::Vector3f& origin_f) {
+MapUpdateStats FastMapper::insert(const float* xyz, size_t count, const Eigen::Vector3f& origin_f,
+                                  const BodyVolume* body) {
   MapUpdateStats stats;
   stats.points = count;
   const float origin_p[3] = {origin_f.x(), origin_f.y(), origin_f.z()};
@@ -291,6 +293,7 @@ MapUpdateStats FastMapper::insert(const float* xyz, size_t count, const Eigen::V
   }
   for (size_t slot : far_used_) far_table_[slot] = 0;
   far_used_.clear();
+  if (body) stats.body_voxels = mark_body(*body);
   collect_updates(&stats);
   stats.tree_updates = updates_.size();
   if (!updates_.empty()) {
@@ -323,6 +326,56 @@ bool FastMapper::far_seen_insert(uint64_t code) {
   return true;
 }
 
+size_t FastMapper::mark_body(const BodyVolume& body) {
+  size_t marked = 0;
+  // The voxels of the grid whose centres lie in [lo, hi], each tested by inside().
+  auto for_voxels_in = [&](const Eigen::Vector3d& lo, const Eigen::Vector3d& hi, auto inside) {
+    int from[3], to[3];
+    for (int i = 0; i < 3; ++i) {
+      from[i] = std::max(local_lo_[i], static_cast<int>(std::ceil(lo[i] * inv_resolution_ - 0.5)) +
+                                           kKeyOffset - key_min_[i]);
+      to[i] = std::min(local_hi_[i], static_cast<int>(std::floor(hi[i] * inv_resolution_ - 0.5)) +
+                                         kKeyOffset - key_min_[i]);
+    }
+    for (int z = from[2]; z <= to[2]; ++z)
+      for (int y = from[1]; y <= to[1]; ++y)
+        for (int x = from[0]; x <= to[0]; ++x) {
+          const int key[3] = {x + key_min_[0], y + key_min_[1], z + key_min_[2]};
+          const Eigen::Vector3d centre((key[0] - kKeyOffset + 0.5) * resolution_,
+                                       (key[1] - kKeyOffset + 0.5) * resolution_,
+                                       (key[2] - kKeyOffset + 0.5) * resolution_);
+          if (!inside(centre)) continue;
+          const size_t index = index_of(key);
+          const size_t word_index = index >> 6;
+          const uint64_t bit = uint64_t{1} << (index & 63);
+          uint64_t& word = body_words_[word_index];
+          if (word & bit) continue;
+          if (word == 0 && free_words_[word_index] == 0 && occupied_words_[word_index] == 0) {
+            touched_.push_back(static_cast<uint32_t>(word_index));
+          }
+          word |= bit;
+          ++marked;
+        }
+  };
+  for (const motion::Capsule& c : body.capsules) {
+    const Eigen::Vector3d r = Eigen::Vector3d::Constant(c.radius), ab = c.b - c.a;
+    const double len2 = ab.squaredNorm();
+    for_voxels_in(c.a.cwiseMin(c.b) - r, c.a.cwiseMax(c.b) + r, [&](const Eigen::Vector3d& p) {
+      const double t = len2 > 0 ? std::clamp((p - c.a).dot(ab) / len2, 0.0, 1.0) : 0.0;
+      return (p - c.a - t * ab).squaredNorm() <= c.radius * c.radius;
+    });
+  }
+  for (const motion::Box& b : body.boxes) {
+    const Eigen::Vector3d extent = b.pose.linear().cwiseAbs() * b.half_size;
+    const Eigen::Isometry3d box_from_base = b.pose.inverse();
+    for_voxels_in(b.pose.translation() - extent, b.pose.translation() + extent,
+                  [&](const Eigen::Vector3d& p) {
+                    return ((box_from_base * p).cwiseAbs() - b.half_size).maxCoeff() <= 0.0;
+                  });
+  }
+  return marked;
+}
+
 // Every marked voxel gets its one update of the frame (occupied wins) in the
 // shadow; only those whose value changes become tree updates. OctoMap's
 // updateNode skips an update that clamping makes a no-op in the same way.
@@ -340,18 +393,33 @@ void FastMapper::collect_updates(MapUpdateStats* stats) {
   std::sort(sorted_blocks_.begin(), sorted_blocks_.end(),
             [](const TouchedBlock& a, const TouchedBlock& b) { return a.morton < b.morton; });
   for (const TouchedBlock& block : sorted_blocks_) {
-    const uint64_t occupied = occupied_words_[block.index];
-    uint64_t all = occupied | free_words_[block.index];
+    const uint64_t inside_body = body_words_[block.index];
+    const uint64_t occupied = occupied_words_[block.index] & ~inside_body;
+    const uint64_t free_words_before = free_words_[block.index];
+    uint64_t all = occupied | free_words_before | inside_body;
     occupied_words_[block.index] = 0;
     free_words_[block.index] = 0;
+    body_words_[block.index] = 0;
     float* values = &log_odds_[64 * static_cast<size_t>(block.index)];
     while (all) {
       const int bit = __builtin_ctzll(all);
       all &= all - 1;
       const bool hit = ((occupied >> bit) & 1) != 0;
-      ++(hit ? stats->occupied_updates : stats->free_updates);
       float& value = values[bit];
       const bool created = std::isnan(value);
+      if (((inside_body >> bit) & 1) != 0) {
+        // Inside the body: a known voxel is set free at once; one never seen
+        // stays unknown unless a ray of this frame crossed it (a miss below).
+        if (!created) {
+          if (value <= clamp_min_log_) continue;
+          if (value >= occupied_log_) ++stats->state_changes;
+          value = clamp_min_log_;
+          updates_.push_back({block.morton << 6 | static_cast<uint64_t>(bit), value});
+          continue;
+        }
+        if (((free_words_before >> bit) & 1) == 0) continue;
+      }
+      ++(hit ? stats->occupied_updates : stats->free_updates);
       const float before = created ? 0.0f : value;
       if (!created && (hit ? before >= clamp_max_log_ : before <= clamp_min_log_)) continue;
       const float after =

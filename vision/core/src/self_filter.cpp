@@ -28,9 +28,20 @@ void SelfFilter::set_joints(const RobotJoints& joints) {
     p.radius2 = p.radius * p.radius;
     capsules_.push_back(p);
   };
-  for (const auto& c : motion::arm_capsules(left_, body_, joints.left)) add_capsule(c);
-  for (const auto& c : motion::arm_capsules(right_, body_, joints.right)) add_capsule(c);
-  for (const auto& c : body_.body_capsules) add_capsule(c);
+  body_volume_.capsules.clear();
+  body_volume_.boxes.clear();
+  for (const motion::ArmKinematics* arm : {&left_, &right_}) {
+    const auto capsules =
+        motion::arm_capsules(*arm, body_, arm == &left_ ? joints.left : joints.right);
+    for (size_t k = 0; k < capsules.size(); ++k) {
+      add_capsule(capsules[k]);
+      if ((1u << k) != motion::kLinkGripper) body_volume_.capsules.push_back(capsules[k]);
+    }
+  }
+  for (const auto& c : body_.body_capsules) {
+    add_capsule(c);
+    body_volume_.capsules.push_back(c);
+  }
   auto add_box = [&](const Eigen::Isometry3d& pose, const Eigen::Vector3d& half) {
     PaddedBox b;
     b.box_from_base = pose.linear().transpose().cast<float>();
@@ -41,6 +52,10 @@ void SelfFilter::set_joints(const RobotJoints& joints) {
   for (const auto& box : body_.body_boxes) add_box(box.pose, box.half_size);
   add_box(head_.base_from_h2(joints.head_pan_rad, joints.head_tilt_rad) * body_.head_box.pose,
           body_.head_box.half_size);
+  body_volume_.boxes = body_.body_boxes;
+  body_volume_.boxes.push_back(
+      {head_.base_from_h2(joints.head_pan_rad, joints.head_tilt_rad) * body_.head_box.pose,
+       body_.head_box.half_size});
   bounds_.clear();
   for (const PaddedCapsule& c : capsules_) {
     const Eigen::Vector3f b = c.a + c.ab, r = Eigen::Vector3f::Constant(c.radius);

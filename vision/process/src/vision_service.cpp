@@ -208,7 +208,8 @@ bool VisionService::process(int64_t now_utime, detections_t* out) {
       head_.base_from_camera_optical(joints.head_pan_rad, joints.head_tilt_rad);
   filter_.set_joints(joints);
   deproject_frame(view, rays_, cam, &filter_, &points_);
-  const MapUpdateStats stats = mapper_.insert(points_.xyz.data(), points_.size(), points_.origin);
+  const MapUpdateStats stats =
+      mapper_.insert(points_.xyz.data(), points_.size(), points_.origin, &filter_.body_volume());
   map_changes_ += stats.state_changes;
   ++frames_mapped_;
   newest_map_utime_ = depth_msg.utime;

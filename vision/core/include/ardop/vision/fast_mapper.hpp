@@ -36,9 +36,21 @@
 #include <memory>
 #include <vector>
 
+#include "ardop/motion/collision.hpp"
 #include "ardop/vision/vision_config.hpp"
 
 namespace ardop::vision {
+
+// The space the robot's own links fill at a frame's time (base frame, the
+// collision shapes without padding). Nothing else can be there, so its known
+// voxels are set free (to the free clamp) with the frame; space never seen
+// stays unknown. This removes what the
+// self-filter let through while an arm moved faster than its pose estimate
+// (remnants of the arm in the map) as soon as the arm is back there.
+struct BodyVolume {
+  std::vector<motion::Capsule> capsules;
+  std::vector<motion::Box> boxes;
+};
 
 struct MapUpdateStats {
   size_t points = 0;            // endpoints given
@@ -48,6 +60,7 @@ struct MapUpdateStats {
   size_t traversal_steps = 0;   // voxel steps walked by all rays
   size_t tree_updates = 0;      // voxels whose log-odds changed (written to the tree)
   size_t state_changes = 0;     // leaves whose occupied/free classification changed
+  size_t body_voxels = 0;       // voxels inside the robot's body, set free
 };
 
 // An OcTree whose batch update may touch its root (protected in OctoMap).
@@ -63,7 +76,10 @@ class FastMapper {
   explicit FastMapper(const MapConfig& config);
 
   // Inserts count points (xyz, m, base frame) seen from origin.
-  MapUpdateStats insert(const float* xyz, size_t count, const Eigen::Vector3f& origin);
+  // With body, the voxels inside it are set free as well (a voxel both
+  // hit and inside the body ends free).
+  MapUpdateStats insert(const float* xyz, size_t count, const Eigen::Vector3f& origin,
+                        const BodyVolume* body = nullptr);
   void clear();
 
   // Read-only: the shadow of the log-odds must stay the tree's.
@@ -94,6 +110,8 @@ class FastMapper {
   size_t cast_back(const double start[3], const int start_key[3], const double origin[3],
                    const int origin_key[3]);
   void collect_updates(MapUpdateStats* stats);
+  // Marks the voxels whose centres lie inside the body; returns their count.
+  size_t mark_body(const BodyVolume& body);
   // Far endpoints (beyond max_range) seen this frame; false if already there.
   bool far_seen_insert(uint64_t code);
   void apply(octomap::OcTreeNode* node, int depth, size_t begin, size_t end);
@@ -113,6 +131,7 @@ class FastMapper {
   size_t block_stride_[3];
   std::ptrdiff_t step_delta_[3][2][4];                 // [axis][0: -1, 1: +1][coordinate & 3]
   std::vector<uint64_t> free_words_, occupied_words_;  // this frame's marks
+  std::vector<uint64_t> body_words_;                   // marked last, after the rays
   std::vector<uint32_t> touched_;                      // blocks with a mark this frame
   struct TouchedBlock {
     uint64_t morton;  // of the block (key / 4)

@@ -13,6 +13,7 @@
 
 #include "ardop/motion/collision.hpp"
 #include "ardop/vision/camera.hpp"
+#include "ardop/vision/fast_mapper.hpp"
 #include "ardop/vision/joint_history.hpp"
 
 namespace ardop::vision {
@@ -32,6 +33,10 @@ class SelfFilter {
   // The shapes at these joint angles (base frame).
   void set_joints(const RobotJoints& joints);
   bool contains(const Eigen::Vector3f& p_base) const;
+  // The body itself at these joint angles (no padding) for the map to set
+  // free: every shape but the grippers, whose capsules enclose the space
+  // between the fingers where a grasped (or about to be grasped) object is.
+  const BodyVolume& body_volume() const { return body_volume_; }
   // Pixels and depths that can show a shape, for a camera at base_from_optical
   // (conservative).
   std::vector<PixelRect> pixel_rects(const Intrinsics& intrinsics,
@@ -66,6 +71,7 @@ class SelfFilter {
     Eigen::Vector3f min, max;
   };
   std::vector<Bounds> bounds_;
+  BodyVolume body_volume_;
 };
 
 // The shape's axis-aligned box first: most pixels in a shape's image
