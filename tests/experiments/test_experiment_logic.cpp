@@ -227,3 +227,28 @@ TEST(SimStack, ALockstepControllerRunsWithItsOwnConfigUnlessOneIsGiven) {
   lockstep.controller_config_path = "/r/controller.yaml";
   EXPECT_EQ(controller_config_of(lockstep), "/r/controller.yaml");
 }
+
+TEST(CompareJoints, FindsTheArmJointFarthestFromTheEstimate) {
+  sim_ground_truth_t truth{};
+  truth.joint_name = {"left_s0", "left_s1", "left_s2", "left_gripper", "right_s1", "head_pan"};
+  truth.joint_position = {0.932, -1.573, 1.837, 1.5, -2.2, 0.3};
+  truth.num_joints = static_cast<int32_t>(truth.joint_name.size());
+  joint_state_t estimate{};
+  estimate.name = {"head_pan", "left_s1", "left_s0", "left_gripper", "right_s1"};
+  estimate.position = {0.3, -2.2, 1.3, 0.0, -2.2};
+  estimate.num_joints = static_cast<int32_t>(estimate.name.size());
+  // The stalled left arm of the Tic-Tac-Toe start (true vs the estimate).
+  const JointDisagreement left = compare_joints(truth, estimate, "left_s");
+  EXPECT_EQ(left.joint, "left_s1");
+  EXPECT_NEAR(left.max_rad, 0.627, 1e-9);
+  EXPECT_DOUBLE_EQ(left.true_rad, -1.573);
+  EXPECT_DOUBLE_EQ(left.estimate_rad, -2.2);
+  // The gripper (1.5 rad off) is not an arm joint; left_s2 is in one message only.
+  const JointDisagreement right = compare_joints(truth, estimate, "right_s");
+  EXPECT_EQ(right.joint, "right_s1");
+  EXPECT_DOUBLE_EQ(right.max_rad, 0.0);
+  // No joint in both, or a count larger than the arrays: nothing, no crash.
+  EXPECT_TRUE(compare_joints(truth, estimate, "neck_").joint.empty());
+  estimate.num_joints = 99;
+  EXPECT_EQ(compare_joints(truth, estimate, "left_s").joint, "left_s1");
+}

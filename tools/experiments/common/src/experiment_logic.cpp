@@ -260,4 +260,27 @@ std::optional<Eigen::Isometry3d> object_pose(const sim_ground_truth_t& truth,
   return std::nullopt;
 }
 
+JointDisagreement compare_joints(const sim_ground_truth_t& truth, const joint_state_t& estimate,
+                                 const std::string& prefix) {
+  JointDisagreement worst;
+  const size_t true_count =
+      std::min(static_cast<size_t>(std::max(truth.num_joints, 0)),
+               std::min(truth.joint_name.size(), truth.joint_position.size()));
+  const size_t estimate_count = std::min(static_cast<size_t>(std::max(estimate.num_joints, 0)),
+                                         std::min(estimate.name.size(), estimate.position.size()));
+  for (size_t i = 0; i < true_count; ++i) {
+    const std::string& name = truth.joint_name[i];
+    // An arm joint: the prefix and one digit (left_s0 .. left_s5).
+    if (name.rfind(prefix, 0) != 0 || name.size() != prefix.size() + 1) continue;
+    for (size_t j = 0; j < estimate_count; ++j) {
+      if (estimate.name[j] != name) continue;
+      const double d = std::fabs(truth.joint_position[i] - estimate.position[j]);
+      if (std::isfinite(d) && (worst.joint.empty() || d > worst.max_rad)) {
+        worst = {d, name, truth.joint_position[i], estimate.position[j]};
+      }
+    }
+  }
+  return worst;
+}
+
 }  // namespace ardop::experiments

@@ -281,7 +281,26 @@ Execution Session::execute(joint_trajectory_t trajectory, double timeout_s, doub
                   static_cast<long long>(status_ ? status_->trajectory_id : 0));
     result.why = why + text;
   }
+  if (result.ok()) warn_if_stalled();
   return result;
+}
+
+// rad between a true arm joint and the controller's estimate after a move:
+// more than the servo's proportional band and a tick of lag.
+constexpr double kStallWarn_rad = 0.05;
+
+void Session::warn_if_stalled() const {
+  // Simulation only, and only a truth of the move's end (lock-step: the same tick).
+  if (!truth_ || !joint_state_ || now_utime() - truth_->utime > 100'000) return;
+  for (const char* arm : {"left_s", "right_s"}) {
+    const JointDisagreement off = compare_joints(*truth_, *joint_state_, arm);
+    if (off.max_rad > kStallWarn_rad) {
+      ARDOP_LOG_WARN(
+          "after a move: %s is truly at %.3f rad, the controller's estimate %.3f: the arm stalled "
+          "against something (the simulator's truth; the servos report no position)",
+          off.joint.c_str(), off.true_rad, off.estimate_rad);
+    }
+  }
 }
 
 std::optional<Sighting> Session::observe(const std::string& class_name, int frames, int min_hits,

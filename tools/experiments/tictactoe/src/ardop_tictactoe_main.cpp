@@ -321,10 +321,9 @@ class Robot {
            rest(true, why);
   }
 
-  // To the arm's rest between moves (rest_pose). avoid: around vision's map
-  // (from over the table); without, the joint path (from the hanging start,
-  // whose hand is under the table top: the planner's map has only the top
-  // surface, and the straight joint path up to the rest is clear of it).
+  // To the arm's rest between moves (rest_pose). avoid: around vision's map;
+  // without, the straight joint path (the fallback: from the hanging start it
+  // can run the open hand into the table's near edge).
   bool rest(bool avoid, std::string* why) {
     plan_request_t request{};
     request.goal_type = plan_request_t::GOAL_JOINTS;
@@ -922,7 +921,13 @@ int main(int argc, char** argv) {
     }
     MoveWatch watch_moves(session);
     robot.after_each_move([&](const std::string& what) { watch_moves.after(what); });
-    if (!robot.look_at_game(&why) || !robot.rest(false, &why)) {
+    // Up from the hanging start around vision's map: the straight joint path
+    // ran the open hand into the table's near edge and the board's overhang
+    // (in simulation the arm stalled 0.4 rad short of its rest while the
+    // controller's estimate went on, so vision's self-filter, at the
+    // estimate, mapped the stalled arm as an obstacle); the joint path only
+    // if no plan is found.
+    if (!robot.look_at_game(&why) || !(robot.rest(true, &why) || robot.rest(false, &why))) {
       if (node.stopping()) return 0;
       ARDOP_LOG_ERROR("%s", why.c_str());
       return 1;

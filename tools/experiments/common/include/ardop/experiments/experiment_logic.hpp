@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "ardop/controller_status_t.hpp"
+#include "ardop/joint_state_t.hpp"
 #include "ardop/joint_trajectory_t.hpp"
 #include "ardop/sim_ground_truth_t.hpp"
 
@@ -181,5 +182,20 @@ TrackingReport compare_tracking(const PlannedMotion& plan,
 // scoring only; nullopt when the message does not have it.
 std::optional<Eigen::Isometry3d> object_pose(const sim_ground_truth_t& truth,
                                              const std::string& name);
+
+// The true joints against the controller's estimate. The hobby servos report
+// no position: ardop-controller's ARDOP_JOINT_STATE is a model of them, which
+// goes on moving when an arm stalls against something; in simulation the
+// truth shows it (vision's self-filter, at the estimate, would then map the
+// stalled arm as an obstacle).
+struct JointDisagreement {
+  double max_rad = 0.0;  // the largest |true - estimate|
+  std::string joint;     // where ("" if no joint is in both)
+  double true_rad = 0.0, estimate_rad = 0.0;
+};
+// Over the joints whose names start with `prefix` (e.g. "left_s": that arm's
+// six joints, not its gripper) present in both messages.
+JointDisagreement compare_joints(const sim_ground_truth_t& truth, const joint_state_t& estimate,
+                                 const std::string& prefix);
 
 }  // namespace ardop::experiments

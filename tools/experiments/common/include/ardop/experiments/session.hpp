@@ -97,7 +97,9 @@ class Session {
   std::optional<plan_response_t> plan(plan_request_t request, double timeout_s, std::string* why);
   // Sends the trajectory on ARDOP_TRAJECTORY (utime = now; start_delay_s > 0
   // sets start_utime that far ahead, so its start time is known exactly) and
-  // waits for the controller to complete it, reject it or stop.
+  // waits for the controller to complete it, reject it or stop. In simulation
+  // a completed move whose arm truly stopped away from the controller's
+  // estimate (compare_joints) is logged as a stall.
   Execution execute(joint_trajectory_t trajectory, double timeout_s, double start_delay_s = 0.0);
   // The runtime-clock utime at which the last execute()'d trajectory starts
   // (its start_utime, or the send time when it had none).
@@ -141,6 +143,7 @@ class Session {
   }
 
  private:
+  void warn_if_stalled() const;
   std::string stack_problem();
 
   runtime::Node& node_;
