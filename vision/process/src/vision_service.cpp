@@ -271,6 +271,22 @@ size_t VisionService::take_map_changes() {
   return n;
 }
 
+namespace {
+// OcTree::writeBinaryConst's stream (the .bt file octovis opens, and
+// ARDOP_OCTOMAP's data), written here because the library's own writer prints
+// " done." on stderr for every map: thousands of lines in a long run.
+bool write_octree_binary(const octomap::OcTree& tree, std::ostream& out) {
+  out << "# Octomap OcTree binary file\n"
+         "# (feel free to add / change comments, but leave the first line as it is!)\n#\n"
+      << "id " << tree.getTreeType() << "\n"
+      << "size " << tree.size() << "\n"
+      << "res " << tree.getResolution() << "\n"
+      << "data\n";
+  tree.writeBinaryData(out);
+  return out.good();
+}
+}  // namespace
+
 octomap_t VisionService::map_message(int64_t utime) const {
   octomap_t msg;
   msg.utime = newest_map_utime_ ? newest_map_utime_ : utime;
@@ -278,7 +294,7 @@ octomap_t VisionService::map_message(int64_t utime) const {
   msg.resolution = mapper_.tree().getResolution();
   msg.binary = true;
   std::stringstream stream;
-  mapper_.tree().writeBinaryConst(stream);
+  write_octree_binary(mapper_.tree(), stream);
   const std::string bytes = stream.str();
   msg.data.assign(bytes.begin(), bytes.end());
   msg.size = static_cast<int32_t>(msg.data.size());
@@ -291,7 +307,7 @@ octomap_t VisionService::map_message(int64_t utime) const {
 
 bool VisionService::write_bt(const std::string& path) const {
   std::ofstream out(path, std::ios::binary);
-  return out && mapper_.tree().writeBinaryConst(out) && out.good();
+  return out && write_octree_binary(mapper_.tree(), out);
 }
 
 std::string VisionService::status_text() const {
