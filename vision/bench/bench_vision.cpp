@@ -59,6 +59,7 @@ struct MapFigures {
   double running_ms_reference_frames = 0;  // ours, mean of frames 2..reference_frames
   double octomap_ms = 0, octomap_exact_ms = 0, agreement = 0, agreement_exact = 0;
   std::vector<double> frame_ms;
+  std::vector<size_t> frame_tree_updates;  // voxels written to the tree, per frame
   size_t points = 0;
   MapUpdateStats last_stats;  // of our last frame
 };
@@ -125,6 +126,7 @@ MapFigures bench_map(const RobotDescription& robot, const VisionConfig& config, 
         i == 0 ? map_first_frame(view(rendered[i]), rays, cam, filter, &points, &mapper)
                : map_later_frame(view(rendered[i]), rays, cam, filter, &points, &mapper);
     figures.frame_ms.push_back(ms_since(t0));
+    figures.frame_tree_updates.push_back(figures.last_stats.tree_updates);
     figures.points = points.size();
   }
   auto mean = [&](int first, int last) {  // frames first..last, counted from 1
@@ -213,6 +215,8 @@ int profile_map(const RobotDescription& robot, const VisionConfig& config, doubl
   const MapUpdateStats& s = m.last_stats;
   std::printf("frame ms:");
   for (double ms : m.frame_ms) std::printf(" %.1f", ms);
+  std::printf("\ntree updates:");
+  for (size_t n : m.frame_tree_updates) std::printf(" %zu", n);
   std::printf("\n");
   std::printf(
       "map_ms_per_frame %.3f first_frame_ms %.3f steady_ms %.3f points %zu endpoint_voxels "
