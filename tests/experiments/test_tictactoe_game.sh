@@ -6,7 +6,8 @@
 #     perfect X: every human move is read by vision, every X is found by vision
 #     in the human's hand near x_supply (held off it and turned), taken there
 #     and laid in its cell (scored by the true pose, every other token
-#     unmoved), and X wins with the moves perfect_move chooses.
+#     unmoved), no arm stalls (true joints against the estimate after every
+#     move), and X wins with the moves perfect_move chooses.
 #  2. An X supply out of the arm's reach (vision still sees the X there): the
 #     game ends in an error with the planner's reason, the tally counts it and
 #     the exit status is 1.
@@ -48,6 +49,12 @@ grep -q "ardop-tictactoe.*INFO: vision: the handed-over X at " "$tmp/err" ||
   fail "scripted game: the X was not located by vision"
 grep -q "^  tokens on the board moved at most [0-9.]* mm during the robot's moves$" "$tmp/out" ||
   fail "scripted game: no disturbance figure"
+# No move ends with an arm truly away from the controller's estimate (the
+# straight joint path up from the hanging start once stalled the arm on the
+# board's edge, and vision then mapped the stalled arm).
+if grep -q "the arm stalled" "$tmp/err"; then
+  fail "scripted game: $(grep -m1 "the arm stalled" "$tmp/err")"
+fi
 
 # 2. The supply out of reach.
 sed 's/^  position: \[0.31, 0.14, -0.68\].*/  position: [0.95, 0.14, -0.68]/' \
