@@ -36,6 +36,10 @@ set -e
 cat "$tmp/trial.out"
 [ $code -eq 0 ] || fail "random trial: exit $code; stderr ends: $(tail -5 "$tmp/trial.err")"
 grep -q "^trial 1: vision: ball at" "$tmp/trial.out" || fail "random trial: no vision line"
+# No move ends with an arm truly away from the controller's estimate.
+if grep -q "the arm stalled" "$tmp/trial.err"; then
+  fail "random trial: $(grep -m1 "the arm stalled" "$tmp/trial.err")"
+fi
 last=$(tail -1 "$tmp/trial.out")
 re='^pick-place: 1/1 succeeded, max error e_x=([0-9.]+) e_y=([0-9.]+) e_z=([0-9.]+) cm$'
 if [[ $last =~ $re ]]; then
