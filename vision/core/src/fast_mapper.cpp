@@ -117,7 +117,8 @@ inline __attribute__((always_inline)) bool FastMapper::mark(std::vector<uint64_t
   const uint64_t bit = uint64_t{1} << (index & 63);
   uint64_t& word = words[word_index];
   if (word & bit) return true;
-  if (free_words_[word_index] == 0 && occupied_words_[word_index] == 0) {
+  if (free_words_[word_index] == 0 && occupied_words_[word_index] == 0 &&
+      body_words_[word_index] == 0) {
     touched_.push_back(static_cast<uint32_t>(word_index));
   }
   word |= bit;
@@ -214,7 +215,8 @@ size_t FastMapper::cast_back(const double start[3], const int start_key[3], cons
     }
     ++steps;
     // mark(free_words_, index), with the arrays in locals the compiler keeps
-    // in registers (touched_.push_back could otherwise alias them).
+    // in registers (touched_.push_back could otherwise alias them); the body's
+    // words are still empty here (mark_body runs after the rays).
     const size_t word_index = index >> 6;
     const uint64_t bit = uint64_t{1} << (index & 63);
     const uint64_t word = free_words[word_index];
@@ -344,17 +346,7 @@ size_t FastMapper::mark_body(const BodyVolume& body) {
           const Eigen::Vector3d centre((key[0] - kKeyOffset + 0.5) * resolution_,
                                        (key[1] - kKeyOffset + 0.5) * resolution_,
                                        (key[2] - kKeyOffset + 0.5) * resolution_);
-          if (!inside(centre)) continue;
-          const size_t index = index_of(key);
-          const size_t word_index = index >> 6;
-          const uint64_t bit = uint64_t{1} << (index & 63);
-          uint64_t& word = body_words_[word_index];
-          if (word & bit) continue;
-          if (word == 0 && free_words_[word_index] == 0 && occupied_words_[word_index] == 0) {
-            touched_.push_back(static_cast<uint32_t>(word_index));
-          }
-          word |= bit;
-          ++marked;
+          if (inside(centre) && !mark(body_words_, index_of(key))) ++marked;
         }
   };
   for (const motion::Capsule& c : body.capsules) {

@@ -50,12 +50,12 @@ void SelfFilter::set_joints(const RobotJoints& joints) {
     boxes_.push_back(b);
   };
   for (const auto& box : body_.body_boxes) add_box(box.pose, box.half_size);
-  add_box(head_.base_from_h2(joints.head_pan_rad, joints.head_tilt_rad) * body_.head_box.pose,
-          body_.head_box.half_size);
+  const motion::Box head{
+      head_.base_from_h2(joints.head_pan_rad, joints.head_tilt_rad) * body_.head_box.pose,
+      body_.head_box.half_size};
+  add_box(head.pose, head.half_size);
   body_volume_.boxes = body_.body_boxes;
-  body_volume_.boxes.push_back(
-      {head_.base_from_h2(joints.head_pan_rad, joints.head_tilt_rad) * body_.head_box.pose,
-       body_.head_box.half_size});
+  body_volume_.boxes.push_back(head);
   bounds_.clear();
   for (const PaddedCapsule& c : capsules_) {
     const Eigen::Vector3f b = c.a + c.ab, r = Eigen::Vector3f::Constant(c.radius);
