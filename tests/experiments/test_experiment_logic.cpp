@@ -238,17 +238,19 @@ TEST(CompareJoints, FindsTheArmJointFarthestFromTheEstimate) {
   estimate.position = {0.3, -2.2, 1.3, 0.0, -2.2};
   estimate.num_joints = static_cast<int32_t>(estimate.name.size());
   // The stalled left arm of the Tic-Tac-Toe start (true vs the estimate).
-  const JointDisagreement left = compare_joints(truth, estimate, "left_s");
+  const std::vector<std::string> left_arm{"left_s0", "left_s1", "left_s2",
+                                          "left_s3", "left_s4", "left_s5"};
+  const JointDisagreement left = compare_joints(truth, estimate, left_arm);
   EXPECT_EQ(left.joint, "left_s1");
   EXPECT_NEAR(left.max_rad, 0.627, 1e-9);
   EXPECT_DOUBLE_EQ(left.true_rad, -1.573);
   EXPECT_DOUBLE_EQ(left.estimate_rad, -2.2);
   // The gripper (1.5 rad off) is not an arm joint; left_s2 is in one message only.
-  const JointDisagreement right = compare_joints(truth, estimate, "right_s");
+  const JointDisagreement right = compare_joints(truth, estimate, {"right_s0", "right_s1"});
   EXPECT_EQ(right.joint, "right_s1");
   EXPECT_DOUBLE_EQ(right.max_rad, 0.0);
   // No joint in both, or a count larger than the arrays: nothing, no crash.
-  EXPECT_TRUE(compare_joints(truth, estimate, "neck_").joint.empty());
+  EXPECT_TRUE(compare_joints(truth, estimate, {"neck_s0"}).joint.empty());
   estimate.num_joints = 99;
-  EXPECT_EQ(compare_joints(truth, estimate, "left_s").joint, "left_s1");
+  EXPECT_EQ(compare_joints(truth, estimate, left_arm).joint, "left_s1");
 }

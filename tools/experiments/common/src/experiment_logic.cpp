@@ -261,7 +261,7 @@ std::optional<Eigen::Isometry3d> object_pose(const sim_ground_truth_t& truth,
 }
 
 JointDisagreement compare_joints(const sim_ground_truth_t& truth, const joint_state_t& estimate,
-                                 const std::string& prefix) {
+                                 const std::vector<std::string>& joints) {
   JointDisagreement worst;
   const size_t true_count =
       std::min(static_cast<size_t>(std::max(truth.num_joints, 0)),
@@ -270,8 +270,7 @@ JointDisagreement compare_joints(const sim_ground_truth_t& truth, const joint_st
                                          std::min(estimate.name.size(), estimate.position.size()));
   for (size_t i = 0; i < true_count; ++i) {
     const std::string& name = truth.joint_name[i];
-    // An arm joint: the prefix and one digit (left_s0 .. left_s5).
-    if (name.rfind(prefix, 0) != 0 || name.size() != prefix.size() + 1) continue;
+    if (std::find(joints.begin(), joints.end(), name) == joints.end()) continue;
     for (size_t j = 0; j < estimate_count; ++j) {
       if (estimate.name[j] != name) continue;
       const double d = std::fabs(truth.joint_position[i] - estimate.position[j]);

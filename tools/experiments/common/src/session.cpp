@@ -292,7 +292,10 @@ constexpr double kStallWarn_rad = 0.05;
 void Session::warn_if_stalled() const {
   // Simulation only, and only a truth of the move's end (lock-step: the same tick).
   if (!truth_ || !joint_state_ || now_utime() - truth_->utime > 100'000) return;
-  for (const char* arm : {"left_s", "right_s"}) {
+  const RobotDescription& robot = node_.robot();
+  for (ArmSide side : {ArmSide::kLeft, ArmSide::kRight}) {
+    std::vector<std::string> arm;
+    for (int id : robot.arm(side).joint_ids) arm.push_back(robot.joints[id].name);
     const JointDisagreement off = compare_joints(*truth_, *joint_state_, arm);
     if (off.max_rad > kStallWarn_rad) {
       ARDOP_LOG_WARN(

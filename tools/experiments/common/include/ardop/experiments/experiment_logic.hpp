@@ -193,9 +193,9 @@ struct JointDisagreement {
   std::string joint;     // where ("" if no joint is in both)
   double true_rad = 0.0, estimate_rad = 0.0;
 };
-// Over the joints whose names start with `prefix` (e.g. "left_s": that arm's
-// six joints, not its gripper) present in both messages.
+// Over the named joints (e.g. one arm's six, from the robot description)
+// present in both messages.
 JointDisagreement compare_joints(const sim_ground_truth_t& truth, const joint_state_t& estimate,
-                                 const std::string& prefix);
+                                 const std::vector<std::string>& joints);
 
 }  // namespace ardop::experiments
