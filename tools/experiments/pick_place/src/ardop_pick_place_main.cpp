@@ -424,15 +424,16 @@ TrialResult Experiment::run(int index, const Placement& placement) {
   // motion to the short pre-pose, with the ball's box allowed, swept the ball
   // off the stand.) Without such a pre-pose the short one is used, with the
   // ball's box allowed on the way.
-  std::string ignored;
-  const std::optional<Approach> left_clear =
-      planner_.best_approach(ArmSide::kLeft, stand->left.at.position_m, {stand->left.at.approach},
-                             PickPlacePlanner::kNoTableUnder, &ignored);
-  const std::optional<Approach> right_clear =
-      planner_.best_approach(ArmSide::kRight, stand->right.at.position_m,
-                             {stand->right.at.approach}, PickPlacePlanner::kNoTableUnder, &ignored);
-  if (left_clear) stand->left = *left_clear;
-  if (right_clear) stand->right = *right_clear;
+  auto take_clear_pre_pose = [&](Approach* approach) {
+    std::string ignored;
+    const std::optional<Approach> clear =
+        planner_.best_approach(approach->at.arm, approach->at.position_m, {approach->at.approach},
+                               PickPlacePlanner::kNoTableUnder, &ignored);
+    if (clear) *approach = *clear;
+    return clear.has_value();
+  };
+  const bool left_clear = take_clear_pre_pose(&stand->left);
+  const bool right_clear = take_clear_pre_pose(&stand->right);
   if (!left_clear || !right_clear) {
     ARDOP_LOG_WARN(
         "handover: no clear pre-pose for the %s arm; its short one is used, the "
