@@ -13,6 +13,13 @@
 namespace ardop::vision {
 namespace {
 
+// The q-quantile (0..1) of values (reordered).
+double quantile(std::vector<double>& values, double q) {
+  const size_t i = std::min(values.size() - 1, static_cast<size_t>(q * values.size()));
+  std::nth_element(values.begin(), values.begin() + static_cast<std::ptrdiff_t>(i), values.end());
+  return values[i];
+}
+
 // A token's points reach this many times its own farthest point from its
 // centre (an O's radius, an X's half diagonal) before its blob counts as
 // several tokens (group_flat_tokens): depth noise and a view cut by an arm
@@ -80,12 +87,8 @@ Eigen::Vector2d fit_cup_axis(const std::vector<Eigen::Vector3d>& points, double 
   std::vector<double> heights;
   heights.reserve(points.size());
   for (const auto& p : points) heights.push_back(p.z());
-  std::sort(heights.begin(), heights.end());
-  const auto quantile = [&](double q) {
-    return heights[std::min(heights.size() - 1, static_cast<size_t>(q * heights.size()))];
-  };
   const double margin = wall + 3 * noise_m;
-  const double low = quantile(0.03) + margin, high = quantile(0.97) - margin;
+  const double low = quantile(heights, 0.03) + margin, high = quantile(heights, 0.97) - margin;
   std::vector<Eigen::Vector2d> wall_points;
   for (const auto& p : points) {
     if (p.z() > low && p.z() < high) wall_points.push_back(p.head<2>());
@@ -245,15 +248,6 @@ bool quadrilateral(const std::vector<cv::Point>& contour, cv::Point2f corners[4]
 
 }  // namespace
 
-namespace {
-// The q-quantile (0..1) of values (reordered).
-double quantile(std::vector<double>& values, double q) {
-  const size_t i = std::min(values.size() - 1, static_cast<size_t>(q * values.size()));
-  std::nth_element(values.begin(), values.begin() + static_cast<std::ptrdiff_t>(i), values.end());
-  return values[i];
-}
-}  // namespace
-
 std::vector<int> group_flat_tokens(const std::vector<Eigen::Vector3d>& points, double reach_m,
                                    int max_groups) {
   // The fraction of a group's points that must lie within reach_m (the rest
@@ -369,8 +363,7 @@ std::vector<Detector::Blob> Detector::blobs(const cv::Mat& hsv, const HsvRange& 
     if (blob.points.size() < 5) continue;
     // Background seen through the blob's edge pixels is not the object.
     std::vector<double> sorted = blob.depths;
-    std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
-    const double median = sorted[sorted.size() / 2];
+    const double median = quantile(sorted, 0.5);
     size_t kept = 0;
     for (size_t i = 0; i < blob.points.size(); ++i) {
       if (std::fabs(blob.depths[i] - median) > config_.max_depth_rejection_m) continue;
@@ -545,15 +538,14 @@ void Detector::detect(const cv::Mat& rgb, const DepthView& depth,
   const auto locate_cup = [&](const Blob& b) {
     std::vector<double> heights;
     for (const auto& p : b.points) heights.push_back(p.z());
-    const size_t q = std::min(heights.size() - 1, static_cast<size_t>(0.97 * heights.size()));
-    std::nth_element(heights.begin(), heights.begin() + q, heights.end());
+    const double rim_z = quantile(heights, 0.97);
     double depth_sum = 0;
     for (double z : b.depths) depth_sum += z;
     const double mean_depth = depth_sum / static_cast<double>(b.depths.size());
     const Eigen::Vector2d axis =
         fit_cup_axis(b.points, config_.cup_radius_m, config_.cup_wall_m, camera,
                      noise_.sigma_z_per_m2 * mean_depth * mean_depth);
-    return Eigen::Vector3d(axis.x(), axis.y(), heights[q]);
+    return Eigen::Vector3d(axis.x(), axis.y(), rim_z);
   };
   for (const Located& cup : joined(blobs(hsv, config_.cup, depth, base_from_optical, min_area),
                                    config_.cup_radius_m, locate_cup)) {
