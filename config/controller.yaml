@@ -77,3 +77,15 @@ wake_ahead: 0.0001             # s
 # Pin the control loop to this CPU (with SCHED_FIFO), -1: let the scheduler
 # choose. Not pinned by default: on the laptop vision runs on both cores.
 cpu: -1
+
+# A standby thread of the loop on every other CPU: each sleeps to the same
+# wake-up and the first one awake runs the tick (one at a time). On the 2-core
+# development VM the hypervisor stops a busy virtual CPU for up to ~10 ms,
+# timer interrupts included: a SCHED_FIFO sleeper on the CPU running the load
+# woke with a p99 of 500-900 us and a maximum of 5-14 ms, one on the idle CPU
+# with a p99 of ~100 us, and the earlier of the two never later than 180 us
+# (tools probe, 2026-12-17, docs/performance.md). With this the loop keeps
+# time while one core is busy, whichever it is. The loop thread is then pinned
+# (to cpu above, or the first CPU) and each standby to its own CPU. Costs one
+# extra wake-up per tick per CPU. false: one thread.
+wake_on_every_cpu: true

@@ -5,13 +5,9 @@
 //     status (window percentiles), tick-to-wire, target-to-wire (a head_pan
 //     ARDOP_JOINT_TARGET every 100 ms), the controller's CPU time;
 //   250 and 500 Hz: --rate-duration s (10) each, for max_rate_hz: the
-//     highest rate of 100, 250 and 500 Hz that the loop holds (no overrun,
-//     mean period within 1 % of the target, and a jitter p99 no more than
-//     the 200 us goal above the machine's floor measured at the same time,
-//     so what is judged is the controller, not the VM), and
-//     max_rate_p99_goal_hz, the highest whose jitter p99 itself is under
-//     200 us (the absolute goal; 0 where the machine's own floor
-//     misses it);
+//     highest rate up to which every rate tried (100, 250, 500 Hz) holds the
+//     issue's goal: a period jitter p99 under 200 us with the mean period
+//     within 1 % of the target (overruns are reported beside it);
 //   serial_rtt_ms at 1,000,000 and 115,200 baud: request-to-STATUS times
 //     through the controller's BoardLink, the 115200 firmware build for the
 //     latter.
@@ -20,8 +16,9 @@
 //     told from the machine's;
 //   the load average (1 min) at the start and the end.
 // Each run first waits one timing window (1000 ticks) so start-up is not in
-// the percentiles. --quick: 8 s, 3 s per rate. --wake-ahead S: the
-// controller's wake_ahead (default: controller.yaml's), to measure its cost.
+// the percentiles. --quick: 8 s, 3 s per rate. --wake-ahead S and
+// --wake-on-every-cpu 0|1: the controller's wake_ahead and standby threads
+// (default: controller.yaml's), to measure what they cost and buy.
 // Output: one flat JSON (--out).
 // Every run's controller log stays in the work directory printed at the end.
 #include <time.h>
@@ -147,17 +144,18 @@ struct RunResult {
   double period_error = 0;  // |mean period - target| / target, worst window
   WakeFloor floor;
   bool ok = false;
-  bool meets_goal() const { return ok && jitter_p99_us < kJitterGoal_us && overruns == 0; }
-  // The rate is held: no overrun, the mean period on target, and no more
-  // jitter than the goal beyond the machine's own (a bare real-time thread's).
-  bool holds() const {
-    return ok && overruns == 0 && period_error < 0.01 &&
-           jitter_p99_us < floor.jitter_p99_us + kJitterGoal_us;
-  }
+  // The rate is held: the p99 goal with the mean period on target.
+  bool holds() const { return ok && jitter_p99_us < kJitterGoal_us && period_error < 0.01; }
+};
+
+// The controller.yaml settings a run may override (from the command line).
+struct LoopSettings {
+  double wake_ahead_s = -1;    // < 0: controller.yaml's
+  int wake_on_every_cpu = -1;  // 0 / 1, < 0: controller.yaml's
 };
 
 RunResult run_controller(const std::string& build, const std::string& tmp, double rate_hz,
-                         double duration_s, bool probe_floor, double wake_ahead_s) {
+                         double duration_s, bool probe_floor, const LoopSettings& settings) {
   RunResult result;
   const harness::BoardSim board = harness::start_board_sim(
       build, {"--firmware", build + "/firmware/ardop_firmware.elf"}, tmp, kBoardPriority);
@@ -169,11 +167,16 @@ RunResult run_controller(const std::string& build, const std::string& tmp, doubl
   // still counted (link_timeouts, replies later than 0.1 s).
   const std::string config =
       harness::write_loaded_machine_controller_config(ARDOP_ROBOT_DESCRIPTION, tmp);
-  if (wake_ahead_s >= 0) {
+  {
     std::ifstream in(config);
     std::string text, line;
     while (std::getline(in, line)) {
-      if (line.rfind("wake_ahead:", 0) == 0) line = "wake_ahead: " + std::to_string(wake_ahead_s);
+      if (settings.wake_ahead_s >= 0 && line.rfind("wake_ahead:", 0) == 0) {
+        line = "wake_ahead: " + std::to_string(settings.wake_ahead_s);
+      }
+      if (settings.wake_on_every_cpu >= 0 && line.rfind("wake_on_every_cpu:", 0) == 0) {
+        line = std::string("wake_on_every_cpu: ") + (settings.wake_on_every_cpu ? "true" : "false");
+      }
       text += line + "\n";
     }
     in.close();
@@ -319,6 +322,7 @@ int main(int argc, char** argv) {
   std::string out = "build/bench/controller.json";
   double duration_s = 60, rate_duration_s = 10;
   double wake_ahead_s = -1;  // < 0: controller.yaml's
+  int wake_on_every_cpu = -1;
   for (int i = 1; i < argc; ++i) {
     const std::string arg = argv[i];
     if (arg == "--out" && i + 1 < argc)
@@ -329,13 +333,15 @@ int main(int argc, char** argv) {
       rate_duration_s = std::atof(argv[++i]);
     else if (arg == "--wake-ahead" && i + 1 < argc)
       wake_ahead_s = std::atof(argv[++i]);
+    else if (arg == "--wake-on-every-cpu" && i + 1 < argc)
+      wake_on_every_cpu = std::atoi(argv[++i]) != 0;
     else if (arg == "--quick") {
       duration_s = 8;
       rate_duration_s = 3;
     } else {
       std::fprintf(stderr,
                    "usage: bench_controller [--out FILE] [--duration S] [--rate-duration S] "
-                   "[--wake-ahead S] [--quick]\n");
+                   "[--wake-ahead S] [--wake-on-every-cpu 0|1] [--quick]\n");
       return 2;
     }
   }
@@ -349,15 +355,21 @@ int main(int argc, char** argv) {
     return 1;
   }
   const std::string build = ARDOP_BUILD_DIR;
-  if (wake_ahead_s < 0) {
-    // controller.yaml's value, for the record.
+  {
+    // controller.yaml's values where not given, for the record.
     const std::string description = ARDOP_ROBOT_DESCRIPTION;
     std::ifstream in(description.substr(0, description.find_last_of('/') + 1) + "controller.yaml");
     std::string line;
     while (std::getline(in, line)) {
-      if (line.rfind("wake_ahead:", 0) == 0) wake_ahead_s = std::atof(line.c_str() + 11);
+      if (wake_ahead_s < 0 && line.rfind("wake_ahead:", 0) == 0) {
+        wake_ahead_s = std::atof(line.c_str() + 11);
+      }
+      if (wake_on_every_cpu < 0 && line.rfind("wake_on_every_cpu:", 0) == 0) {
+        wake_on_every_cpu = line.find("true") != std::string::npos;
+      }
     }
   }
+  const LoopSettings settings{wake_ahead_s, wake_on_every_cpu};
   char tmp_template[] = "/tmp/ardop-bench-controller.XXXXXX";
   const std::string tmp = mkdtemp(tmp_template);
 
@@ -373,16 +385,15 @@ int main(int argc, char** argv) {
   // not this program's wait for a core. The load thread stays normal.
   harness::make_realtime(60);
   const double load_start = load_average_1min();
-  const RunResult main_run = run_controller(build, tmp, 100, duration_s, true, wake_ahead_s);
-  // The highest rate tried that the loop holds, and the highest that meets
-  // the absolute p99 goal; 0 when none does.
+  const RunResult main_run = run_controller(build, tmp, 100, duration_s, true, settings);
+  // The highest rate up to which every rate tried holds; 0 when 100 Hz does not.
   double max_rate = main_run.holds() ? 100 : 0;
-  double max_rate_goal = main_run.meets_goal() ? 100 : 0;
   std::map<int, RunResult> rates;
   for (int rate : {250, 500}) {
-    rates[rate] = run_controller(build, tmp, rate, rate_duration_s, true, wake_ahead_s);
-    if (rates[rate].holds()) max_rate = rate;
-    if (rates[rate].meets_goal()) max_rate_goal = rate;
+    rates[rate] = run_controller(build, tmp, rate, rate_duration_s, true, settings);
+    if (rates[rate].holds() && max_rate > 0 && max_rate == (rate == 250 ? 100 : 250)) {
+      max_rate = rate;
+    }
   }
   const double rtt_1m =
       serial_rtt_ms(build, tmp, build + "/firmware/ardop_firmware.elf", 1000000, 200);
@@ -412,7 +423,7 @@ int main(int argc, char** argv) {
       " \"period_jitter_p99_us_500hz\": %.1f, \"overruns_500hz\": %lld, "
       "\"cpu_percent_500hz\": %.2f,\n"
       " \"machine_jitter_p99_us_250hz\": %.1f, \"machine_jitter_p99_us_500hz\": %.1f,\n"
-      " \"wake_ahead_us\": %.0f, \"max_rate_hz\": %.0f, \"max_rate_p99_goal_hz\": %.0f}\n",
+      " \"wake_ahead_us\": %.0f, \"wake_on_every_cpu\": %s, \"max_rate_hz\": %.0f}\n",
       duration_s, load_start, load_end, main_run.jitter_p50_us, main_run.jitter_p99_us,
       main_run.jitter_max_us, static_cast<long long>(main_run.overruns),
       main_run.tick_to_wire_p99_us, main_run.target_to_wire_p99_ms, rtt_1m, rtt_115k,
@@ -420,12 +431,12 @@ int main(int argc, char** argv) {
       main_run.floor.p99_us, main_run.floor.max_us, main_run.floor.jitter_p99_us,
       rates[250].jitter_p99_us, static_cast<long long>(rates[250].overruns), rates[250].cpu_percent,
       rates[500].jitter_p99_us, static_cast<long long>(rates[500].overruns), rates[500].cpu_percent,
-      rates[250].floor.jitter_p99_us, rates[500].floor.jitter_p99_us, wake_ahead_s * 1e6, max_rate,
-      max_rate_goal);
+      rates[250].floor.jitter_p99_us, rates[500].floor.jitter_p99_us, wake_ahead_s * 1e6,
+      wake_on_every_cpu > 0 ? "true" : "false", max_rate);
   std::fclose(f);
   std::printf(
-      "serial rtt: %.3f ms at 1 Mbaud, %.3f ms at 115200; max rate held %.0f Hz (p99 goal: %.0f "
-      "Hz); load average %.2f -> %.2f; logs in %s; wrote %s\n",
-      rtt_1m, rtt_115k, max_rate, max_rate_goal, load_start, load_end, tmp.c_str(), out.c_str());
+      "serial rtt: %.3f ms at 1 Mbaud, %.3f ms at 115200; max rate held %.0f Hz; load average "
+      "%.2f -> %.2f; logs in %s; wrote %s\n",
+      rtt_1m, rtt_115k, max_rate, load_start, load_end, tmp.c_str(), out.c_str());
   return 0;
 }

@@ -277,7 +277,7 @@ int main(int argc, char** argv) {
     JointStatePublisher joint_command(node.lcm(), kJointCommandChannel, robot);
     constexpr int kLoopPriority = 80;
     ControlLoop loop(node, {config.params.period_s, !no_realtime, kLoopPriority, 1000,
-                            config.wake_ahead_s, config.cpu});
+                            config.wake_ahead_s, config.cpu, config.wake_on_every_cpu});
     // The serial reader thread just below the loop: a starved reader would
     // make the board's replies late, which the loop rightly calls a lost link.
     if (!no_realtime && !node.clock().simulated()) {

@@ -27,6 +27,16 @@ double number(const YAML::Node& root, const std::string& path, const char* key, 
   return value;
 }
 
+bool boolean(const YAML::Node& root, const std::string& path, const char* key) {
+  const YAML::Node node = root[key];
+  if (!node) throw runtime::StartupError(path + ": " + key + ": missing");
+  try {
+    return node.as<bool>();
+  } catch (const YAML::Exception&) {
+    throw runtime::StartupError(path + ": " + key + ": not true or false");
+  }
+}
+
 }  // namespace
 
 std::string default_controller_config_path(const std::string& description_path) {
@@ -62,6 +72,7 @@ ControllerConfig load_controller_config(const std::string& path) {
   const double cpu = number(root, path, "cpu", -1, 1023);
   if (cpu != std::floor(cpu)) throw runtime::StartupError(path + ": cpu: a whole number");
   config.cpu = static_cast<int>(cpu);
+  config.wake_on_every_cpu = boolean(root, path, "wake_on_every_cpu");
   return config;
 }
 

@@ -3,8 +3,18 @@
 // window it reports, and inputs served between ticks (never inside one).
 #include <fcntl.h>
 #include <gtest/gtest.h>
+#include <pthread.h>
+#include <sched.h>
+#include <sys/syscall.h>
+#include <sys/wait.h>
 #include <time.h>
 #include <unistd.h>
+
+#include <atomic>
+#include <cstdio>
+#include <set>
+#include <thread>
+#include <vector>
 
 #include "ardop/runtime/control_loop.hpp"
 
@@ -147,6 +157,88 @@ TEST(ControlLoop, AHungUpInputIsNotSpunOn) {
   // Waking ahead and spinning never starts a tick before its deadline.
   for (size_t i = 0; i < starts.size(); ++i) EXPECT_GE(starts[i], deadlines[i]);
   EXPECT_GE(loop.timing().wake_latency_p99_us, 0.0);
+}
+
+// wake_on_every_cpu: a standby thread per other CPU; each deadline is ticked
+// exactly once, by one thread at a time, in order.
+TEST(ControlLoop, WithStandbyThreadsEachDeadlineTicksOnceAndOneAtATime) {
+  const std::vector<int> cpus = ControlLoop::allowed_cpus();
+  if (cpus.size() < 2) GTEST_SKIP() << "one CPU: no standby thread";
+  auto node = make_node();
+  ControlLoop::Options options{0.002, false, 50, 1000};
+  options.wake_on_every_cpu = true;
+  ControlLoop loop(*node, options);
+  std::atomic<int> in_tick{0};
+  std::vector<int64_t> deadlines, indices;
+  std::set<pid_t> threads;
+  loop.run([&](const ControlLoop::Tick& tick) {
+    EXPECT_EQ(in_tick.fetch_add(1), 0) << "two ticks at once";
+    deadlines.push_back(tick.deadline_ns);
+    indices.push_back(tick.index);
+    threads.insert(static_cast<pid_t>(syscall(SYS_gettid)));
+    if (deadlines.size() == 200) node->stop();
+    in_tick.fetch_sub(1);
+  });
+  const auto& timing = loop.timing();
+  EXPECT_EQ(timing.standby_threads, static_cast<int>(cpus.size()) - 1);
+  EXPECT_EQ(timing.cpu, cpus[0]);
+  ASSERT_EQ(deadlines.size(), 200u);
+  for (size_t i = 1; i < deadlines.size(); ++i) {
+    EXPECT_EQ(indices[i], indices[i - 1] + 1);
+    EXPECT_GT(deadlines[i], deadlines[i - 1]);
+    EXPECT_EQ((deadlines[i] - deadlines[0]) % 2000000, 0);
+  }
+  EXPECT_EQ((deadlines.back() - deadlines.front()) / 2000000, 199 + timing.overruns);
+  EXPECT_LE(static_cast<int>(threads.size()), static_cast<int>(cpus.size()));
+}
+
+// The loop thread starved (SCHED_IDLE behind a spinning thread on its CPU,
+// set from the first tick it runs, after the standby started), as a virtual CPU the
+// hypervisor has stopped: the standby on the other CPU runs the ticks. In a
+// child process, so no other test runs on a starved thread.
+TEST(ControlLoop, AStandbyRunsTheTicksWhileTheLoopThreadIsStarved) {
+  const std::vector<int> cpus = ControlLoop::allowed_cpus();
+  if (cpus.size() < 2) GTEST_SKIP() << "one CPU: no standby thread";
+  const pid_t child = fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) {
+    auto node = make_node();
+    ControlLoop::Options options{0.005, false, 50, 1000};
+    options.wake_on_every_cpu = true;
+    ControlLoop loop(*node, options);
+    std::atomic<bool> stop_load{false};
+    std::thread load([&] {
+      cpu_set_t set;
+      CPU_ZERO(&set);
+      CPU_SET(cpus[0], &set);
+      pthread_setaffinity_np(pthread_self(), sizeof set, &set);
+      volatile double x = 1.0;
+      while (!stop_load) x = x * 1.0000001 + 1e-9;
+    });
+    const pid_t loop_thread = static_cast<pid_t>(syscall(SYS_gettid));
+    int ticks = 0;
+    bool starved = false;
+    loop.run([&](const ControlLoop::Tick&) {
+      ++ticks;
+      if (!starved && syscall(SYS_gettid) == loop_thread) {
+        const sched_param param{};
+        sched_setscheduler(0, SCHED_IDLE, &param);  // this thread only
+        starved = true;
+      }
+      if (ticks == 200) node->stop();
+    });
+    stop_load = true;
+    load.join();
+    const auto& timing = loop.timing();
+    std::fprintf(stderr, "%lld of %lld ticks by the standby\n",
+                 static_cast<long long>(timing.ticks_by_standby),
+                 static_cast<long long>(timing.ticks));
+    _exit(timing.ticks == 200 && timing.ticks_by_standby > timing.ticks / 2 ? 0 : 1);
+  }
+  int status = 0;
+  ASSERT_EQ(waitpid(child, &status, 0), child);
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 0) << "the standby did not run most ticks (child's stderr above)";
 }
 
 }  // namespace

@@ -3,7 +3,9 @@
 #include "ardop/runtime/control_loop.hpp"
 
 #include <poll.h>
+#include <pthread.h>
 #include <sched.h>
+#include <signal.h>
 #include <sys/mman.h>
 #include <sys/timerfd.h>
 #include <time.h>
@@ -89,6 +91,17 @@ bool ControlLoop::pin_to_cpu(int cpu) {
   return true;
 }
 
+std::vector<int> ControlLoop::allowed_cpus() {
+  std::vector<int> cpus;
+  cpu_set_t set;
+  CPU_ZERO(&set);
+  if (sched_getaffinity(0, sizeof set, &set) != 0) return cpus;
+  for (int cpu = 0; cpu < CPU_SETSIZE; ++cpu) {
+    if (CPU_ISSET(cpu, &set)) cpus.push_back(cpu);
+  }
+  return cpus;
+}
+
 void ControlLoop::enable_realtime(int fifo_priority, bool* realtime, bool* memory_locked) {
   std::string problems;
   *memory_locked = mlockall(MCL_CURRENT | MCL_FUTURE) == 0;
@@ -148,12 +161,19 @@ void ControlLoop::clear_window() {
 int ControlLoop::run(const TickFn& tick) {
   if (options_.realtime && !node_.clock().simulated()) {
     enable_realtime(options_.fifo_priority, &timing_.realtime, &timing_.memory_locked);
-    if (options_.cpu >= 0 && pin_to_cpu(options_.cpu)) timing_.cpu = options_.cpu;
+    if (options_.cpu >= 0 && !options_.wake_on_every_cpu && pin_to_cpu(options_.cpu)) {
+      timing_.cpu = options_.cpu;
+    }
   }
   ARDOP_LOG_INFO("control loop: %.1f Hz on the %s clock, waking %.0f us ahead",
                  1.0 / timing_.period_target_s, node_.clock().simulated() ? "simulated" : "wall",
                  node_.clock().simulated() ? 0.0 : static_cast<double>(wake_ahead_ns_) * 1e-3);
   const int code = node_.clock().simulated() ? run_simulated(tick) : run_wall(tick);
+  if (timing_.standby_threads > 0) {
+    ARDOP_LOG_INFO("control loop: %lld of %lld ticks run by a standby thread",
+                   static_cast<long long>(timing_.ticks_by_standby),
+                   static_cast<long long>(timing_.ticks));
+  }
   if (timing_.realtime) {
     sched_param param{};
     sched_setscheduler(0, SCHED_OTHER, &param);  // shut down at normal priority
@@ -190,6 +210,7 @@ void ControlLoop::serve_inputs(int64_t until_mono_ns, bool return_on_bus) {
       [[maybe_unused]] const ssize_t n = read(timer_fd_, &expirations, sizeof expirations);
       return;
     }
+    const std::lock_guard<std::mutex> working(work_);
     const int64_t handling_start = monotonic_ns();
     for (int i = 0; i < count; ++i) {
       if (fds[3 + i].revents == 0) continue;
@@ -218,40 +239,150 @@ inline void cpu_relax() {
 
 }  // namespace
 
+bool ControlLoop::tick_if_due(const TickFn& tick, int64_t wait_end_mono_ns, bool by_standby) {
+  const int64_t deadline = deadline_ns_.load();
+  if (monotonic_ns() < deadline - wake_ahead_ns_) return false;
+  info_.wait_end_mono_ns = wait_end_mono_ns;
+  info_.input_max_ns = input_max_ns_;
+  while (monotonic_ns() < deadline) cpu_relax();
+  const int64_t start = monotonic_ns();
+  node_.poll_input(0.0);
+  info_.deadline_ns = deadline;
+  info_.utime = node_.clock().now_utime();
+  info_.start_mono_ns = start;
+  tick(info_);
+  const int64_t end = monotonic_ns();
+  record(start, deadline, end);
+  if (by_standby) ++timing_.ticks_by_standby;
+  ++info_.index;
+  node_.run_due_timers();
+  int64_t next = deadline + period_ns_;
+  const int64_t now = monotonic_ns();
+  if (next <= now) {
+    const int64_t missed = (now - next) / period_ns_ + 1;
+    timing_.overruns += missed;
+    next += missed * period_ns_;
+  }
+  deadline_ns_.store(next);
+  return true;
+}
+
+void ControlLoop::run_standby(int cpu, const TickFn& tick) {
+  // Signals are the loop thread's (its poll() notices them).
+  sigset_t all;
+  sigfillset(&all);
+  pthread_sigmask(SIG_BLOCK, &all, nullptr);
+  cpu_set_t set;
+  CPU_ZERO(&set);
+  CPU_SET(cpu, &set);
+  pthread_setaffinity_np(pthread_self(), sizeof set, &set);
+  if (timing_.realtime) {
+    sched_param param{};
+    param.sched_priority = std::clamp(options_.fifo_priority, sched_get_priority_min(SCHED_FIFO),
+                                      sched_get_priority_max(SCHED_FIFO));
+    pthread_setschedparam(pthread_self(), SCHED_FIFO, &param);
+  }
+  while (!node_.stopping()) {
+    // Sleep to the wake-up, at most one period (to notice a stop).
+    const int64_t wake =
+        std::min(deadline_ns_.load() - wake_ahead_ns_, monotonic_ns() + period_ns_);
+    const timespec until{static_cast<time_t>(wake / 1000000000),
+                         static_cast<long>(wake % 1000000000)};
+    clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &until, nullptr);
+    const int64_t woke = monotonic_ns();
+    if (node_.stopping()) break;
+    const std::lock_guard<std::mutex> working(work_);
+    tick_if_due(tick, woke, true);
+  }
+}
+
+void ControlLoop::start_standbys(const TickFn& tick) {
+  const std::vector<int> cpus = allowed_cpus();
+  if (cpus.size() < 2) {
+    ARDOP_LOG_INFO("control loop: one CPU allowed, no standby thread");
+    return;
+  }
+  const int loop_cpu =
+      std::find(cpus.begin(), cpus.end(), options_.cpu) != cpus.end() ? options_.cpu : cpus[0];
+  unpinned_ = cpus;
+  if (pin_to_cpu(loop_cpu)) timing_.cpu = loop_cpu;
+  std::string standby_cpus;
+  for (const int cpu : cpus) {
+    if (cpu == loop_cpu) continue;
+    if (!start_standby(cpu, tick)) continue;
+    standby_cpus += (standby_cpus.empty() ? "" : ", ") + std::to_string(cpu);
+  }
+  timing_.standby_threads = static_cast<int>(standbys_.size());
+  ARDOP_LOG_INFO("control loop: standby thread%s on CPU %s, the first awake runs each tick",
+                 standbys_.size() > 1 ? "s" : "", standby_cpus.c_str());
+}
+
+namespace {
+struct StandbyStart {
+  ControlLoop* loop;
+  int cpu;
+  const ControlLoop::TickFn* tick;
+};
+}  // namespace
+
+bool ControlLoop::start_standby(int cpu, const TickFn& tick) {
+  // A small stack: with mlockall(MCL_FUTURE) a thread's whole stack is
+  // resident, and a default one is 8 MiB.
+  pthread_attr_t attr;
+  pthread_attr_init(&attr);
+  pthread_attr_setstacksize(&attr, kStandbyStackBytes);
+  auto* handed_over = new StandbyStart{this, cpu, &tick};
+  pthread_t thread;
+  const int error = pthread_create(
+      &thread, &attr,
+      [](void* arg) -> void* {
+        const StandbyStart start = *static_cast<StandbyStart*>(arg);
+        delete static_cast<StandbyStart*>(arg);
+        start.loop->run_standby(start.cpu, *start.tick);
+        return nullptr;
+      },
+      handed_over);
+  pthread_attr_destroy(&attr);
+  if (error != 0) {
+    delete handed_over;
+    ARDOP_LOG_WARN("control loop: cannot start a standby thread on CPU %d: %s", cpu,
+                   std::strerror(error));
+    return false;
+  }
+  standbys_.push_back(thread);
+  return true;
+}
+
+void ControlLoop::stop_standbys() {
+  for (const pthread_t standby : standbys_) pthread_join(standby, nullptr);
+  standbys_.clear();
+  if (unpinned_.empty()) return;
+  // The calling thread gets its CPUs back, as it gets its normal scheduling.
+  cpu_set_t set;
+  CPU_ZERO(&set);
+  for (const int cpu : unpinned_) CPU_SET(cpu, &set);
+  sched_setaffinity(0, sizeof set, &set);
+  unpinned_.clear();
+}
+
 int ControlLoop::run_wall(const TickFn& tick) {
-  RuntimeClock& clock = node_.clock();
   if (timer_fd_ < 0) timer_fd_ = timerfd_create(CLOCK_MONOTONIC, TFD_NONBLOCK | TFD_CLOEXEC);
   if (timer_fd_ < 0) {
     ARDOP_LOG_ERROR("control loop: timerfd_create: %s", std::strerror(errno));
     return 1;
   }
-  int64_t deadline = monotonic_ns() + period_ns_;
-  Tick info{0, 0, 0, 0, 0, 0};
+  deadline_ns_.store(monotonic_ns() + period_ns_);
+  info_ = Tick{0, 0, 0, 0, 0, 0};
+  if (options_.wake_on_every_cpu) start_standbys(tick);
   while (!node_.stopping()) {
     // Sleep (serving input) until wake_ahead before the deadline, then spin.
-    serve_inputs(deadline - wake_ahead_ns_, false);
+    serve_inputs(deadline_ns_.load() - wake_ahead_ns_, false);
     if (node_.stopping()) break;
-    info.wait_end_mono_ns = monotonic_ns();
-    info.input_max_ns = input_max_ns_;
-    while (monotonic_ns() < deadline) cpu_relax();
-    const int64_t start = monotonic_ns();
-    node_.poll_input(0.0);
-    info.deadline_ns = deadline;
-    info.utime = clock.now_utime();
-    info.start_mono_ns = start;
-    tick(info);
-    const int64_t end = monotonic_ns();
-    record(start, deadline, end);
-    ++info.index;
-    node_.run_due_timers();
-    deadline += period_ns_;
-    const int64_t now = monotonic_ns();
-    if (deadline <= now) {
-      const int64_t missed = (now - deadline) / period_ns_ + 1;
-      timing_.overruns += missed;
-      deadline += missed * period_ns_;
-    }
+    const int64_t woke = monotonic_ns();
+    const std::lock_guard<std::mutex> working(work_);
+    tick_if_due(tick, woke, false);
   }
+  stop_standbys();
   return 0;
 }
 

@@ -8,7 +8,14 @@
 //    deadline and the loop spins the rest (a wake-up that the scheduler or a
 //    virtual machine delays by less than wake_ahead_s still starts the tick on
 //    time; costs wake_ahead_s x rate of a core). SCHED_FIFO, mlockall and a
-//    CPU pin (cpu >= 0) when permitted (one log line saying which);
+//    CPU pin (cpu >= 0) when permitted (one log line saying which). With
+//    wake_on_every_cpu, a standby thread on each other CPU of the process's
+//    affinity sleeps to the same wake-up and whichever thread is awake first
+//    runs the tick (one at a time, under one lock): on a virtual machine the
+//    hypervisor stops a busy virtual CPU for milliseconds, timer interrupts
+//    included, while an idle one wakes on time (docs/performance.md), so the
+//    loop keeps time as long as one CPU is not busy. The loop thread is then
+//    pinned (to cpu, or the first CPU) and each standby to its own CPU;
 //  - simulated clock (--sim-time): the tick whose deadline the SIM_CLOCK time
 //    has reached, then, in lock-step, SIM_SYNC with the next deadline
 //    (see Node::sync_lockstep and docs/architecture.md).
@@ -23,8 +30,12 @@
 //   return loop.run([&](const ControlLoop::Tick& tick) { ... });
 #pragma once
 
+#include <pthread.h>
+
+#include <atomic>
 #include <cstdint>
 #include <functional>
+#include <mutex>
 #include <vector>
 
 #include "ardop/runtime/node.hpp"
@@ -66,17 +77,20 @@ struct LoopTiming {
   bool realtime = false;            // SCHED_FIFO is in effect
   bool memory_locked = false;       // mlockall is in effect
   int cpu = -1;                     // the CPU the loop is pinned to, -1: none
+  int standby_threads = 0;          // wake_on_every_cpu: standby threads running
+  int64_t ticks_by_standby = 0;     // ticks a standby thread ran (it was awake first)
 };
 
 class ControlLoop {
  public:
   struct Options {
-    double period_s = 0.01;   // s
-    bool realtime = true;     // try SCHED_FIFO and mlockall
-    int fifo_priority = 50;   // 1..99
-    size_t window = 1000;     // samples of the timing windows
-    double wake_ahead_s = 0;  // s, wake this early and spin to the deadline (wall clock)
-    int cpu = -1;             // pin the loop to this CPU (with realtime), -1: no pin
+    double period_s = 0.01;          // s
+    bool realtime = true;            // try SCHED_FIFO and mlockall
+    int fifo_priority = 50;          // 1..99
+    size_t window = 1000;            // samples of the timing windows
+    double wake_ahead_s = 0;         // s, wake this early and spin to the deadline (wall clock)
+    int cpu = -1;                    // pin the loop to this CPU (with realtime), -1: no pin
+    bool wake_on_every_cpu = false;  // a standby thread per other CPU (wall clock)
   };
   struct Tick {
     int64_t index;          // 0, 1, ...
@@ -108,10 +122,21 @@ class ControlLoop {
   static void enable_realtime(int fifo_priority, bool* realtime, bool* memory_locked);
   // Pins the calling thread to cpu; logs one line either way. True on success.
   static bool pin_to_cpu(int cpu);
+  // The CPUs this process may run on (its affinity), in order.
+  static std::vector<int> allowed_cpus();
 
  private:
   void record(int64_t start_mono_ns, int64_t deadline_mono_ns, int64_t end_mono_ns);
   int run_wall(const TickFn& tick);
+  // With work_ held: runs the tick when its wake-up time has come (spinning
+  // to the deadline) and moves the deadline on; false when it is not time
+  // (another thread ran this tick already).
+  bool tick_if_due(const TickFn& tick, int64_t wait_end_mono_ns, bool by_standby);
+  void run_standby(int cpu, const TickFn& tick);
+  bool start_standby(int cpu, const TickFn& tick);
+  void start_standbys(const TickFn& tick);
+  static constexpr size_t kStandbyStackBytes = 1 << 20;
+  void stop_standbys();
   int run_simulated(const TickFn& tick);
   // Sleeps until until_mono_ns (the wall loop's timerfd) or, with until < 0,
   // at most 100 ms, serving bus and inputs as they arrive; returns early after
@@ -136,6 +161,14 @@ class ControlLoop {
   int64_t wake_ahead_ns_ = 0;
   int timer_fd_ = -1;
   std::vector<Input> inputs_;
+
+  // Wall clock: the next deadline (CLOCK_MONOTONIC ns) and the tick being
+  // built. work_ is held by whichever thread handles input or runs a tick.
+  std::mutex work_;
+  std::atomic<int64_t> deadline_ns_{0};
+  Tick info_{0, 0, 0, 0, 0, 0};
+  std::vector<pthread_t> standbys_;
+  std::vector<int> unpinned_;  // the loop thread's CPUs before it was pinned for standbys
 };
 
 }  // namespace ardop::runtime

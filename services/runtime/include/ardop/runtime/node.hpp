@@ -25,6 +25,7 @@
 //   }
 #pragma once
 
+#include <atomic>
 #include <chrono>
 #include <functional>
 #include <lcm/lcm-cpp.hpp>
@@ -218,7 +219,7 @@ class Node {
   std::map<std::string, ChannelCounters, std::less<>> counters_;
   int8_t state_ = heartbeat_t::STATE_STARTING;
   std::string status_text_;
-  bool stop_requested_ = false;
+  std::atomic<bool> stop_requested_{false};  // set from any thread (a control loop's tick)
   int64_t last_synced_utime_ = -1;
   int64_t sim_syncs_sent_ = 0;
 };
