@@ -78,9 +78,9 @@ TEST(FastMapper, ExactModeBuildsTheSameMapAsInsertPointCloud) {
   const octomap::OcTree reference = octomap_reference(c, frames);
   EXPECT_GE(map_agreement(reference, mapper.tree(), c.bounds_min, c.bounds_max),
             0.999);  // ties only
-  // Same log-odds at every voxel, free and occupied, not just the same states
-  // (reverse traversal differs from OctoMap's only where a ray passes exactly
-  // through an edge).
+  // Same log-odds at every voxel (the mapper's exact values, log_odds()), free
+  // and occupied, and the same state in its tree (reverse traversal differs from OctoMap's only
+  // where a ray passes exactly through an edge).
   size_t checked = 0, occupied = 0, differing = 0;
   for (auto it = reference.begin_leafs(16), end = reference.end_leafs(); it != end; ++it) {
     const octomap::point3d p = it.getCoordinate();
@@ -91,7 +91,8 @@ TEST(FastMapper, ExactModeBuildsTheSameMapAsInsertPointCloud) {
     const octomap::OcTreeNode* mine = mapper.tree().search(it.getKey());
     ++checked;
     occupied += reference.isNodeOccupied(*it);
-    differing += !mine || mine->getLogOdds() != it->getLogOdds();
+    differing += !mine || mapper.tree().isNodeOccupied(mine) != reference.isNodeOccupied(*it) ||
+                 mapper.log_odds(it.getKey()) != it->getLogOdds();
   }
   EXPECT_GT(occupied, 500u);
   EXPECT_GT(checked, 5000u);  // leaves: the free space is mostly pruned into larger cubes

@@ -28,6 +28,11 @@ uint64_t spread3(uint64_t x) {
 uint64_t morton(uint64_t x, uint64_t y, uint64_t z) {
   return spread3(x) | spread3(y) << 1 | spread3(z) << 2;
 }
+// A voxel key as one number (16 bits per axis), for hashing.
+uint64_t packed(const int key[3]) {
+  return static_cast<uint64_t>(key[0]) << 32 | static_cast<uint64_t>(key[1]) << 16 |
+         static_cast<uint64_t>(key[2]);
+}
 
 }  // namespace
 
@@ -86,6 +91,12 @@ FastMapper::FastMapper(const MapConfig& config)
   occupied_words_.assign(blocks, 0);
   body_words_.assign(blocks, 0);
   log_odds_.assign(64 * blocks, std::numeric_limits<float>::quiet_NaN());
+}
+
+float FastMapper::log_odds(const octomap::OcTreeKey& key) const {
+  const int k[3] = {key[0], key[1], key[2]};
+  if (!in_grid(k)) return std::numeric_limits<float>::quiet_NaN();
+  return log_odds_[index_of(k)];
 }
 
 void FastMapper::clear() {
@@ -265,7 +276,7 @@ MapUpdateStats FastMapper::insert(const float* xyz, size_t count, const Eigen::V
       if (in_grid(key)) {
         if (mark(occupied_words_, index_of(key))) continue;  // this voxel's ray is already cast
         ++stats.endpoint_voxels;
-      } else if (!far_seen_insert(morton(key[0], key[1], key[2]))) {
+      } else if (!far_seen_insert(packed(key))) {
         continue;  // outside the bounds: no obstacle, but its ray may cross them; cast once
       }
       if (key[0] == origin_key[0] && key[1] == origin_key[1] && key[2] == origin_key[2]) continue;
@@ -279,7 +290,7 @@ MapUpdateStats FastMapper::insert(const float* xyz, size_t count, const Eigen::V
         continue;  // same ray as the previous pixel's
       }
       std::copy(key, key + 3, last_far_key);
-      if (!far_seen_insert(morton(key[0], key[1], key[2]))) continue;  // ray already cast
+      if (!far_seen_insert(packed(key))) continue;  // ray already cast
       const float scale = max_range / std::sqrt(range2);
       const float end[3] = {origin_p[0] + d[0] * scale, origin_p[1] + d[1] * scale,
                             origin_p[2] + d[2] * scale};
@@ -417,9 +428,19 @@ void FastMapper::collect_updates(MapUpdateStats* stats) {
       const float after =
           std::min(std::max(before + (hit ? hit_log_ : miss_log_), clamp_min_log_), clamp_max_log_);
       if (!created && after == before) continue;
-      if (created || (before >= occupied_log_) != (after >= occupied_log_)) ++stats->state_changes;
       value = after;
-      updates_.push_back({block.morton << 6 | static_cast<uint64_t>(bit), after});
+      // The tree gets the value when the voxel's state changes (new, or
+      // across the occupancy threshold) or it reaches or leaves a clamp; in
+      // between (free space walking to its clamp over the first frames) the
+      // tree's value is an earlier one of the same state, never a clamp, so
+      // the tree prunes exactly as with every value written; the exact value
+      // is the shadow's (log_odds()).
+      const bool state_change = created || (before >= occupied_log_) != (after >= occupied_log_);
+      stats->state_changes += state_change;
+      auto at_clamp = [this](float v) { return v <= clamp_min_log_ || v >= clamp_max_log_; };
+      if (state_change || at_clamp(after) || (!created && at_clamp(before))) {
+        updates_.push_back({block.morton << 6 | static_cast<uint64_t>(bit), after});
+      }
     }
   }
 }

@@ -22,7 +22,9 @@
 //     neighbouring pixels share their voxels; (3) a flat shadow of every
 //     voxel's log-odds drops the updates clamping makes no-ops (OctoMap's
 //     updateNode does the same with a search), so only the voxels whose value
-//     changes reach the tree; (4) those are sorted in the octree's own (Morton)
+//     changes reach the tree, and of those only the ones whose state changes or
+//     that reach a clamp (the tree's binary form, ARDOP_OCTOMAP and .bt,
+//     carries states only); (4) those are sorted in the octree's own (Morton)
 //     order and written in one depth-first pass that also prunes and updates
 //     each inner node once per frame.
 // Pure: no I/O; buffers are reused frame to frame (no allocation once warm,
@@ -82,8 +84,14 @@ class FastMapper {
                         const BodyVolume* body = nullptr);
   void clear();
 
-  // Read-only: the shadow of the log-odds must stay the tree's.
+  // Read-only: the shadow of the log-odds must stay the tree's. Every leaf
+  // has its voxel's occupancy state (occupied, free; unknown where absent);
+  // its log-odds is the voxel's own at a clamp and after a state change, and
+  // otherwise an earlier value of the same state (see log_odds()).
   const MapTree& tree() const { return *tree_; }
+  // The voxel's log-odds as OctoMap would hold it; NaN if unknown or outside
+  // the bounds.
+  float log_odds(const octomap::OcTreeKey& key) const;
   const MapConfig& config() const { return config_; }
 
  private:
