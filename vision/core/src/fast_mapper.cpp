@@ -329,7 +329,8 @@ bool FastMapper::far_seen_insert(uint64_t code) {
       if (entry) far_seen_insert(entry - 1);
   }
   const size_t mask = far_table_.size() - 1;
-  size_t slot = (code * 0x9E3779B97F4A7C15ULL) >> 20 & mask;
+  // Fibonacci hashing: the product's top bits, which every bit of the key moves.
+  size_t slot = (code * 0x9E3779B97F4A7C15ULL) >> (64 - __builtin_ctzll(far_table_.size()));
   while (far_table_[slot]) {
     if (far_table_[slot] == code + 1) return false;
     slot = (slot + 1) & mask;
