@@ -62,17 +62,17 @@ lockstep_reply_wait: 6.0       # s of wall time
 # Seconds between attempts to open a lost port.
 reconnect_interval: 0.5        # s
 
-# Timer wake-ups run late: by ~40 us at the median and up to 1-2 ms at the
-# 99th percentile on the 2-core development VM under load, even at SCHED_FIFO
-# (measured, docs/performance.md). The loop wakes this much before each
-# deadline and spins the rest, so a wake-up late by less than this still
-# starts the tick on time. Costs wake_ahead x rate of a core: 1 % at 100 Hz
-# (the CPU goal is 5 % in all). 0.1 ms covers the median wake-up latency with
-# room (a preemptible kernel's worst case is of that order); 0.2 ms cost 2 %
-# and bought no p99 on the VM, where the p99 is the machine's own (bench runs
-# 2026-12-16: CPU 4.6 % at 0.2 ms, 3.7 % at 0.1 ms, 3.0 % at 0). 0: sleep to
-# the deadline itself.
-wake_ahead: 0.0001             # s
+# Timer wake-ups run late: by ~30-60 us at the median on the 2-core
+# development VM even at SCHED_FIFO, and ~100 us at the 99th percentile on a
+# CPU that is not busy (measured, docs/performance.md; a busy one is the
+# standby's business, below). The loop wakes this much before each deadline
+# and spins the rest (reading the clock), so a wake-up late by less than this
+# still starts the tick on time. Costs wake_ahead x rate of a core and more on
+# a VM (the CPU goal is 5 % in all). bench_controller --quick, 2026-12-17,
+# with the standby: 0.1 ms: jitter p99 2-23 us, CPU 4.4-5.4 %; 0.05 ms: p99
+# 60-66 us, CPU 3.1-4.0 % (the lower CPU figures without PAUSE in the spin).
+# 0: sleep to the deadline itself.
+wake_ahead: 0.00005            # s
 
 # Pin the control loop to this CPU (with SCHED_FIFO), -1: let the scheduler
 # choose. Not pinned by default: on the laptop vision runs on both cores.

@@ -14,7 +14,7 @@ struct ControllerConfig {
   double reply_timeout_s = 0.02;
   double lockstep_reply_wait_s = 6.0;  // s of wall time (lock-step only)
   double reconnect_interval_s = 0.5;
-  double wake_ahead_s = 0.0001;   // s, the loop wakes this early and spins to the deadline
+  double wake_ahead_s = 0.00005;  // s, the loop wakes this early and spins to the deadline
   int cpu = -1;                   // CPU to pin the loop to, -1: no pin
   bool wake_on_every_cpu = true;  // a standby loop thread on each other CPU (ControlLoop)
 };

@@ -229,22 +229,16 @@ void ControlLoop::serve_inputs(int64_t until_mono_ns, bool return_on_bus) {
   }
 }
 
-namespace {
-
-inline void cpu_relax() {
-#if defined(__x86_64__) || defined(__i386__)
-  __builtin_ia32_pause();
-#endif
-}
-
-}  // namespace
-
 bool ControlLoop::tick_if_due(const TickFn& tick, int64_t wait_end_mono_ns, bool by_standby) {
   const int64_t deadline = deadline_ns_.load();
   if (monotonic_ns() < deadline - wake_ahead_ns_) return false;
   info_.wait_end_mono_ns = wait_end_mono_ns;
   info_.input_max_ns = input_max_ns_;
-  while (monotonic_ns() < deadline) cpu_relax();
+  // The spin reads the clock only: no PAUSE, which a hypervisor with
+  // pause-loop exiting turns into exits (measured on the development VM:
+  // about one point of a core more at 100 Hz).
+  while (monotonic_ns() < deadline) {
+  }
   const int64_t start = monotonic_ns();
   node_.poll_input(0.0);
   info_.deadline_ns = deadline;
