@@ -15,6 +15,7 @@ add_library(ardop_vision
   core/src/self_filter.cpp core/src/depth_frame.cpp core/src/fast_mapper.cpp
   core/src/detectors.cpp)
 target_include_directories(ardop_vision PUBLIC core/include)
+set_source_files_properties(core/src/depth_frame.cpp core/src/fast_mapper.cpp PROPERTIES COMPILE_OPTIONS "-O3")
 target_include_directories(ardop_vision SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS} ${OCTOMAP_INCLUDE_DIRS})
 target_link_libraries(ardop_vision PUBLIC ardop_planning ardop_kinematics ${OpenCV_LIBS}
   ${OCTOMAP_LIBRARIES} PRIVATE yaml-cpp)
