@@ -233,7 +233,8 @@ bool ControlLoop::tick_if_due(const TickFn& tick, int64_t wait_end_mono_ns, bool
   const int64_t deadline = deadline_ns_.load();
   if (monotonic_ns() < deadline - wake_ahead_ns_) return false;
   info_.wait_end_mono_ns = wait_end_mono_ns;
-  info_.input_max_ns = input_max_ns_;
+  // The loop thread's own figure (a standby serves no input).
+  info_.input_max_ns = by_standby ? 0 : input_max_ns_;
   // The spin reads the clock only: no PAUSE, which a hypervisor with
   // pause-loop exiting turns into exits (measured on the development VM:
   // about one point of a core more at 100 Hz).
