@@ -201,10 +201,15 @@ int main(int argc, char** argv) {
       Trial trial;
       int64_t plan_utime = 0;
       std::string refusal;
+      int polls = 0;
+      double slowest_poll_ms = 0;  // a plan searching around a half-mapped box is slow
       while ((session.now_utime() - placed_utime) * 1e-6 < kGiveUp_s) {
         if (!session.pause(kPollPeriod_s, &why)) break;
         if (frame_utime == 0) continue;
+        const int64_t asked = session.now_utime();
         const auto answer = session.plan(request, 5, &why);
+        ++polls;
+        slowest_poll_ms = std::max(slowest_poll_ms, 1e-3 * (session.now_utime() - asked));
         if (answer && answer->error_code != plan_response_t::OK) {
           plan_utime = session.now_utime();
           refusal = answer->error_message;
@@ -220,9 +225,10 @@ int main(int argc, char** argv) {
                  trial.frame_to_map_ms <= limit_ms && trial.frame_to_plan_ms <= limit_ms;
       std::printf(
           "trial %d: box at (%.2f, %.2f): frame %s, map +%.1f ms, plan refused +%.1f ms "
-          "(%s) %s\n",
+          "(%d plan requests after the frame, the slowest answered in %.1f ms; %s) %s\n",
           t + 1, goal.x(), goal.y(), frame_utime ? "seen" : "NOT SEEN", trial.frame_to_map_ms,
-          trial.frame_to_plan_ms, refusal.c_str(), trial.ok ? "ok" : "FAIL");
+          trial.frame_to_plan_ms, polls, slowest_poll_ms, refusal.c_str(),
+          trial.ok ? "ok" : "FAIL");
       std::fflush(stdout);
       all_ok = all_ok && trial.ok;
       results.push_back(trial);

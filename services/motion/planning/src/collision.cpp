@@ -308,11 +308,15 @@ std::shared_ptr<ObstacleMap> ObstacleMap::from_voxels(const std::vector<Eigen::V
         axis == 0 ? 1 : (axis == 1 ? static_cast<size_t>(nx) : static_cast<size_t>(nx) * ny);
     f.resize(len);
     d.resize(len);
-    for (int u = 0; u < map->size_[a1]; ++u) {
-      for (int w = 0; w < map->size_[a2]; ++w) {
+    // The inner loop runs along x where it can (the y and z passes): the
+    // lines it reads one after the other are then next to each other in
+    // memory and share their cache lines.
+    const int outer = axis == 2 ? 1 : a1, inner = axis == 2 ? 0 : a2;
+    for (int u = 0; u < map->size_[outer]; ++u) {
+      for (int w = 0; w < map->size_[inner]; ++w) {
         Eigen::Vector3i p;
-        p[a1] = u;
-        p[a2] = w;
+        p[outer] = u;
+        p[inner] = w;
         p[axis] = 0;
         const size_t base = index(p.x(), p.y(), p.z());
         bool any = false;

@@ -114,6 +114,13 @@ std::array<Capsule, kArmCapsuleCount> arm_capsules(const ArmKinematics& arm, con
 // (exact narrow phase) and a distance grid over it (broad phase).
 class ObstacleMap {
  public:
+  // The distance grid's size limit. Its exact transform costs ~50 ns a cell
+  // on the development VM: the 1 cm vision map of the pick-and-place scene
+  // (25,000 voxels over 0.7 x 1.3 x 1.1 m, 1.9 M cells at 1 cm) took
+  // 90-170 ms to build at the former 8 M, and 2-7 ms in 2 cm cells at this
+  // limit (bench_vision_obstacle, 2026-12-17); the narrow phase stays exact
+  // at the map's resolution, so only the bound's slack grows with the cell.
+  static constexpr size_t kDefaultMaxCells = 500'000;
   // Leaves coarser than the resolution are expanded. The distance grid's cell
   // is the tree's resolution, coarsened by whole factors if the region would
   // exceed max_cells; the occupancy grid stays at the resolution (throws
@@ -121,7 +128,7 @@ class ObstacleMap {
   // Voxels outside `crop` (if given, e.g. workspace_bounds()) are ignored.
   static std::shared_ptr<ObstacleMap> from_octree(const octomap::OcTree& tree,
                                                   const Eigen::AlignedBox3d* crop = nullptr,
-                                                  size_t max_cells = 8'000'000);
+                                                  size_t max_cells = kDefaultMaxCells);
   // The centres (m) of the tree's occupied voxels at its resolution, coarser
   // leaves expanded, those outside `crop` (if given) left out: what
   // from_octree builds from. Cheap next to building the grids.
@@ -130,7 +137,7 @@ class ObstacleMap {
   // Directly from voxel centres (m) of the given resolution (snapped to one grid).
   static std::shared_ptr<ObstacleMap> from_voxels(const std::vector<Eigen::Vector3d>& centres,
                                                   double resolution_m,
-                                                  size_t max_cells = 8'000'000);
+                                                  size_t max_cells = kDefaultMaxCells);
 
   // True if the capsule's surface comes closer than margin_m to an occupied
   // voxel's cube (exact to kObstacleDistanceErrorM), ignoring the voxels that
