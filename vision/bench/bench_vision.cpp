@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "ardop/description.hpp"
+#include "ardop/motion/collision.hpp"
 #include "ardop/vision/depth_frame.hpp"
 #include "ardop/vision/fast_mapper.hpp"
 #include "ardop/vision/synthetic.hpp"
@@ -58,6 +59,9 @@ struct MapFigures {
   int reference_frames = 0;   // OctoMap's run: frames 1..reference_frames
   double running_ms_reference_frames = 0;  // ours, mean of frames 2..reference_frames
   double octomap_ms = 0, octomap_exact_ms = 0, agreement = 0, agreement_exact = 0;
+  double obstacle_centres_ms = 0;  // ardop-motion reading the occupied voxels of the last map
+  double obstacle_map_ms = 0;      // ardop-motion's build of its obstacle map from the last map
+  size_t obstacle_voxels = 0;      // the occupied voxels it holds (cropped as ardop-motion does)
   std::vector<double> frame_ms;
   std::vector<size_t> frame_tree_updates;  // voxels written to the tree, per frame
   size_t points = 0;
@@ -140,6 +144,20 @@ MapFigures bench_map(const RobotDescription& robot, const VisionConfig& config, 
   figures.steady_ms = mean(6, frames);
   figures.first_10_ms = mean(1, 10);
   figures.reference_frames = reference_frames;
+  {
+    // What ardop-motion does with the newest map before it plans: crop it to
+    // the arms' workspace and build its occupancy and distance grids.
+    const motion::RobotBody body = motion::robot_body(robot);
+    const Eigen::AlignedBox3d crop = motion::workspace_bounds(robot, body, motion::kMapCropExtraM);
+    const auto t0 = Clock::now();
+    const std::vector<Eigen::Vector3d> centres =
+        motion::ObstacleMap::occupied_centres(mapper.tree(), &crop);
+    figures.obstacle_centres_ms = ms_since(t0);
+    const auto t1 = Clock::now();
+    const auto obstacles = motion::ObstacleMap::from_voxels(centres, mapper.tree().getResolution());
+    figures.obstacle_map_ms = ms_since(t1);
+    figures.obstacle_voxels = obstacles->occupied_count();
+  }
   figures.running_ms_reference_frames = mean(2, reference_frames);
   if (!with_reference) return figures;
   // OctoMap: insertPointCloud of the same points (deprojection not timed).
@@ -274,6 +292,9 @@ int main(int argc, char** argv) {
     figures["map_frame_max_ms_" + r] = m.running_max_ms;
     figures["map_first_frame_ms_" + r] = m.first_frame_ms;
     figures["map_steady_ms_" + r] = m.steady_ms;
+    figures["motion_map_prepare_ms_" + r] = m.obstacle_map_ms;
+    figures["motion_map_read_ms_" + r] = m.obstacle_centres_ms;
+    figures["motion_map_voxels_" + r] = static_cast<double>(m.obstacle_voxels);
     figures["map_mean_ms_first_10_frames_" + r] = m.first_10_ms;
     figures["octomap_insert_ms_per_frame_" + r] = m.octomap_ms;
     figures["map_agreement_" + r] = m.agreement;

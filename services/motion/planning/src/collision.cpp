@@ -290,12 +290,11 @@ std::shared_ptr<ObstacleMap> ObstacleMap::from_voxels(const std::vector<Eigen::V
   const double inf = 1e20;
   std::vector<double> grid(static_cast<size_t>(nx) * ny * nz, inf);
   auto index = [&](int x, int y, int z) { return (static_cast<size_t>(z) * ny + y) * nx + x; };
-  for (int z = 0; z < map->voxels_.z(); ++z) {
-    for (int y = 0; y < map->voxels_.y(); ++y) {
-      for (int x = 0; x < map->voxels_.x(); ++x) {
-        if (map->occupied(x, y, z)) grid[index(x / k, y / k, z / k)] = 0.0;
-      }
-    }
+  // Seeded from the occupied voxels themselves, not a scan of every cell.
+  for (const Eigen::Vector3d& c : centres) {
+    const Eigen::Vector3i i =
+        ((c - map->voxel_origin_) * inverse_resolution).array().round().cast<int>();
+    grid[index(i.x() / k, i.y() / k, i.z() / k)] = 0.0;
   }
   // Separable squared Euclidean distance transform, in cells.
   const int longest = std::max({nx, ny, nz});

@@ -11,8 +11,6 @@
 namespace ardop::motion {
 namespace {
 
-constexpr double kWorkspaceExtraM = 0.3;  // m kept around the reach when cropping a map
-
 int32_t ik_code(IkResult r) {
   switch (r) {
     case IkResult::kOk:
@@ -189,7 +187,7 @@ bool MotionService::on_octomap(const octomap_t& msg, std::string& error) {
     tree.reset(as_tree);
   }
   // Voxels beyond every arm's reach (the floor far away, walls) cannot matter.
-  const Eigen::AlignedBox3d crop = workspace_bounds(robot_, body_, kWorkspaceExtraM);
+  const Eigen::AlignedBox3d crop = workspace_bounds(robot_, body_, kMapCropExtraM);
   auto pending = std::make_unique<PendingMap>();
   pending->centres = ObstacleMap::occupied_centres(*tree, &crop);
   pending->resolution_m = tree->getResolution();

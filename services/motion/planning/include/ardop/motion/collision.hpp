@@ -86,6 +86,8 @@ RobotBody robot_body(const RobotDescription& robot);
 // can never be within extra_m of the robot's arms.
 Eigen::AlignedBox3d workspace_bounds(const RobotDescription& robot, const RobotBody& body,
                                      double extra_m);
+// What ardop-motion keeps around that box when it crops a vision map.
+constexpr double kMapCropExtraM = 0.3;  // m
 
 // The four capsules of one arm at q: shoulder bracket, upper arm, forearm, gripper.
 constexpr int kArmCapsuleCount = 4;
