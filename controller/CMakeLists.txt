@@ -34,7 +34,8 @@ target_compile_definitions(ardop_controller_harness PRIVATE ARDOP_SOURCE_DIR="${
 # ardop-board-sim (tools/board_sim) is built whenever the firmware simulation is.
 if(TARGET ardop_fw_sim)
   ardop_bench(controller SOURCES bench/bench_controller.cpp
-    LIBS ardop_serial_link ardop_controller_harness PkgConfig::LCM Threads::Threads)
+    LIBS ardop_serial_link ardop_controller_harness ardop_controller_config PkgConfig::LCM
+    Threads::Threads)
   target_compile_definitions(bench_controller PRIVATE ARDOP_BUILD_DIR="${CMAKE_BINARY_DIR}")
   add_dependencies(bench_controller ardop-controller ardop-board-sim ardop_firmware_115200)
 endif()

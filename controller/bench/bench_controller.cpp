@@ -45,6 +45,7 @@
 #include "ardop/controller_status_t.hpp"
 #include "ardop/joint_target_t.hpp"
 #include "ardop/runtime/clock.hpp"
+#include "controller_params.hpp"
 
 namespace {
 
@@ -357,17 +358,10 @@ int main(int argc, char** argv) {
   const std::string build = ARDOP_BUILD_DIR;
   {
     // controller.yaml's values where not given, for the record.
-    const std::string description = ARDOP_ROBOT_DESCRIPTION;
-    std::ifstream in(description.substr(0, description.find_last_of('/') + 1) + "controller.yaml");
-    std::string line;
-    while (std::getline(in, line)) {
-      if (wake_ahead_s < 0 && line.rfind("wake_ahead:", 0) == 0) {
-        wake_ahead_s = std::atof(line.c_str() + 11);
-      }
-      if (wake_on_every_cpu < 0 && line.rfind("wake_on_every_cpu:", 0) == 0) {
-        wake_on_every_cpu = line.find("true") != std::string::npos;
-      }
-    }
+    const ardop::controller::ControllerConfig yaml = ardop::controller::load_controller_config(
+        ardop::controller::default_controller_config_path(ARDOP_ROBOT_DESCRIPTION));
+    if (wake_ahead_s < 0) wake_ahead_s = yaml.wake_ahead_s;
+    if (wake_on_every_cpu < 0) wake_on_every_cpu = yaml.wake_on_every_cpu;
   }
   const LoopSettings settings{wake_ahead_s, wake_on_every_cpu};
   char tmp_template[] = "/tmp/ardop-bench-controller.XXXXXX";
@@ -387,13 +381,13 @@ int main(int argc, char** argv) {
   const double load_start = load_average_1min();
   const RunResult main_run = run_controller(build, tmp, 100, duration_s, true, settings);
   // The highest rate up to which every rate tried holds; 0 when 100 Hz does not.
-  double max_rate = main_run.holds() ? 100 : 0;
+  bool held_so_far = main_run.holds();
+  double max_rate = held_so_far ? 100 : 0;
   std::map<int, RunResult> rates;
   for (int rate : {250, 500}) {
     rates[rate] = run_controller(build, tmp, rate, rate_duration_s, true, settings);
-    if (rates[rate].holds() && max_rate > 0 && max_rate == (rate == 250 ? 100 : 250)) {
-      max_rate = rate;
-    }
+    held_so_far = held_so_far && rates[rate].holds();
+    if (held_so_far) max_rate = rate;
   }
   const double rtt_1m =
       serial_rtt_ms(build, tmp, build + "/firmware/ardop_firmware.elf", 1000000, 200);
